@@ -1,0 +1,294 @@
+"""The ``motorlink`` command line.
+
+Each subcommand is a thin wrapper: it parses arguments, calls one function of the
+library that returns text, and prints it. Errors are one clear line and a hint;
+``--debug`` shows the traceback.
+
+Subcommands
+-----------
+analyze     the main job: a full analysis of a design (preset name or TOML file)
+presets     list the built-in designs
+init        write an editable TOML design from a preset
+material    effective braided-composite properties per link
+elements    the element models (motor and beam) of a design
+modes       natural frequencies over the crank cycle
+check       resonance conditions of Eq. (37)
+mms         multiple-scales solvability conditions of an oscillator file
+frc         frequency-response curve by continuation
+backbone    backbone curve by continuation
+calibrate   fit uncertain parameters to measured natural frequencies
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import traceback
+from typing import Callable, Sequence
+
+__all__ = ["main", "build_parser"]
+
+EPILOG = """examples:
+  motorlink analyze paper-1links
+  motorlink presets
+  motorlink init my-design.toml --from paper-2links
+  motorlink material paper-1links --json
+  motorlink modes paper-1links --angles 0:360:30 --count 5 --json
+  motorlink check paper-1links --json
+  motorlink check --frequencies 47,153,269 --omega0 50 --omega1 4.8
+  motorlink mms examples/oscillators/duffing_primary.toml
+  motorlink frc examples/oscillators/duffing_nlvib.toml --parameter Omega --range 0.5:1.6
+"""
+
+
+def _load(design: str):
+    from .design import load_design
+
+    return load_design(design)
+
+
+# ---------------------------------------------------------------- subcommands
+def _cmd_presets(args: argparse.Namespace) -> str:
+    from .design import list_presets
+
+    rows = list_presets()
+    width = max(len(n) for n, _ in rows)
+    return "\n".join(f"{n:<{width}}  {d}" for n, d in rows)
+
+
+def _cmd_init(args: argparse.Namespace) -> str:
+    from .design import write_preset
+
+    path = write_preset(args.source, args.file, overwrite=args.force)
+    return f"wrote {path} (from preset {args.source}); edit it and run: motorlink analyze {path}"
+
+
+def _cmd_material(args: argparse.Namespace) -> str:
+    from .materials import material_report
+
+    report = material_report(_load(args.design))
+    if args.json:
+        return json.dumps(report, indent=2)
+    lines = [f"Effective braided-composite properties of design {report['design']!r}"]
+    for link, d in report["links"].items():
+        lines.append(
+            f"  {link:<8} E_x = {d['axial_modulus_pa'] / 1e9:8.3f} GPa   G_xz = {d['shear_modulus_pa'] / 1e9:7.3f} GPa"
+            f"   rho = {d['density_kg_m3']:7.1f} kg/m^3   ({d['micromechanics']}, {d['axial_modulus_rule']})"
+        )
+    return "\n".join(lines)
+
+
+def _cmd_elements(args: argparse.Namespace) -> str:
+    from .reports.summary import element_summary
+
+    return element_summary(_load(args.design))
+
+
+def _cmd_analyze(args: argparse.Namespace) -> str:
+    from .reports.summary import analysis_summary
+
+    return analysis_summary(_load(args.design), quick=args.quick)
+
+
+def _cmd_modes(args: argparse.Namespace) -> str:
+    from .model import modes_command
+
+    return modes_command(
+        args.design, angles=args.angles, count=args.count, no_motor=args.no_motor, as_json=args.json, plot=args.plot
+    )
+
+
+def _parse_floats(text: str | None, name: str) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        from .errors import DesignError
+
+        raise DesignError(f"{name} = {text!r}: must be a comma-separated list of numbers, e.g. 47,153,269") from None
+
+
+def _cmd_check(args: argparse.Namespace) -> str:
+    from .reports.summary import check_design_command
+
+    return check_design_command(
+        args.design,
+        frequencies=_parse_floats(args.frequencies, "--frequencies"),
+        omega0_hz=args.omega0,
+        omega1_hz=args.omega1,
+        kmax=args.kmax,
+        tolerance=args.tolerance,
+        as_json=args.json,
+    )
+
+
+def _cmd_mms(args: argparse.Namespace) -> str:
+    from .perturbation import mms_command
+
+    return mms_command(args.file, order=args.order, case=args.case, as_json=args.json, latex_path=args.latex)
+
+
+def _cmd_frc(args: argparse.Namespace) -> str:
+    from .numeric import frc_command
+
+    return frc_command(
+        args.source,
+        args.parameter,
+        args.range,
+        harmonics=args.harmonics,
+        collocation=args.collocation,
+        as_json=args.json,
+        plot=args.plot,
+    )
+
+
+def _cmd_backbone(args: argparse.Namespace) -> str:
+    from .numeric import backbone_command
+
+    return backbone_command(
+        args.source, args.parameter, args.range, harmonics=args.harmonics, collocation=args.collocation,
+        as_json=args.json, plot=args.plot,
+    )
+
+
+def _cmd_calibrate(args: argparse.Namespace) -> str:
+    from .model import calibrate_command
+
+    return calibrate_command(
+        args.design, _parse_floats(args.target_hz, "--target-hz"), args.free, out=args.out, as_json=args.json
+    )
+
+
+# ---------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="motorlink",
+        description="Nonlinear vibration of a motor-driven four-bar linkage with 3D braided composite links.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--debug", action="store_true", help="show the full traceback on errors")
+    p.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    def add(name: str, func: Callable, help_: str, example: str) -> argparse.ArgumentParser:
+        sp = sub.add_parser(
+            name, help=help_, description=help_, epilog=f"example:\n  {example}",
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        sp.set_defaults(func=func)
+        return sp
+
+    design_help = "a preset name (see `motorlink presets`) or a TOML design file"
+
+    sp = add("analyze", _cmd_analyze, "the main job: analyse a design and summarise the results",
+             "motorlink analyze paper-1links")
+    sp.add_argument("design", help=design_help)
+    sp.add_argument("--quick", action="store_true", help="a lighter run (fewer crank angles)")
+
+    add("presets", _cmd_presets, "list the built-in designs", "motorlink presets")
+
+    sp = add("init", _cmd_init, "write an editable TOML design from a preset",
+             "motorlink init my-design.toml --from paper-1links")
+    sp.add_argument("file", help="the TOML file to write")
+    sp.add_argument("--from", dest="source", default="paper-1links", help="the preset to start from")
+    sp.add_argument("--force", action="store_true", help="overwrite an existing file")
+
+    sp = add("material", _cmd_material, "effective braided-composite properties of each link (Section 2.2)",
+             "motorlink material paper-1links --json")
+    sp.add_argument("design", help=design_help)
+    sp.add_argument("--json", action="store_true", help="print JSON")
+
+    sp = add("elements", _cmd_elements, "the symbolic element models of a design (Section 2.1-2.2, Appendix)",
+             "motorlink elements paper-1links")
+    sp.add_argument("design", help=design_help)
+
+    sp = add("modes", _cmd_modes, "natural frequencies over the crank cycle (Eq. 35-36)",
+             "motorlink modes paper-1links --angles 0:360:30 --count 5 --json")
+    sp.add_argument("design", help=design_help)
+    sp.add_argument("--angles", default="0:360:30", help="crank angles START:STOP:STEP in degrees (STOP excluded)")
+    sp.add_argument("--count", type=int, default=5, help="number of modes")
+    sp.add_argument("--no-motor", action="store_true", help="the linkage without the motor element")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.add_argument("--plot", metavar="FILE", help="write a figure of the frequencies over the cycle")
+
+    sp = add("check", _cmd_check, "resonance conditions of Eq. (37) for a design or given frequencies",
+             "motorlink check --frequencies 47,153,269 --omega0 50 --omega1 4.8")
+    sp.add_argument("design", nargs="?", help=design_help + " (omit with --frequencies)")
+    sp.add_argument("--frequencies", help="natural frequencies in Hz, comma-separated")
+    sp.add_argument("--omega0", type=float, help="magnetic pulsation Omega0 in Hz (default: from the design)")
+    sp.add_argument("--omega1", type=float, help="crank speed Omega1 in Hz (default: from the design)")
+    sp.add_argument("--kmax", type=int, default=12, help="largest harmonic k, p of Omega1 (N of Eq. 31)")
+    sp.add_argument("--tolerance", type=float, default=0.05, help="relative detuning tolerance")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+
+    sp = add("mms", _cmd_mms, "multiple-scales solvability conditions and response relations",
+             "motorlink mms examples/oscillators/duffing_primary.toml --json")
+    sp.add_argument("file", help="an oscillator TOML file")
+    sp.add_argument("--order", type=int, choices=(1, 2), help="perturbation order (default: automatic)")
+    sp.add_argument("--case", help="the resonance case (default: the file's [resonance])")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.add_argument("--latex", metavar="FILE", help="write the derivation as LaTeX")
+
+    for name, func, help_ in (
+        ("frc", _cmd_frc, "frequency-response curve by pseudo-arclength continuation with stability"),
+        ("backbone", _cmd_backbone, "backbone curve (nonlinear normal mode) by continuation"),
+    ):
+        sp = add(name, func, help_,
+                 f"motorlink {name} examples/oscillators/duffing_nlvib.toml --parameter Omega --range 0.5:1.6")
+        sp.add_argument("source", help="an oscillator TOML file")
+        sp.add_argument("--parameter", required=True, help="the continuation parameter")
+        sp.add_argument("--range", required=True, help="A:B, the parameter range")
+        g = sp.add_mutually_exclusive_group()
+        g.add_argument("--harmonics", type=int, help="harmonic balance with H harmonics")
+        g.add_argument("--collocation", help="collocation N,D (intervals, degree)")
+        sp.add_argument("--json", action="store_true", help="print JSON")
+        sp.add_argument("--plot", metavar="FILE", help="write a figure")
+
+    sp = add("calibrate", _cmd_calibrate, "fit uncertain parameters to measured natural frequencies",
+             "motorlink calibrate paper-1links --target-hz 47,153,269 --free fibre_volume_fraction")
+    sp.add_argument("design", help=design_help)
+    sp.add_argument("--target-hz", required=True, help="measured frequencies in Hz, comma-separated")
+    sp.add_argument("--free", nargs="+", required=True, help="parameters to fit")
+    sp.add_argument("--out", help="write the calibrated design to this TOML file")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.version:
+        from . import __version__
+
+        print(__version__)
+        return 0
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        out = args.func(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # one clear line, a hint, no traceback unless --debug
+        if args.debug:
+            traceback.print_exc()
+        else:
+            from .errors import MotorlinkError
+
+            kind = "error" if isinstance(exc, (MotorlinkError, ValueError, FileNotFoundError)) else "internal error"
+            msg = str(exc).strip() or type(exc).__name__
+            print(f"motorlink {args.command}: {kind}: {msg}", file=sys.stderr)
+            if "hint:" not in msg:
+                print("hint: run with --debug for the full traceback" if kind == "internal error"
+                      else f"hint: see `motorlink {args.command} --help`", file=sys.stderr)
+        return 1
+    if out:
+        print(out)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

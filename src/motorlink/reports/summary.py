@@ -1,0 +1,157 @@
+"""Text summaries that tie the pipeline together for the command line.
+
+``analysis_summary`` is the main job's terminal output (``motorlink analyze``): the
+design, its effective composite properties (Section 2.2), the element models
+(Section 2.1-2.2, Appendix), the natural frequencies over the crank cycle (Eq. 35)
+and the resonance conditions (Eq. 37). ``check_design_command`` is ``motorlink check``.
+It only reads results; nothing upstream imports it.
+"""
+from __future__ import annotations
+
+import json
+import math
+from typing import Sequence
+
+import numpy as np
+
+from ..design.specs import Design
+
+__all__ = ["element_summary", "analysis_summary", "check_design_command", "design_frequency_bands"]
+
+
+def _fmt_matrix(a: np.ndarray, scale: float = 1.0) -> list[str]:
+    return ["    [" + " ".join(f"{x / scale:10.4g}" for x in row) + "]" for row in np.asarray(a)]
+
+
+def element_summary(design: Design) -> str:
+    """The element models of ``design``: motor element (Eq. 7) and the beam element of
+    each link (Eq. 16) evaluated with the design's numbers, with the symbolic
+    derivation they come from."""
+    from ..materials import effective_material
+    from ..symbolic import element_models
+
+    em = element_models(eccentricity_order=design.options.eccentricity_order,
+                        mmf_pole_pairs=design.motor.mmf_pole_pairs)
+    m, sh = design.motor, design.motor.shaft
+    lines = [f"Element models (eccentricity series order {em.order}, MMF space harmonic {em.mmf_pole_pairs})"]
+    mass = np.array(em.motor.mass(sh.l11, sh.l12, sh.l13, sh.density * sh.area, sh.density * sh.polar_moment,
+                                  m.rotor_mass, m.rotor_inertia))
+    stiff = np.array(em.motor.stiffness(sh.l11, sh.l12, sh.l13, sh.youngs_modulus * sh.second_moment,
+                                        sh.shear_modulus * sh.polar_moment))
+    k11, k12, k13 = (np.array(x) for x in em.motor.magnetic_stiffness_parts(
+        m.stator_inner_radius, m.core_length, m.permeance, m.sigma, m.stator_mmf, m.rotor_mmf, m.current_phase))
+    lines.append("  motor element, DOFs (u1, u2 rotor transverse; u3, u4 shaft torsion)")
+    lines.append("   mass m1 [kg, kg m^2]:")
+    lines += _fmt_matrix(mass)
+    lines.append("   stiffness k1 [N/m, N m/rad]:")
+    lines += _fmt_matrix(stiff)
+    lines.append("   magnetic stiffness K01 = K11 + K12 cos(Omega0 t) + K13 sin(Omega0 t) [N/m], rotor block:")
+    for name, k in (("K11", k11), ("K12", k12), ("K13", k13)):
+        lines.append(f"    {name}: " + "  ".join(f"{x:11.4g}" for x in k[:2, :2].ravel()))
+    for link_name, link in design.links.items():
+        eff = effective_material(link.material)
+        ea = eff.axial_modulus * link.area
+        ei = eff.axial_modulus * link.second_moment
+        n_el = getattr(design.mesh, link_name)
+        le = link.length / n_el
+        mb = np.array(em.beam.mass(le, eff.density * link.area))
+        kb = np.array(em.beam.stiffness(le, ea, ei))
+        lines.append(
+            f"  {link_name}: {n_el} beam element(s) of {le * 1e3:.1f} mm, EA = {ea:.4g} N, EI = {ei:.4g} N m^2, "
+            f"rho A = {eff.density * link.area:.4g} kg/m; element mass {mb[np.ix_([0, 4], [0, 4])].sum():.4g} kg, "
+            f"trace(k2) = {np.trace(kb):.4g}"
+        )
+    return "\n".join(lines)
+
+
+def design_frequency_bands(design: Design, *, angles_deg: Sequence[float], count: int = 3,
+                           include_motor: bool | None = None):
+    """Natural frequencies [Hz] of ``design`` at the given crank angles (rows) for
+    ``count`` modes (columns)."""
+    from ..model import build_system
+
+    if include_motor is not None and include_motor != design.options.include_motor:
+        from dataclasses import replace
+
+        design = replace(design, options=replace(design.options, include_motor=include_motor))
+    system = build_system(design)
+    sweep = system.mode_sweep(np.radians(np.asarray(angles_deg, dtype=float)), count=count)
+    return np.asarray(sweep.frequencies_hz)
+
+
+def check_design_command(
+    design: str | None,
+    *,
+    frequencies: list[float] | None = None,
+    omega0_hz: float | None = None,
+    omega1_hz: float | None = None,
+    kmax: int = 12,
+    tolerance: float = 0.05,
+    as_json: bool = False,
+    angles_deg: Sequence[float] | None = None,
+    count: int = 3,
+) -> str:
+    """``motorlink check``: resonance conditions (Eq. 37) of a design over its crank cycle,
+    or of given frequencies."""
+    from ..errors import DesignError
+    from ..perturbation.resonance import check_resonances
+
+    angles = None
+    if design is None and frequencies is None:
+        raise DesignError("check: give a DESIGN or --frequencies F1,F2,...", hint="e.g. motorlink check paper-1links")
+    d = None
+    if design is not None:
+        from ..design import load_design
+
+        d = load_design(design)
+    if omega0_hz is None:
+        if d is None:
+            raise DesignError("--omega0 is required with --frequencies and no design (magnetic pulsation, Hz)")
+        omega0_hz = d.magnetic_frequency / (2 * math.pi)
+    if omega1_hz is None:
+        if d is None:
+            raise DesignError("--omega1 is required with --frequencies and no design (crank speed, Hz)")
+        omega1_hz = d.operating.crank_speed / (2 * math.pi)
+    if frequencies is not None:
+        natural = np.asarray(frequencies, dtype=float)
+    else:
+        angles = np.arange(0.0, 360.0, 10.0) if angles_deg is None else np.asarray(angles_deg, dtype=float)
+        natural = design_frequency_bands(d, angles_deg=angles, count=count)
+    report = check_resonances(natural, omega0_hz, omega1_hz, kmax=kmax, tolerance=tolerance,
+                              crank_angles_deg=angles)
+    if as_json:
+        return json.dumps(report.to_dict(), indent=2)
+    return report.table()
+
+
+def analysis_summary(design: Design, *, quick: bool = False) -> str:
+    """The main job's terminal output: design, composite, elements, modes, resonances."""
+    from ..materials import effective_material
+
+    parts = [design.summary(), "", "Effective braided composite (Section 2.2):"]
+    for name, link in design.links.items():
+        eff = effective_material(link.material)
+        parts.append(
+            f"  {name:<8} E_x = {eff.axial_modulus / 1e9:7.3f} GPa, G_xz = {eff.shear_modulus / 1e9:6.3f} GPa, "
+            f"rho = {eff.density:6.1f} kg/m^3"
+        )
+    parts += ["", element_summary(design)]
+    angles = np.arange(0.0, 360.0, 30.0 if quick else 10.0)
+    try:
+        with_motor = design_frequency_bands(design, angles_deg=angles, count=3, include_motor=True)
+        without = design_frequency_bands(design, angles_deg=angles, count=3, include_motor=False)
+    except ImportError:  # the system model is not available in this build
+        return "\n".join(parts)
+    parts += ["", "Natural frequencies over the crank cycle [Hz] (min .. max over the cycle):"]
+    for r in range(with_motor.shape[1]):
+        parts.append(
+            f"  mode {r + 1}: with motor {with_motor[:, r].min():8.2f} .. {with_motor[:, r].max():8.2f}"
+            f"   without motor {without[:, r].min():8.2f} .. {without[:, r].max():8.2f}"
+        )
+    from ..perturbation.resonance import check_resonances
+
+    report = check_resonances(with_motor, design.magnetic_frequency / (2 * math.pi),
+                              design.operating.crank_speed / (2 * math.pi), kmax=design.options.fourier_terms,
+                              tolerance=0.05, crank_angles_deg=angles)
+    parts += ["", "Resonance conditions over the crank cycle (Eq. 37, tolerance 5%):", report.table()]
+    return "\n".join(parts)
