@@ -162,6 +162,7 @@ def _cmd_calibrate(args: argparse.Namespace) -> str:
 
 # ---------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``motorlink`` with all subcommands."""
     p = argparse.ArgumentParser(
         prog="motorlink",
         description="Nonlinear vibration of a motor-driven four-bar linkage with 3D braided composite links.",
@@ -257,6 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``motorlink`` with ``argv``; return the exit status (0 ok, 1 error, 2 usage)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.version:

@@ -1,0 +1,276 @@
+"""Quantities written by a user, converted to SI with pint (and written back).
+
+A design file may give any quantity either as a plain number, taken as SI (metres,
+pascals, kilograms, radians, rad/s, hertz, A-turns, ...), or as a string with a unit:
+``"210 mm"``, ``"1.26 GPa"``, ``"288 rpm"``, ``"30 deg"``, ``"1.76 g/cm^3"``,
+``"0.021 kg*m^2"``, ``"4*pi*1e-7 H/m"``.  Each design field names the *dimension* it
+expects (a key of :data:`DIMENSIONS`); a string of the wrong kind of unit, an unknown
+unit or an unparsable string is reported as a problem naming the field, the value and
+the expected kind of unit.
+
+Rotation: one revolution is 2π rad.  A speed written in hertz (``"4.8 Hz"``, the
+paper's Ω1 = 288 rpm = 4.8 Hz, Section 4) is a *rotation frequency* and becomes
+2π·4.8 rad/s; conversely a ``frequency`` field (e.g. the supply frequency f) written in
+rpm or rad/s is divided by 2π.
+
+Hands SI floats to :mod:`motorlink.design.io`, which builds the
+:mod:`motorlink.design.specs` dataclasses.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+
+from ..errors import UnitError
+
+__all__ = [
+    "DIMENSIONS",
+    "Dimension",
+    "to_si",
+    "parse_quantity",
+    "format_quantity",
+    "unit_registry",
+]
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One kind of quantity.
+
+    Attributes
+    ----------
+    name : key in :data:`DIMENSIONS`.
+    description : words used in messages ("a length").
+    si_unit : pint unit string of the SI value returned by :func:`to_si`.
+    example : an example written in the message ("210 mm").
+    radian_power : power of the radian in the SI unit (1 for angles and angular speeds,
+        -1 for N*m/rad, 0 otherwise); a written unit with another power of the radian is
+        rescaled by 2π (Hz -> rad/s) where that is meaningful.
+    """
+
+    name: str
+    description: str
+    si_unit: str
+    example: str
+    radian_power: int = 0
+
+
+DIMENSIONS: dict[str, Dimension] = {
+    d.name: d
+    for d in (
+        Dimension("length", "a length", "m", "210 mm"),
+        Dimension("area", "an area", "m^2", "100 mm^2"),
+        Dimension("pressure", "a pressure or elastic modulus", "Pa", "1.26 GPa"),
+        Dimension("density", "a density", "kg/m^3", "1.76 g/cm^3"),
+        Dimension("mass", "a mass", "kg", "2.93 kg"),
+        Dimension("inertia", "a moment of inertia", "kg*m^2", "0.021 kg*m^2"),
+        Dimension("angle", "an angle", "rad", "30 deg", radian_power=1),
+        Dimension("angular_speed", "an angular speed", "rad/s", "288 rpm", radian_power=1),
+        Dimension("frequency", "a frequency", "Hz", "50 Hz"),
+        Dimension("time", "a time", "s", "0.1 s"),
+        Dimension("permeability", "a magnetic permeability", "H/m", "4*pi*1e-7 H/m"),
+        Dimension("flux_density", "a magnetic flux density", "T", "0.7 T"),
+        Dimension("mmf", "a magnetomotive force (A-turns)", "A", "997 A"),
+        Dimension("power", "a power", "W", "0.75 kW"),
+        Dimension("voltage", "a voltage", "V", "380 V"),
+        Dimension("current", "a current", "A", "2.01 A"),
+        Dimension("torque", "a torque", "N*m", "5 N*m"),
+        Dimension("force", "a force", "N", "10 N"),
+        Dimension("dimensionless", "a dimensionless number", "dimensionless", "0.6"),
+        Dimension("stiffness_rotational", "a rotational stiffness", "N*m/rad", "1e4 N*m/rad", radian_power=-1),
+        Dimension("stiffness", "a stiffness", "N/m", "1e6 N/m"),
+    )
+}
+
+# Unit in which format_quantity writes each dimension (with an optional automatic prefix).
+_DISPLAY: dict[str, tuple[tuple[float, str], ...]] = {
+    # (threshold in SI, unit): the first whose threshold <= |value| is used.
+    "length": ((10.0, "m"), (0.0, "mm")),
+    "area": ((0.0, "mm^2"),),
+    "pressure": ((1e8, "GPa"), (1e5, "MPa"), (0.0, "Pa")),
+    "density": ((0.0, "g/cm^3"),),
+    "mass": ((0.0, "kg"),),
+    "inertia": ((0.0, "kg*m^2"),),
+    "angle": ((0.0, "deg"),),
+    "angular_speed": ((0.0, "rpm"),),
+    "frequency": ((0.0, "Hz"),),
+    "time": ((0.0, "s"),),
+    "permeability": ((0.0, "H/m"),),
+    "flux_density": ((0.0, "T"),),
+    "mmf": ((0.0, "A"),),
+    "power": ((1e3, "kW"), (0.0, "W")),
+    "voltage": ((0.0, "V"),),
+    "current": ((0.0, "A"),),
+    "torque": ((0.0, "N*m"),),
+    "force": ((0.0, "N"),),
+    "stiffness_rotational": ((0.0, "N*m/rad"),),
+    "stiffness": ((0.0, "N/m"),),
+}
+
+_TURNS = re.compile(r"(?<=[A\s])\s*[*·\-]?\s*turns?\b|(?<=\d)\s*At\b", re.IGNORECASE)
+
+
+@lru_cache(maxsize=1)
+def unit_registry():
+    """The shared pint ``UnitRegistry`` (created on first use)."""
+    import pint
+
+    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+def _expected(dim: Dimension) -> str:
+    return f'expected {dim.description} (e.g. "{dim.example}", or a plain number in {dim.si_unit})'
+
+
+def _radian_power(quantity) -> int:
+    root = quantity.to_root_units()
+    return int(round(dict(root.unit_items()).get("radian", 0)))
+
+
+def parse_quantity(value: object, dimension: str, field: str) -> float:
+    """Convert ``value`` to an SI float or raise :class:`~motorlink.errors.UnitError`.
+
+    Same as :func:`to_si`; the error's message is the one problem found.
+    """
+    return to_si(value, dimension, field)
+
+
+def to_si(value: object, dimension: str, field: str) -> float:
+    """A user-written quantity as an SI float.
+
+    Parameters
+    ----------
+    value : int, float or str
+        A number (taken as SI: radians for angles, rad/s for angular speeds) or a string
+        with a unit, e.g. ``"210 mm"``, ``"288 rpm"``, ``"4.8 Hz"`` (a rotation frequency:
+        2π·4.8 rad/s for an angular speed), ``"30 deg"``, ``"4*pi*1e-7 H/m"``.
+    dimension : str
+        A key of :data:`DIMENSIONS` (``"length"``, ``"angle"``, ``"angular_speed"`` ...).
+    field : str
+        The field's dotted name, used in messages (``"links.crank.length"``).
+
+    Returns
+    -------
+    float
+        The value in the SI unit of ``DIMENSIONS[dimension].si_unit``.
+
+    Raises
+    ------
+    UnitError
+        Wrong dimension, unknown unit, unparsable string or wrong type; the message names
+        the field, the value and the expected kind of unit.
+
+    Examples
+    --------
+    >>> round(to_si("288 rpm", "angular_speed", "operating.crank_speed"), 4)
+    30.1593
+    >>> to_si("210 mm", "length", "links.crank.length")
+    0.21
+    """
+    if dimension not in DIMENSIONS:
+        raise ValueError(f"unknown dimension {dimension!r}; known: {sorted(DIMENSIONS)}")
+    dim = DIMENSIONS[dimension]
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise UnitError(f"{field} = {value!r}: {_expected(dim)}, got a {type(value).__name__}")
+    if isinstance(value, (int, float)):
+        return float(value)
+    text = value.strip()
+    if not text:
+        raise UnitError(f"{field} = {value!r}: {_expected(dim)}, got an empty string")
+    if dimension in ("mmf", "current"):
+        text = _TURNS.sub("", text)  # "997 A-turns", "997 A*turn", "997 At" -> "997 A"
+    ureg = unit_registry()
+    try:
+        q = ureg.Quantity(text)
+    except Exception as exc:  # pint raises UndefinedUnitError, DefinitionSyntaxError, AssertionError ...
+        reason = f"unknown unit ({exc})" if type(exc).__name__ == "UndefinedUnitError" else "cannot be parsed"
+        raise UnitError(f"{field} = {value!r}: {reason}; {_expected(dim)}") from None
+    if not hasattr(q, "to"):  # a bare number written as a string: SI
+        q = ureg.Quantity(float(q), "dimensionless")
+    if not isinstance(q.magnitude, (int, float)):
+        raise UnitError(f"{field} = {value!r}: not a single number; {_expected(dim)}")
+    if q.dimensionless and q.unitless:
+        return float(q.magnitude)  # "0.6", "1e-3": SI as for a plain number
+    target = ureg.Unit(dim.si_unit)
+    if q.dimensionality != (1 * target).dimensionality:
+        raise UnitError(f"{field} = {value!r}: {_expected(dim)}; {q.units:~} is not {dim.description}")
+    written_rad = _radian_power(q)
+    if dimension == "dimensionless" and written_rad != 0:
+        raise UnitError(f"{field} = {value!r}: {_expected(dim)}; an angle unit is not allowed here")
+    if dimension == "angle" and written_rad != 1:
+        raise UnitError(f"{field} = {value!r}: {_expected(dim)}; {q.units:~} is not an angle unit")
+    si = float(q.to(target).magnitude)
+    # pint treats the radian as dimensionless: a rotation frequency (Hz, 1/s) given for an
+    # angular speed is one revolution (2π rad) per cycle, and the reverse for a frequency.
+    shift = dim.radian_power - written_rad
+    if dimension in ("angular_speed", "frequency", "stiffness_rotational"):
+        si *= (2.0 * math.pi) ** shift
+    if not math.isfinite(si):
+        raise UnitError(f"{field} = {value!r}: not a finite number")
+    return si
+
+
+def _display_unit(value_si: float, dimension: str) -> str | None:
+    for threshold, unit in _DISPLAY.get(dimension, ()):
+        if abs(value_si) >= threshold:
+            return unit
+    return None
+
+
+def format_quantity(value_si: float, dimension: str) -> str | float:
+    """Write an SI value as a readable unit string that :func:`to_si` reads back exactly.
+
+    ``format_quantity(0.21, "length") == "210 mm"``, ``format_quantity(1.26e9,
+    "pressure") == "1.26 GPa"``, ``format_quantity(30.159289474462014,
+    "angular_speed") == "288 rpm"``, ``format_quantity(math.radians(30), "angle") ==
+    "30 deg"``.  Dimensionless and non-finite values come back as plain floats.  The
+    shortest magnitude whose conversion gives back the very same float is written; when
+    no such magnitude exists in the display unit, the SI unit is used.
+    """
+    if dimension not in DIMENSIONS:
+        raise ValueError(f"unknown dimension {dimension!r}; known: {sorted(DIMENSIONS)}")
+    value_si = float(value_si)
+    unit = _display_unit(value_si, dimension)
+    if unit is None or not math.isfinite(value_si):
+        return value_si
+    if dimension == "permeability" and value_si == 4e-7 * math.pi:
+        return "4*pi*1e-7 H/m"
+    probe = to_si(f"1 {unit}", dimension, "format_quantity")
+    m = value_si / probe
+    for candidate in _candidates(m):
+        text = f"{candidate} {unit}"
+        if to_si(text, dimension, "format_quantity") == value_si:
+            return text
+    si_text = f"{value_si!r} {DIMENSIONS[dimension].si_unit}"
+    if to_si(si_text, dimension, "format_quantity") == value_si:
+        return si_text
+    return value_si
+
+
+def _short(x: float) -> str:
+    s = repr(x)
+    if s.endswith(".0"):
+        s = s[:-2]
+    return s
+
+
+def _candidates(m: float):
+    """Magnitudes near ``m``: short roundings first, then neighbouring floats."""
+    seen = set()
+    for digits in range(1, 18):
+        c = float(f"{m:.{digits}g}")
+        s = _short(c)
+        if s not in seen:
+            seen.add(s)
+            if math.isclose(c, m, rel_tol=1e-12, abs_tol=0.0) or digits >= 16:
+                yield s
+    x = m
+    for _ in range(4):
+        x = math.nextafter(x, math.inf)
+        yield _short(x)
+    x = m
+    for _ in range(4):
+        x = math.nextafter(x, -math.inf)
+        yield _short(x)
