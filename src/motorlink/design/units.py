@@ -29,7 +29,6 @@ __all__ = [
     "DIMENSIONS",
     "Dimension",
     "to_si",
-    "parse_quantity",
     "format_quantity",
     "unit_registry",
 ]
@@ -46,8 +45,9 @@ class Dimension:
     si_unit : pint unit string of the SI value returned by :func:`to_si`.
     example : an example written in the message ("210 mm").
     radian_power : power of the radian in the SI unit (1 for angles and angular speeds,
-        -1 for N*m/rad, 0 otherwise); a written unit with another power of the radian is
-        rescaled by 2π (Hz -> rad/s) where that is meaningful.
+        -1 for N*m/rad, 0 otherwise).  pint treats the radian as dimensionless, so only
+        two conversions between cycles and radians are made explicitly: hertz given for an
+        angular speed (×2π) and rpm or rad/s given for a frequency (÷2π).
     """
 
     name: str
@@ -100,7 +100,7 @@ _DISPLAY: dict[str, tuple[tuple[float, str], ...]] = {
     "permeability": ((0.0, "H/m"),),
     "flux_density": ((0.0, "T"),),
     "mmf": ((0.0, "A"),),
-    "power": ((1e3, "kW"), (0.0, "W")),
+    "power": ((100.0, "kW"), (0.0, "W")),
     "voltage": ((0.0, "V"),),
     "current": ((0.0, "A"),),
     "torque": ((0.0, "N*m"),),
@@ -109,7 +109,7 @@ _DISPLAY: dict[str, tuple[tuple[float, str], ...]] = {
     "stiffness": ((0.0, "N/m"),),
 }
 
-_TURNS = re.compile(r"(?<=[A\s])\s*[*·\-]?\s*turns?\b|(?<=\d)\s*At\b", re.IGNORECASE)
+_TURNS = re.compile(r"\bA(?:[\s*·\-]*turns?|t)\b")
 
 
 @lru_cache(maxsize=1)
@@ -121,7 +121,21 @@ def unit_registry():
 
 
 def _expected(dim: Dimension) -> str:
+    if dim.name == "dimensionless":
+        return f'expected {dim.description} (e.g. {dim.example} or "60 %")'
     return f'expected {dim.description} (e.g. "{dim.example}", or a plain number in {dim.si_unit})'
+
+
+def _snap(x: float) -> float:
+    """Remove noise from a conversion factor: 999.9999999999999 -> 1000.0.
+
+    Only a factor within 1 ulp of a short decimal (at most 8 significant digits, such as
+    1000, 1e-9 or 0.0254) is snapped; π/180 and 2π/60 are kept as they are.
+    """
+    if x == 0.0 or not math.isfinite(x):
+        return x
+    snapped = float(f"{x:.8g}")
+    return snapped if abs(snapped - x) <= math.ulp(x) else x
 
 
 def _radian_power(quantity) -> int:
@@ -129,12 +143,8 @@ def _radian_power(quantity) -> int:
     return int(round(dict(root.unit_items()).get("radian", 0)))
 
 
-def parse_quantity(value: object, dimension: str, field: str) -> float:
-    """Convert ``value`` to an SI float or raise :class:`~motorlink.errors.UnitError`.
-
-    Same as :func:`to_si`; the error's message is the one problem found.
-    """
-    return to_si(value, dimension, field)
+def _has_hertz(quantity) -> bool:
+    return any(name.endswith("hertz") for name, _ in quantity.unit_items())
 
 
 def to_si(value: object, dimension: str, field: str) -> float:
@@ -173,14 +183,14 @@ def to_si(value: object, dimension: str, field: str) -> float:
         raise ValueError(f"unknown dimension {dimension!r}; known: {sorted(DIMENSIONS)}")
     dim = DIMENSIONS[dimension]
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        raise UnitError(f"{field} = {value!r}: {_expected(dim)}, got a {type(value).__name__}")
+        raise UnitError(f"{field} = {value!r}: {_expected(dim)}, got type {type(value).__name__}")
     if isinstance(value, (int, float)):
         return float(value)
     text = value.strip()
     if not text:
         raise UnitError(f"{field} = {value!r}: {_expected(dim)}, got an empty string")
-    if dimension in ("mmf", "current"):
-        text = _TURNS.sub("", text)  # "997 A-turns", "997 A*turn", "997 At" -> "997 A"
+    if dimension == "mmf":
+        text = _TURNS.sub("A", text)  # "997 A-turns", "997 A*turn", "997 At" -> "997 A"
     ureg = unit_registry()
     try:
         q = ureg.Quantity(text)
@@ -191,7 +201,7 @@ def to_si(value: object, dimension: str, field: str) -> float:
         q = ureg.Quantity(float(q), "dimensionless")
     if not isinstance(q.magnitude, (int, float)):
         raise UnitError(f"{field} = {value!r}: not a single number; {_expected(dim)}")
-    if q.dimensionless and q.unitless:
+    if not dict(q.unit_items()):
         return float(q.magnitude)  # "0.6", "1e-3": SI as for a plain number
     target = ureg.Unit(dim.si_unit)
     if q.dimensionality != (1 * target).dimensionality:
@@ -201,12 +211,15 @@ def to_si(value: object, dimension: str, field: str) -> float:
         raise UnitError(f"{field} = {value!r}: {_expected(dim)}; an angle unit is not allowed here")
     if dimension == "angle" and written_rad != 1:
         raise UnitError(f"{field} = {value!r}: {_expected(dim)}; {q.units:~} is not an angle unit")
-    si = float(q.to(target).magnitude)
-    # pint treats the radian as dimensionless: a rotation frequency (Hz, 1/s) given for an
-    # angular speed is one revolution (2π rad) per cycle, and the reverse for a frequency.
-    shift = dim.radian_power - written_rad
-    if dimension in ("angular_speed", "frequency", "stiffness_rotational"):
-        si *= (2.0 * math.pi) ** shift
+    factor = _snap(float(ureg.Quantity(1.0, q.units).to(target).magnitude))  # g/cm^3 -> 1000, not 999.99..
+    si = float(q.magnitude) * factor
+    # pint treats the radian as dimensionless: a rotation frequency (Hz) given for an angular
+    # speed is one revolution (2π rad) per cycle; an angular speed (rpm, rad/s) given for a
+    # frequency is divided by 2π.
+    if dimension == "angular_speed" and written_rad == 0 and _has_hertz(q):
+        si *= 2.0 * math.pi
+    elif dimension == "frequency" and written_rad == 1:
+        si /= 2.0 * math.pi
     if not math.isfinite(si):
         raise UnitError(f"{field} = {value!r}: not a finite number")
     return si
