@@ -333,6 +333,10 @@ class MotorSpec:
             "rotor_mass",
             "rotor_inertia",
             "supply_frequency",
+            "rated_power",
+            "rated_speed",
+            "rated_voltage",
+            "rated_current",
         ):
             _positive(p, f"{prefix}.{f}", getattr(self, f))
         for f in ("pole_pairs", "mmf_pole_pairs"):
