@@ -1,0 +1,599 @@
+"""Resonance check: the seven resonance conditions (1)-(7) after Eq. (37).
+
+Every frequency factor of Eq. (37) (:mod:`.frequency_factors`) is compared with
+every natural frequency ``omega_j``; a near-coincidence ``|factor| ≈ omega_j``
+within a relative tolerance is a resonance condition, classified as
+
+1. ``"super-harmonic"``: ``k*Omega1 ≈ omega_r`` or ``(k±p)*Omega1 ≈ omega_r``;
+2. ``"primary"``: ``Omega0 ≈ omega_r``;
+3. ``"subharmonic-1/2"``: ``Omega0 - omega_r ≈ omega_r`` (``Omega0 ≈ 2*omega_r``);
+4. ``"subharmonic-1/3"``: ``Omega0 - 2*omega_r ≈ omega_r`` (``Omega0 ≈ 3*omega_r``);
+5. ``"combination"``: ``Omega0 ± omega_r``, ``Omega0 ± (omega_r ± omega_i)``,
+   ``Omega0 ± (omega_r ± k*Omega1)``, ``Omega0 ± k*Omega1`` (and
+   ``Omega0 ± (k±p)*Omega1``, ``Omega0 ± 2*omega_r`` with ``j != r``,
+   ``k*Omega1 ± omega_r``) ``≈ omega_j``;
+6. ``"internal"``: ``omega_r ± omega_i ≈ omega_j``;
+7. ``"multiple"``: two or more conditions at once, reported as groups of
+   condition indices that share a mode (and, over the crank cycle, hold at a
+   common crank angle).
+
+Each condition is the linear relation ``factor - omega_j ≈ 0`` on the base
+frequencies; relations equal up to sign are reported once.  The natural
+frequencies can be fixed (1D) or given over the crank cycle (2D, angles x
+modes), Note 18.  The :class:`ResonanceReport` feeds the CLI ``motorlink check``,
+the multiple-scales engine (which resonance case to solve) and the reports.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from motorlink.errors import DesignError
+from motorlink.perturbation.frequency_factors import (
+    FrequencyFactor,
+    canonical_sign,
+    frequency_factors,
+)
+
+__all__ = [
+    "RESONANCE_TYPES",
+    "ResonanceCondition",
+    "ResonanceReport",
+    "check_resonances",
+    "check_command",
+    "classify",
+    "format_relation",
+    "parse_combination",
+]
+
+#: The paper's seven resonance types, in its order.
+RESONANCE_TYPES: tuple[str, ...] = (
+    "super-harmonic",
+    "primary",
+    "subharmonic-1/2",
+    "subharmonic-1/3",
+    "combination",
+    "internal",
+    "multiple",
+)
+
+
+@dataclass(frozen=True)
+class ResonanceCondition:
+    """One near-coincidence ``factor ≈ omega_j``.
+
+    Attributes
+    ----------
+    type : str
+        One of :data:`RESONANCE_TYPES` (never ``"multiple"``: those are groups).
+    expression : str
+        The relation ``factor - omega_j`` that is nearly zero, e.g.
+        ``"10*Omega1 - omega1"`` or ``"Omega0 - 2*omega2"``.
+    modes : tuple of int
+        1-based modes involved (those of the factor and ``j``).
+    excitation_hz, natural_hz : float
+        Value of the factor and of ``omega_j`` (Hz); over a crank cycle, at the
+        angle of smallest relative detuning.
+    detuning_hz : float
+        ``sigma = excitation - natural`` (Hz).
+    relative_detuning : float
+        ``sigma / natural``.
+    factor : FrequencyFactor
+        The Eq. (37) factor (with the sign that makes it positive here).
+    factor_sign : int
+        +1 or -1: the factor's canonical coefficients times this sign give
+        the excitation.
+    mode_j : int
+        The 1-based mode ``j`` of the natural frequency compared with.
+    relation : tuple of int
+        Coefficients of the relation over ``(Omega0, Omega1, omega_1..omega_n)``.
+    crank_angles_deg : tuple of float or None
+        Over the cycle: crank angles where the condition holds (``None`` for
+        fixed frequencies).
+    """
+
+    type: str
+    expression: str
+    modes: tuple[int, ...]
+    excitation_hz: float
+    natural_hz: float
+    detuning_hz: float
+    relative_detuning: float
+    factor: FrequencyFactor
+    factor_sign: int = 1
+    mode_j: int = 1
+    relation: tuple[int, ...] = ()
+    crank_angles_deg: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.type not in RESONANCE_TYPES[:-1]:
+            raise DesignError(f"ResonanceCondition.type: {self.type!r}, allowed {RESONANCE_TYPES[:-1]}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON record of the condition (see :meth:`ResonanceReport.to_dict`)."""
+        d: dict[str, Any] = {
+            "type": self.type,
+            "expression": self.expression,
+            "modes": [int(m) for m in self.modes],
+            "excitation_hz": float(self.excitation_hz),
+            "natural_hz": float(self.natural_hz),
+            "detuning_hz": float(self.detuning_hz),
+            "relative_detuning": float(self.relative_detuning),
+            "factor": ("-(" + self.factor.expression + ")") if self.factor_sign < 0 else self.factor.expression,
+            "family": self.factor.family,
+        }
+        if self.crank_angles_deg is not None:
+            d["crank_angles_deg"] = [float(a) for a in self.crank_angles_deg]
+        return d
+
+    def __str__(self) -> str:
+        return (
+            f"{self.type:16s} {self.expression} ≈ 0  (modes {list(self.modes)}, "
+            f"{self.excitation_hz:.3f} Hz vs {self.natural_hz:.3f} Hz, "
+            f"σ = {self.detuning_hz:+.3f} Hz = {100 * self.relative_detuning:+.2f} %)"
+        )
+
+
+def classify(factor: FrequencyFactor, sign: int, j: int) -> str:
+    """Resonance type of ``sign*factor ≈ omega_j`` (``j`` 0-based), items (1)-(6).
+
+    Parameters
+    ----------
+    factor : FrequencyFactor
+    sign : int
+        +1 or -1 (which sign of the factor is compared with ``omega_j``).
+    j : int
+        0-based index of the natural frequency.
+    """
+    c = np.asarray(factor.coefficients) * sign
+    a0, a1, b = int(c[0]), int(c[1]), c[2:]
+    nb = int(np.abs(b).sum())
+    if a0 == 0 and nb == 0:
+        return "super-harmonic"
+    if a0 == 0 and a1 == 0:
+        return "internal"
+    if a0 == 1 and a1 == 0 and nb == 0:
+        return "primary"
+    if a0 == 1 and a1 == 0 and nb == 1 and b[j] == -1:
+        return "subharmonic-1/2"
+    if a0 == 1 and a1 == 0 and nb == 2 and b[j] == -2:
+        return "subharmonic-1/3"
+    return "combination"
+
+
+def format_relation(coefficients: Sequence[int]) -> str:
+    """Write a relation with its positive terms first.
+
+    Examples
+    --------
+    >>> format_relation((-1, 20, -1))
+    '20*Omega1 - Omega0 - omega1'
+    >>> format_relation((0, 10, -1))
+    '10*Omega1 - omega1'
+    """
+    c = [int(x) for x in coefficients]
+    names = ["Omega0", "Omega1"] + [f"omega{r}" for r in range(1, len(c) - 1)]
+    pos = [(x, nm) for x, nm in zip(c, names) if x > 0]
+    neg = [(x, nm) for x, nm in zip(c, names) if x < 0]
+    parts: list[str] = []
+    for x, nm in pos + neg:
+        term = nm if abs(x) == 1 else f"{abs(x)}*{nm}"
+        if not parts:
+            parts.append(term if x > 0 else "-" + term)
+        else:
+            parts.append(("+ " if x > 0 else "- ") + term)
+    return " ".join(parts) if parts else "0"
+
+
+def parse_combination(expression: str, n_modes: int) -> tuple[int, ...]:
+    """Coefficient vector over ``(Omega0, Omega1, omega_1..omega_n)`` of a text
+    such as ``"Omega0 - Omega1 - omega1"`` (inverse of :func:`format_relation`)."""
+    import re
+
+    names = {"Omega0": 0, "Omega1": 1, **{f"omega{r}": r + 1 for r in range(1, n_modes + 1)}}
+    v = [0] * (n_modes + 2)
+    text = expression.replace(" ", "")
+    if not text:
+        raise DesignError("expression: empty, expected e.g. '10*Omega1 - omega1'")
+    if text[0] not in "+-":
+        text = "+" + text
+    pos = 0
+    for m in re.finditer(r"([+-])(?:(\d+)\*)?(Omega0|Omega1|omega\d+)", text):
+        if m.start() != pos or m.group(3) not in names:
+            raise DesignError(f"expression: {expression!r} is not a combination of Omega0, Omega1, omega1..omega{n_modes}")
+        v[names[m.group(3)]] += (1 if m.group(1) == "+" else -1) * int(m.group(2) or 1)
+        pos = m.end()
+    if pos != len(text):
+        raise DesignError(f"expression: {expression!r} is not a combination of Omega0, Omega1, omega1..omega{n_modes}")
+    return tuple(v)
+
+
+_TYPE_ORDER = {t: i for i, t in enumerate(RESONANCE_TYPES)}
+
+
+def _validate(natural_hz, omega0_hz, omega1_hz, kmax, tolerance, crank_angles_deg):
+    problems: list[str] = []
+    try:
+        w = np.asarray(natural_hz, dtype=float)
+    except (TypeError, ValueError):
+        raise DesignError(f"natural_hz: {natural_hz!r} is not an array of numbers") from None
+    if w.ndim not in (1, 2) or w.size == 0:
+        problems.append(f"natural_hz: shape {w.shape}, need (n_modes,) or (n_angles, n_modes) with n >= 1")
+    elif not np.all(np.isfinite(w)) or np.any(w <= 0):
+        problems.append(f"natural_hz: {w.min() if np.all(np.isfinite(w)) else 'non-finite'}, all must be finite and > 0 Hz")
+    for name, v in (("omega0_hz", omega0_hz), ("omega1_hz", omega1_hz)):
+        try:
+            fv = float(v)
+        except (TypeError, ValueError):
+            problems.append(f"{name}: {v!r}, must be a number > 0 Hz")
+            continue
+        if not np.isfinite(fv) or fv <= 0:
+            problems.append(f"{name}: {v!r}, must be finite and > 0 Hz")
+    if not isinstance(kmax, (int, np.integer)) or isinstance(kmax, bool) or kmax < 1:
+        problems.append(f"kmax: {kmax!r}, must be an integer >= 1 (N of Eq. 31)")
+    try:
+        tol = float(tolerance)
+        if not np.isfinite(tol) or tol <= 0 or tol >= 1:
+            problems.append(f"tolerance: {tolerance!r}, must be a relative detuning in (0, 1)")
+    except (TypeError, ValueError):
+        problems.append(f"tolerance: {tolerance!r}, must be a number in (0, 1)")
+    angles = None
+    if not problems and w.ndim == 2:
+        if crank_angles_deg is None:
+            angles = np.linspace(0.0, 360.0, w.shape[0], endpoint=False)
+        else:
+            angles = np.asarray(crank_angles_deg, dtype=float)
+            if angles.shape != (w.shape[0],):
+                problems.append(
+                    f"crank_angles_deg: shape {angles.shape}, must be ({w.shape[0]},) to match natural_hz rows"
+                )
+            elif not np.all(np.isfinite(angles)) or np.any(np.diff(angles) <= 0):
+                problems.append("crank_angles_deg: must be finite and strictly increasing")
+    elif not problems and crank_angles_deg is not None:
+        problems.append("crank_angles_deg: given, but natural_hz is 1D (fixed frequencies); pass a 2D natural_hz")
+    if problems:
+        raise DesignError(problems)
+    return w, float(omega0_hz), float(omega1_hz), int(kmax), float(tolerance), angles
+
+
+def check_resonances(
+    natural_hz,
+    omega0_hz: float,
+    omega1_hz: float,
+    *,
+    kmax: int = 12,
+    tolerance: float = 0.05,
+    crank_angles_deg=None,
+) -> "ResonanceReport":
+    """Find every resonance condition (1)-(7) of Section 3 within a tolerance.
+
+    Parameters
+    ----------
+    natural_hz : array_like
+        Natural frequencies ``omega_r`` in Hz: shape ``(n_modes,)`` (fixed) or
+        ``(n_angles, n_modes)`` (``omega_r(phi1)`` over the crank cycle).
+    omega0_hz : float
+        Motor excitation frequency ``Omega0 = 2*omega0`` (Hz), Eq. (24).
+    omega1_hz : float
+        Crank speed ``Omega1`` (Hz).
+    kmax : int, default 12
+        Highest harmonic ``N`` of Eq. (31); bounds ``k, p`` (Note 16).
+    tolerance : float, default 0.05
+        Relative detuning ``|sigma|/omega_j`` below which a condition holds.
+    crank_angles_deg : array_like, optional
+        Crank angles of the rows of a 2D ``natural_hz`` (default: evenly over
+        [0, 360) deg).
+
+    Returns
+    -------
+    ResonanceReport
+        Conditions ordered by ``|relative_detuning|``, and the multiple-resonance
+        groups.
+
+    Notes
+    -----
+    Over the cycle a condition holds at an angle where ``|sigma(phi1)| <=
+    tolerance*omega_j(phi1)``, or between two samples where ``sigma`` changes
+    sign (the relation is crossed; the crossing angle is interpolated linearly
+    and its detuning is 0).  For a one-mode relation this is the band test
+    ``[min, max]`` of ``omega_j(phi1)`` widened by the tolerance; for several
+    modes it keeps the modes at the same crank angle.
+    """
+    w, W0, W1, N, tol, angles = _validate(natural_hz, omega0_hz, omega1_hz, kmax, tolerance, crank_angles_deg)
+    cycle = w.ndim == 2
+    W = w if cycle else w[None, :]
+    n = W.shape[1]
+    factors = frequency_factors(n, N)
+    base = np.column_stack([np.full(W.shape[0], W0), np.full(W.shape[0], W1), W])  # (m, n+2)
+
+    seen: set[tuple[int, ...]] = set()
+    found: list[ResonanceCondition] = []
+    masks: list[np.ndarray] = []
+    # vectorised pre-screen: which (factor, sign, j) hold at some sample or are
+    # crossed between two samples; only those are examined one by one below
+    C = np.array([f.coefficients for f in factors], dtype=float)  # (F, n+2)
+    V = base @ C.T  # (m, F)
+    candidates: list[tuple[int, int, int]] = []
+    for si, sign in enumerate((1, -1)):
+        for j in range(n):
+            sig = sign * V - W[:, j : j + 1]
+            ok = np.any(np.abs(sig) <= tol * W[:, j : j + 1], axis=0)
+            if cycle:
+                ok |= np.any(sig[:-1] * sig[1:] < 0, axis=0)
+            ok &= sign * C[:, 2 + j] != 1.0  # omega_j cancels
+            candidates.extend((int(fi), si, j) for fi in np.nonzero(ok)[0])
+    candidates.sort()
+    for fi, si, j in candidates:
+        f = factors[fi]
+        sign = (1, -1)[si]
+        cf = np.asarray(f.coefficients)
+        exc = sign * V[:, fi]
+        rel_vec = sign * cf.copy()
+        rel_vec[2 + j] -= 1
+        if rel_vec[2 + j] == 0:
+            continue  # omega_j cancels: "omega_i ≈ 0", not a resonance
+        key = canonical_sign(rel_vec)
+        nat = W[:, j]
+        sigma = exc - nat
+        rel = sigma / nat
+        hold = np.abs(rel) <= tol
+        hold_angles: list[float] = []
+        best = int(np.argmin(np.abs(rel)))
+        best_vals = (float(exc[best]), float(nat[best]), float(sigma[best]), float(rel[best]))
+        if cycle:
+            hold_angles = [float(a) for a in angles[hold]]
+            s = np.sign(sigma)
+            cross = np.nonzero(s[:-1] * s[1:] < 0)[0]
+            for q in cross:
+                t = sigma[q] / (sigma[q] - sigma[q + 1])
+                a = float(angles[q] + t * (angles[q + 1] - angles[q]))
+                hold_angles.append(a)
+                ex = float(exc[q] + t * (exc[q + 1] - exc[q]))
+                if abs(best_vals[3]) > 0.0:
+                    best_vals = (ex, ex, 0.0, 0.0)
+            hold_angles = sorted(set(hold_angles))
+            if not hold_angles:
+                continue
+            mask = hold.copy()
+            mask[cross] = True
+            mask[cross + 1] = True
+        elif not hold[0]:
+            continue
+        else:
+            mask = hold.copy()
+        if key in seen:
+            continue
+        seen.add(key)
+        masks.append(mask)
+        modes = tuple(sorted(set(f.modes) | {j + 1}))
+        found.append(
+            ResonanceCondition(
+                type=classify(f, sign, j),
+                expression=format_relation(rel_vec),
+                modes=modes,
+                excitation_hz=best_vals[0],
+                natural_hz=best_vals[1],
+                detuning_hz=best_vals[2],
+                relative_detuning=best_vals[3],
+                factor=f,
+                factor_sign=sign,
+                mode_j=j + 1,
+                relation=tuple(int(x) for x in rel_vec),
+                crank_angles_deg=tuple(hold_angles) if cycle else None,
+            )
+        )
+    order = sorted(
+        range(len(found)),
+        key=lambda i: (abs(found[i].relative_detuning), _TYPE_ORDER[found[i].type], found[i].expression),
+    )
+    found = [found[i] for i in order]
+    masks = [masks[i] for i in order]
+    multiple = _multiple_groups(found, masks, n)
+    return ResonanceReport(
+        natural_hz=w,
+        omega0_hz=W0,
+        omega1_hz=W1,
+        kmax=N,
+        tolerance=tol,
+        crank_angles_deg=angles,
+        conditions=tuple(found),
+        multiple=tuple(tuple(g) for g in multiple),
+    )
+
+
+def _multiple_groups(
+    conds: Sequence[ResonanceCondition], masks: Sequence[np.ndarray], n_modes: int
+) -> list[list[int]]:
+    """Item (7): maximal groups of >= 2 conditions that share a mode and hold
+    at a common crank-angle sample (fixed frequencies: one sample)."""
+    groups: list[frozenset[int]] = []
+    for m in range(1, n_modes + 1):
+        idx = [i for i, c in enumerate(conds) if m in c.modes]
+        if len(idx) < 2:
+            continue
+        n_samples = len(masks[idx[0]])
+        for q in range(n_samples):
+            s = frozenset(i for i in idx if masks[i][q])
+            if len(s) >= 2:
+                groups.append(s)
+    uniq = list(dict.fromkeys(groups))
+    maximal = [g for g in uniq if not any(g < h for h in uniq)]
+    return sorted((sorted(g) for g in maximal), key=lambda g: (g[0], len(g), g))
+
+
+@dataclass(frozen=True)
+class ResonanceReport:
+    """Result of :func:`check_resonances`; keeps its inputs.
+
+    Attributes
+    ----------
+    natural_hz : ndarray
+        Input natural frequencies (1D fixed or 2D angles x modes).
+    omega0_hz, omega1_hz : float
+        Motor excitation frequency and crank speed (Hz).
+    kmax : int
+        ``N`` of Eq. (31).
+    tolerance : float
+        Relative detuning threshold.
+    crank_angles_deg : ndarray or None
+        Crank angles of the rows of a 2D ``natural_hz``.
+    conditions : tuple of ResonanceCondition
+        Ordered by ``|relative_detuning|``.
+    multiple : tuple of tuple of int
+        Item (7): indices into ``conditions`` of conditions that hold together.
+    """
+
+    natural_hz: np.ndarray
+    omega0_hz: float
+    omega1_hz: float
+    kmax: int
+    tolerance: float
+    crank_angles_deg: np.ndarray | None
+    conditions: tuple[ResonanceCondition, ...]
+    multiple: tuple[tuple[int, ...], ...] = field(default=())
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modes checked."""
+        return int(np.asarray(self.natural_hz).shape[-1])
+
+    def of_type(self, type_: str) -> list[ResonanceCondition]:
+        """Conditions of one type (``"multiple"`` gives the members of every group)."""
+        if type_ not in RESONANCE_TYPES:
+            raise DesignError(f"type: {type_!r}, allowed {RESONANCE_TYPES}")
+        if type_ == "multiple":
+            return [self.conditions[i] for g in self.multiple for i in g]
+        return [c for c in self.conditions if c.type == type_]
+
+    def find(self, expression: str) -> int | None:
+        """Index of the condition whose relation is ``expression`` (either sign,
+        any term order, e.g. ``"Omega0 - Omega1 - omega1"``), or None."""
+        key = canonical_sign(parse_combination(expression, self.n_modes))
+        for i, c in enumerate(self.conditions):
+            if canonical_sign(c.relation) == key:
+                return i
+        return None
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"conditions": [{type, expression, modes, excitation_hz, natural_hz,
+        detuning_hz, relative_detuning, ...}], "multiple": [[i, j], ...]}``."""
+        return {
+            "conditions": [c.to_dict() for c in self.conditions],
+            "multiple": [[int(i) for i in g] for g in self.multiple],
+        }
+
+    def to_json(self, indent: int | None = 2) -> str:
+        """:meth:`to_dict` as a JSON string."""
+        return json.dumps(self.to_dict(), indent=indent, ensure_ascii=False)
+
+    def table(self) -> str:
+        """A readable text table of the conditions and the multiple groups."""
+        cycle = self.crank_angles_deg is not None
+        head = f"{'#':>3}  {'type':16s} {'relation ≈ 0':34s} {'modes':8s} {'excit. Hz':>10} {'natural Hz':>10} {'σ Hz':>9} {'σ/ω %':>7}"
+        if cycle:
+            head += "  crank angles (deg)"
+        lines = [head, "-" * len(head)]
+        for i, c in enumerate(self.conditions):
+            row = (
+                f"{i:>3}  {c.type:16s} {c.expression:34s} {','.join(map(str, c.modes)):8s} "
+                f"{c.excitation_hz:10.3f} {c.natural_hz:10.3f} {c.detuning_hz:+9.3f} {100 * c.relative_detuning:+7.2f}"
+            )
+            if cycle:
+                row += "  " + _angle_ranges(c.crank_angles_deg or ())
+            lines.append(row)
+        if not self.conditions:
+            lines.append("  (no resonance condition within the tolerance)")
+        lines.append("")
+        if self.multiple:
+            lines.append("multiple resonance (conditions that hold together):")
+            for g in self.multiple:
+                lines.append("  " + " & ".join(f"[{i}] {self.conditions[i].expression}" for i in g))
+        else:
+            lines.append("multiple resonance: none")
+        return "\n".join(lines)
+
+    def summary(self) -> str:
+        """Header line plus :meth:`table`."""
+        w = np.asarray(self.natural_hz)
+        if w.ndim == 1:
+            nat = ", ".join(f"{x:g}" for x in w)
+        else:
+            nat = ", ".join(f"{a:g}-{b:g}" for a, b in zip(w.min(axis=0), w.max(axis=0))) + " (over the crank cycle)"
+        counts = {t: len(self.of_type(t)) for t in RESONANCE_TYPES[:-1]}
+        cstr = ", ".join(f"{t} {k}" for t, k in counts.items() if k)
+        return (
+            f"Resonance check (Eq. 37, conditions (1)-(7)): Omega0 = {self.omega0_hz:g} Hz, "
+            f"Omega1 = {self.omega1_hz:g} Hz, natural frequencies [{nat}] Hz, kmax = {self.kmax}, "
+            f"tolerance = {100 * self.tolerance:g} %\n"
+            f"{len(self.conditions)} conditions ({cstr or 'none'}); {len(self.multiple)} multiple group(s)\n"
+            + self.table()
+        )
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def to_frame(self):
+        """One row per condition (pandas DataFrame); column ``multiple_groups``
+        lists the groups a condition belongs to."""
+        import pandas as pd
+
+        rows = []
+        for i, c in enumerate(self.conditions):
+            d = c.to_dict()
+            d["modes"] = ",".join(map(str, c.modes))
+            if "crank_angles_deg" in d:
+                d["crank_angles_deg"] = _angle_ranges(c.crank_angles_deg or ())
+            d["multiple_groups"] = ",".join(str(g) for g, grp in enumerate(self.multiple) if i in grp)
+            rows.append(d)
+        cols = ["type", "expression", "modes", "excitation_hz", "natural_hz", "detuning_hz",
+                "relative_detuning", "factor", "family", "multiple_groups"]
+        if self.crank_angles_deg is not None:
+            cols.append("crank_angles_deg")
+        return pd.DataFrame(rows, columns=cols)
+
+    def plot(self, ax=None, path=None):
+        """Bar chart of the relative detunings with the tolerance band
+        (drawn by :func:`motorlink.reports.plotting.resonance.plot_resonance_report`)."""
+        from motorlink.reports.plotting.resonance import plot_resonance_report
+
+        return plot_resonance_report(self, ax=ax, path=path)
+
+
+def _angle_ranges(angles: Sequence[float]) -> str:
+    a = list(angles)
+    if not a:
+        return ""
+    if len(a) <= 4:
+        return ", ".join(f"{x:.1f}" for x in a)
+    return f"{a[0]:.1f} … {a[-1]:.1f} ({len(a)} angles)"
+
+
+def check_command(
+    natural_hz,
+    omega0_hz: float,
+    omega1_hz: float,
+    kmax: int = 12,
+    tolerance: float = 0.05,
+    as_json: bool = False,
+) -> str:
+    """Text the CLI ``motorlink check`` prints.
+
+    Parameters
+    ----------
+    natural_hz : array_like or str
+        Natural frequencies (Hz), 1D or 2D; a string ``"47,153,269"`` is parsed.
+    omega0_hz, omega1_hz, kmax, tolerance
+        As :func:`check_resonances`.
+    as_json : bool
+        JSON of :meth:`ResonanceReport.to_dict` instead of the summary table.
+    """
+    if isinstance(natural_hz, str):
+        try:
+            natural_hz = [float(x) for x in natural_hz.replace(" ", "").split(",") if x]
+        except ValueError:
+            raise DesignError(f"frequencies: {natural_hz!r}, must be comma-separated numbers in Hz") from None
+    report = check_resonances(natural_hz, omega0_hz, omega1_hz, kmax=kmax, tolerance=tolerance)
+    return report.to_json() if as_json else report.summary()
