@@ -7,6 +7,7 @@ library that returns text, and prints it. Errors are one clear line and a hint;
 Subcommands
 -----------
 analyze     the main job: a full analysis of a design (preset name or TOML file)
+simulate    time response and spectrum of the coupler midpoint
 presets     list the built-in designs
 init        write an editable TOML design from a preset
 material    effective braided-composite properties per link
@@ -85,9 +86,16 @@ def _cmd_elements(args: argparse.Namespace) -> str:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> str:
-    from .reports.summary import analysis_summary
+    from .reports.analyze import analyze_command
 
-    return analysis_summary(_load(args.design), quick=args.quick)
+    return analyze_command(args.design, out=args.out, pdf=args.pdf, quick=args.quick)
+
+
+def _cmd_simulate(args: argparse.Namespace) -> str:
+    from .numeric.design_response import simulate_command
+
+    return simulate_command(args.design, duration=args.duration, no_motor=args.no_motor, plot=args.plot,
+                            as_json=args.json)
 
 
 def _cmd_modes(args: argparse.Namespace) -> str:
@@ -186,7 +194,18 @@ def build_parser() -> argparse.ArgumentParser:
     sp = add("analyze", _cmd_analyze, "the main job: analyse a design and summarise the results",
              "motorlink analyze paper-1links")
     sp.add_argument("design", help=design_help)
-    sp.add_argument("--quick", action="store_true", help="a lighter run (fewer crank angles)")
+    sp.add_argument("--out", help="output folder (default: reports/<design>/)")
+    sp.add_argument("--pdf", dest="pdf", action="store_true", default=None, help="compile report.pdf (default: when LaTeX is installed)")
+    sp.add_argument("--no-pdf", dest="pdf", action="store_false", help="do not compile the PDF")
+    sp.add_argument("--quick", action="store_true", help="a lighter run for a first look (fewer angles and points)")
+
+    sp = add("simulate", _cmd_simulate, "time response and spectrum of the coupler midpoint (cf. Figs. 8-13)",
+             "motorlink simulate paper-1links --duration 2 --plot response.png")
+    sp.add_argument("design", help=design_help)
+    sp.add_argument("--duration", type=float, help="simulated time in s")
+    sp.add_argument("--no-motor", action="store_true", help="the linkage without the motor element")
+    sp.add_argument("--plot", metavar="FILE", help="write the time response and spectrum figure")
+    sp.add_argument("--json", action="store_true", help="print JSON")
 
     add("presets", _cmd_presets, "list the built-in designs", "motorlink presets")
 
