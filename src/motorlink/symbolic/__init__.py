@@ -47,7 +47,9 @@ Magnetic parameters: ``R1`` stator inner radius [m], ``L01`` rotor effective len
 ``s`` slip [-]. With ``mmf_pole_pairs = 1`` odd series orders integrate to zero.
 Numeric conveniences: ``em.beam.mass_matrix(length, mass_per_length)``,
 ``em.beam.stiffness_matrix(length, EA, EI)``, ``em.motor.mass_matrix(...)``,
-``em.motor.stiffness_matrix(...)`` return numpy arrays after validating the inputs.
+``em.motor.stiffness_matrix(...)`` return numpy arrays after validating the inputs; for hot
+loops from Python use ``NumpyEvaluator(f, batch=N, jit=False)`` (zero-copy ``Function.buffer``
+evaluation, ~1-3 us per call instead of ~20 us for a plain DM call).
 
 Cache: ``$MOTORLINK_CACHE_DIR``, else ``$XDG_CACHE_HOME/motorlink``, else ``~/.cache/motorlink``.
 """
@@ -56,7 +58,7 @@ from __future__ import annotations
 from .eccentricity import angular_average, angular_integral, fourier_split, permeance_series
 from .latex import element_latex, matrix_entries_latex
 from .models import BeamModels, ElementModels, MotorModels, clear_memory_cache, element_models
-from .to_casadi import sympy_to_casadi
+from .to_casadi import NumpyEvaluator, sympy_to_casadi
 
 __all__ = [
     "element_models",
@@ -65,6 +67,7 @@ __all__ = [
     "MotorModels",
     "clear_memory_cache",
     "sympy_to_casadi",
+    "NumpyEvaluator",
     "matrix_entries_latex",
     "element_latex",
     "angular_average",
