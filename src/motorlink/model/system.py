@@ -1,0 +1,338 @@
+"""The motor–linkage system built from a Design (Section 2.3, 3; Eq. 17-36).
+
+:class:`MotorLinkageSystem` ties the stages of :mod:`motorlink.model` together: the
+four-bar kinematics, the DOF map, the assembled CasADi Function M(θ2), K(θ2), the rotor
+coupling and the magnetic stiffness, the self-excitation force and its Fourier series,
+natural frequencies over the crank cycle (with and without the motor element) and the
+modal reduction (Eq. 35-36) into a :class:`~motorlink.model.modal.ModalSystem`.
+
+Hands the ModalSystem to the perturbation engine and the Eq. (34) CasADi Function to
+the numeric solvers.
+"""
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from ..errors import DesignError
+from .assembly import PARAMETER_NAMES, Assembly, SectionProperties, build_assembly, link_properties, parameter_vector
+from .coupling import (
+    FourierForce,
+    RotorCoupling,
+    equations_of_motion,
+    kinematic_coefficients,
+    link_orientation,
+    rotor_coupling,
+    self_excitation_force,
+)
+from .dofs import DofMap, build_dofmap
+from .kinematics import FourBar
+from .modal import ModalSystem, ModeSweep, damping_matrix, generalized_modes, modal_reduction
+
+__all__ = ["MotorLinkageSystem", "build_system", "modes_command", "parse_angles", "load_any_design"]
+
+
+@lru_cache(maxsize=8)
+def _element_models(order: int, mmf_pole_pairs: int) -> Any:
+    from ..symbolic import element_models
+
+    return element_models(eccentricity_order=order, mmf_pole_pairs=mmf_pole_pairs)
+
+
+class MotorLinkageSystem:
+    """The 24-DOF motor–four-bar system of a :class:`~motorlink.design.specs.Design`.
+
+    Parameters
+    ----------
+    design : the design.
+    include_motor : override ``design.options.include_motor``.
+    rocker_root_curvature : ``"free"`` (the paper's U24) or ``"zero"``.
+    properties : link section properties (default: from :func:`link_properties`).
+    modulus_factor : multiplies the links' effective modulus (calibration).
+    element_models : the symbolic element Functions (default
+        :func:`motorlink.symbolic.element_models` for the design's options).
+    free_roots : give O2 and O4 translation DOFs (checks on the unconstrained assembly).
+    """
+
+    def __init__(
+        self,
+        design: Any,
+        *,
+        include_motor: bool | None = None,
+        rocker_root_curvature: str = "free",
+        properties: dict[str, SectionProperties] | None = None,
+        modulus_factor: float = 1.0,
+        element_models: Any = None,
+        free_roots: bool = False,
+    ) -> None:
+        self.design = design
+        self.include_motor = design.options.include_motor if include_motor is None else bool(include_motor)
+        self.rocker_root_curvature = rocker_root_curvature
+        lk = design.linkage
+        self.fourbar = FourBar.from_linkage(lk)
+        self.element_models = element_models or _element_models(
+            design.options.eccentricity_order, design.motor.mmf_pole_pairs
+        )
+        self.properties = properties or link_properties(design, modulus_factor=modulus_factor)
+        self.dofmap: DofMap = build_dofmap(
+            design.mesh,
+            (lk.crank.length, lk.coupler.length, lk.rocker.length),
+            include_motor=self.include_motor,
+            crank_root=lk.crank_root,
+            crank_root_stiffness=lk.crank_root_stiffness,
+            rocker_root_curvature=rocker_root_curvature,
+            free_roots=free_roots,
+        )
+        self.p = parameter_vector(self.properties, lk.pin_mass, lk.crank_root_stiffness)
+        self.motor_matrices = self._motor_matrices() if self.include_motor else None
+        self.assembly: Assembly = build_assembly(
+            self.dofmap, self.element_models, link_orientation(self.fourbar), motor_matrices=self.motor_matrices
+        )
+        self.coupling: RotorCoupling = rotor_coupling(design, self.dofmap, self.element_models,
+                                                      self.properties["crank"].EI)
+
+    @classmethod
+    def from_design(cls, design: Any, **kw: Any) -> "MotorLinkageSystem":
+        """Build from a Design, a preset name or a path (see :func:`load_any_design`)."""
+        return cls(load_any_design(design), **kw)
+
+    # -- pieces ---------------------------------------------------------------------
+    def _motor_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        sh = self.design.motor.shaft
+        em = self.element_models.motor
+        m1 = sh.density * sh.area
+        J1 = sh.density * sh.polar_moment
+        M = em.mass(sh.l11, sh.l12, sh.l13, m1, J1, self.design.motor.rotor_mass, self.design.motor.rotor_inertia)
+        K = em.stiffness(sh.l11, sh.l12, sh.l13, sh.youngs_modulus * sh.second_moment, sh.shear_modulus * sh.polar_moment)
+        return np.array(M), np.array(K)
+
+    @property
+    def n(self) -> int:
+        """Number of global DOFs U."""
+        return self.dofmap.n
+
+    @property
+    def T(self) -> np.ndarray:
+        """The constraint transformation U = T q."""
+        return self.dofmap.T
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The design numbers fed to the assembled Function."""
+        return dict(zip(PARAMETER_NAMES, self.p.tolist()))
+
+    # -- matrices ---------------------------------------------------------------------
+    def matrices(self, angle: float = 0.0, *, independent: bool = True, p: np.ndarray | None = None):
+        """M, K at crank angle ``angle`` [rad] (independent coordinates q, or U)."""
+        return self.assembly.evaluate(angle, self.p if p is None else p, independent=independent)
+
+    def matrices_over(self, angles: Any, *, independent: bool = True, p: np.ndarray | None = None):
+        """M, K at many crank angles, (n_angles, n, n) each (one mapped call)."""
+        return self.assembly.sweep(angles, self.p if p is None else p, independent=independent)
+
+    def frozen(self, angle: float = 0.0, *, independent: bool = True):
+        """M, K frozen at one crank angle (Eq. 34 treats them as constant)."""
+        return self.matrices(angle, independent=independent)
+
+    def averaged(self, samples: int = 360, *, independent: bool = True):
+        """M, K averaged over the crank cycle (``samples`` equally spaced angles)."""
+        th = 2 * np.pi * np.arange(samples) / samples
+        M, K = self.matrices_over(th, independent=independent)
+        return M.mean(axis=0), K.mean(axis=0)
+
+    def damping(self, Mq: np.ndarray, Kq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """C (q-space, Eq. 20) and ξ_r from the design's options."""
+        o = self.design.options
+        return damping_matrix(Mq, Kq, o.damping_kind, o.damping_ratio)
+
+    # -- modes ------------------------------------------------------------------------
+    def modes(self, angle: float = 0.0, count: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Natural frequencies [Hz] and mode shapes in U (n, count) at one crank angle."""
+        Mq, Kq = self.matrices(angle)
+        w, phi = generalized_modes(Mq, Kq, count)
+        return w / (2 * math.pi), self.T @ phi
+
+    def natural_frequencies(self, angle: float = 0.0, count: int = 5) -> np.ndarray:
+        """The ``count`` lowest natural frequencies [Hz] at crank angle ``angle``."""
+        return self.modes(angle, count)[0]
+
+    def sweep(self, angles: Any = None, count: int = 5, *, shapes: bool = True) -> ModeSweep:
+        """Natural frequencies (and, with ``shapes``, mode shapes) over the crank cycle
+        (default 360 equally spaced angles)."""
+        th = np.linspace(0, 2 * np.pi, 360, endpoint=False) if angles is None else np.atleast_1d(
+            np.asarray(angles, float))
+        Mq, Kq = self.matrices_over(th)
+        w, phi = generalized_modes(Mq, Kq, count, vectors=shapes)
+        return ModeSweep(th, w / (2 * math.pi), None if phi is None else self.T @ phi, self.dofmap.labels,
+                         self.design.name, self.include_motor, self)
+
+    def mode_sweep(self, angles: Any = None, count: int = 5, *, shapes: bool = True) -> ModeSweep:
+        """Alias of :meth:`sweep`."""
+        return self.sweep(angles, count, shapes=shapes)
+
+    # -- forcing and coupling ---------------------------------------------------------
+    def kinematic_coefficients(self, angles: Any) -> tuple[np.ndarray, np.ndarray]:
+        """U_ω, U_ε of Eq. (30) at the crank angles (n_angles, n)."""
+        return kinematic_coefficients(self.fourbar, self.dofmap, angles)
+
+    def self_excitation(self, terms: int | None = None, *, samples: int = 256, theta0: float = 0.0,
+                        mass: str = "configuration") -> FourierForce:
+        """The Fourier series of Q = −M U_ω(θ2) Ω1² over the crank cycle (Eq. 29-32).
+
+        ``mass="configuration"`` (default) uses M(θ2) at each angle; ``"frozen"`` the
+        mass matrix frozen at θ0, consistent with a frozen-matrix Eq. (34).
+        """
+        N = self.design.options.fourier_terms if terms is None else terms
+        if mass == "configuration":
+            mass_at = lambda th: self.matrices_over(th, independent=False)[0]  # noqa: E731
+        elif mass == "frozen":
+            M0 = self.matrices(theta0, independent=False)[0]
+            mass_at = lambda th: np.broadcast_to(M0, (np.size(th),) + M0.shape)  # noqa: E731
+        else:
+            raise DesignError(f"mass = {mass!r}: must be 'configuration' or 'frozen'")
+        return self_excitation_force(
+            mass_at,
+            self.fourbar,
+            self.dofmap,
+            self.design.operating.crank_speed,
+            N,
+            samples=samples,
+            theta0=theta0,
+        )
+
+    def _matrices_kind(self, matrices: str, angle: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if matrices == "frozen":
+            M, K = self.matrices(angle, independent=False)
+            Ue = self.kinematic_coefficients(angle)[1][0]
+        elif matrices == "averaged":
+            M, K = self.averaged(independent=False)
+            th = 2 * np.pi * np.arange(360) / 360
+            Ue = self.kinematic_coefficients(th)[1].mean(axis=0)
+        else:
+            raise DesignError(f"matrices = {matrices!r}: must be 'frozen' or 'averaged'")
+        return M, K, Ue
+
+    def modal(self, count: int = 5, *, angle: float = 0.0, matrices: str = "frozen", terms: int | None = None
+              ) -> ModalSystem:
+        """The modal equations (Eq. 36) with ``count`` retained modes.
+
+        ``matrices="frozen"`` takes M, K, U_ε at crank angle ``angle``; ``"averaged"``
+        their cycle averages.  The self-excitation force is the configuration-dependent
+        one (Fourier series over the cycle, crank angle θ0 = ``angle`` at t = 0).
+        """
+        M, K, Ue = self._matrices_kind(matrices, angle)
+        force = self.self_excitation(terms, theta0=angle)
+        return modal_reduction(
+            M=M, K=K, T=self.T, coupling=self.coupling, U_eps=Ue, force=force, count=count,
+            damping_kind=self.design.options.damping_kind, damping_ratio=self.design.options.damping_ratio,
+            angle=angle if matrices == "frozen" else float("nan"), matrices=matrices,
+            design_name=self.design.name, labels=self.dofmap.labels,
+        )
+
+    def equations(self, kind: str = "frozen", *, angle: float = 0.0, matrices: str = "frozen",
+                  include_mean_force: bool = False) -> Any:
+        """Eq. (34) as a CasADi Function ``(t, U, dU) -> ddU`` (global DOFs U).
+
+        ``kind="frozen"``: constant matrices (``matrices`` = "frozen" at ``angle`` or
+        "averaged") and the Fourier series of the self-excitation force;
+        ``kind="configuration"``: M(θ2), K(θ2), U_ω, U_ε at θ2 = angle + Ω1 t.
+        """
+        M, K, Ue = self._matrices_kind(matrices, angle)
+        C, _ = self.damping(self.T.T @ M @ self.T, self.T.T @ K @ self.T)
+        if kind == "frozen":
+            return equations_of_motion(
+                dofmap=self.dofmap, coupling=self.coupling, damping=C, kind="frozen", M=M, K=K, U_eps=Ue,
+                force=self.self_excitation(theta0=angle), include_mean_force=include_mean_force,
+            )
+        return equations_of_motion(
+            dofmap=self.dofmap, coupling=self.coupling, damping=C, kind=kind, assembly=self.assembly, p=self.p,
+            fourbar=self.fourbar, crank_speed=self.design.operating.crank_speed, theta0=angle,
+        )
+
+    # -- text -------------------------------------------------------------------------
+    def summary(self) -> str:
+        """Readable description with the first natural frequencies at crank angle 0."""
+        f = self.natural_frequencies(0.0, min(5, self.dofmap.n_independent))
+        pr = self.properties["crank"]
+        return "\n".join(
+            [
+                f"MotorLinkageSystem {self.design.name!r} ({'with' if self.include_motor else 'without'} the motor)",
+                f"  {self.fourbar}",
+                f"  {self.dofmap}",
+                f"  links: E_x = {pr.modulus / 1e9:.4g} GPa, rho = {pr.density:.5g} kg/m^3, "
+                f"rhoA = {pr.mass_per_length:.4g} kg/m, EI = {pr.EI:.4g} N m^2",
+                f"  crank root {self.design.linkage.crank_root}, rocker-root curvature {self.rocker_root_curvature}",
+                f"  {self.coupling}",
+                "  natural frequencies at crank angle 0: " + ", ".join(f"{x:.2f}" for x in f) + " Hz",
+            ]
+        )
+
+    __str__ = summary
+
+    def __repr__(self) -> str:
+        return f"MotorLinkageSystem({self.design.name!r}, n={self.n}, include_motor={self.include_motor})"
+
+
+def build_system(design: Any, **kw: Any) -> MotorLinkageSystem:
+    """:class:`MotorLinkageSystem` of a Design, preset name or path."""
+    return MotorLinkageSystem.from_design(design, **kw)
+
+
+def load_any_design(design: Any) -> Any:
+    """A Design as is, or :func:`motorlink.design.load_design` of a preset name / path."""
+    if hasattr(design, "linkage") and hasattr(design, "motor"):
+        return design
+    from ..design import load_design
+
+    return load_design(str(design))
+
+
+def parse_angles(text: str) -> np.ndarray:
+    """``"START:STOP:STEP"`` in degrees (STOP excluded, as Python's range) → radians;
+    a single number or a comma list is accepted too."""
+    try:
+        if ":" in text:
+            parts = [float(x) for x in text.split(":")]
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, step = parts
+            if step <= 0 or stop <= start:
+                raise ValueError
+            deg = np.arange(start, stop - 1e-9 * step, step)
+        else:
+            deg = np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise DesignError(f"angles = {text!r}: must be START:STOP:STEP in degrees with STEP > 0 and STOP > START, "
+                          "or a comma-separated list") from None
+    return np.radians(deg)
+
+
+def modes_command(
+    design_name_or_path: Any,
+    *,
+    angles: str = "0:360:30",
+    count: int = 5,
+    no_motor: bool = False,
+    as_json: bool = False,
+    plot: Any = None,
+) -> str:
+    """``motorlink modes DESIGN``: natural frequencies over the crank cycle.
+
+    Returns JSON ``{"crank_angle_deg": [...], "frequency_hz": [[...], ...]}`` (one row
+    per angle, ``count`` modes ascending) with ``as_json``, a table otherwise; writes the
+    figure to ``plot`` when given.
+    """
+    design = load_any_design(design_name_or_path)
+    system = MotorLinkageSystem(design, include_motor=False if no_motor else None)
+    if not (isinstance(count, int) and 1 <= count <= system.dofmap.n_independent):
+        raise DesignError(f"count = {count!r}: must be an integer in [1, {system.dofmap.n_independent}]")
+    sweep = system.sweep(parse_angles(angles), count)
+    if plot:
+        sweep.plot(plot)
+    if as_json:
+        return json.dumps(sweep.to_dict())
+    return str(sweep) + "\n" + sweep.table()
