@@ -15,7 +15,7 @@ Layout of a design file (every quantity may carry a unit, e.g. ``"210 mm"``)::
     [linkage]          # frame_length, assembly, crank_root, crank_root_stiffness, rocker_root, pin_mass
     [operating]        # crank_speed, magnetic_frequency (optional)
     [mesh]             # crank, coupler, rocker
-    [options]          # eccentricity_order, damping_kind, damping_ratio, fourier_terms, include_motor
+    [options]          # eccentricity_order, damping_kind, damping_ratio, fourier_terms, include_motor, rocker_root_curvature
 
 :func:`design_from_dict` reports *every* problem at once in one
 :class:`~motorlink.errors.DesignError` (``.problems``): unknown keys (with a "did you
@@ -125,6 +125,7 @@ OPTIONS = {
     "damping_ratio": "dimensionless",
     "fourier_terms": "int",
     "include_motor": "bool",
+    "rocker_root_curvature": "str",
 }
 SCHEMA: dict[str, Any] = {
     "name": "str",

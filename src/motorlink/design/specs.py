@@ -44,6 +44,7 @@ ASSEMBLY_MODES = ("open", "crossed")
 CRANK_ROOTS = ("clamped", "spring")
 ROCKER_ROOTS = ("pinned",)
 DAMPING_KINDS = ("modal", "stiffness")
+ROCKER_ROOT_CURVATURES = ("free", "zero")
 
 
 def _positive(problems: list[str], name: str, value: float, unit: str = "") -> None:
@@ -439,6 +440,8 @@ class Options:
     damping_ratio : ξ used for every mode (``"modal"``) or at mode 1 to set β (``"stiffness"``).
     fourier_terms : N of Eq. (31)-(32), harmonics of the self-excitation force kept.
     include_motor : include the motor element (False: "linkage without the motor").
+    rocker_root_curvature : ``"free"`` (the paper keeps the curvature U24 at the pinned rocker
+        root, NOTES.md item 12) or ``"zero"`` (impose the moment-free pin).
     """
 
     eccentricity_order: int = 2
@@ -446,6 +449,7 @@ class Options:
     damping_ratio: float = 0.02
     fourier_terms: int = 12
     include_motor: bool = True
+    rocker_root_curvature: str = "free"
 
     def problems(self, prefix: str = "options") -> list[str]:
         p: list[str] = []
@@ -461,6 +465,9 @@ class Options:
             p.append(f"{prefix}.fourier_terms = {v!r}: must be an integer in [1, 200]")
         if not isinstance(self.include_motor, bool):
             p.append(f"{prefix}.include_motor = {self.include_motor!r}: must be true or false")
+        if self.rocker_root_curvature not in ROCKER_ROOT_CURVATURES:
+            p.append(f"{prefix}.rocker_root_curvature = {self.rocker_root_curvature!r}: must be one of "
+                     f"{ROCKER_ROOT_CURVATURES}")
         return p
 
 

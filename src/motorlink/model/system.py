@@ -50,7 +50,8 @@ class MotorLinkageSystem:
     ----------
     design : the design.
     include_motor : override ``design.options.include_motor``.
-    rocker_root_curvature : ``"free"`` (the paper's U24) or ``"zero"``.
+    rocker_root_curvature : ``"free"`` (the paper's U24) or ``"zero"``; default
+        ``design.options.rocker_root_curvature``.
     properties : link section properties (default: from :func:`link_properties`).
     modulus_factor : multiplies the links' effective modulus (calibration).
     element_models : the symbolic element Functions (default
@@ -63,7 +64,7 @@ class MotorLinkageSystem:
         design: Any,
         *,
         include_motor: bool | None = None,
-        rocker_root_curvature: str = "free",
+        rocker_root_curvature: str | None = None,
         properties: dict[str, SectionProperties] | None = None,
         modulus_factor: float = 1.0,
         element_models: Any = None,
@@ -71,6 +72,8 @@ class MotorLinkageSystem:
     ) -> None:
         self.design = design
         self.include_motor = design.options.include_motor if include_motor is None else bool(include_motor)
+        if rocker_root_curvature is None:
+            rocker_root_curvature = design.options.rocker_root_curvature
         self.rocker_root_curvature = rocker_root_curvature
         lk = design.linkage
         self.fourbar = FourBar.from_linkage(lk)
