@@ -147,6 +147,79 @@ def main() -> None:
             print(f"  {name:30s} {t_la * 1e3:9.2f} {t_dm * 1e3:9.2f} {t_buf * 1e3:9.2f} {t_jit * 1e3:9.2f}   "
                   f"{t_la / t_dm:5.2f}x {t_la / t_buf:5.2f}x {t_la / t_jit:5.2f}x{'' if ok else '  (VALUES DIFFER)'}")
 
+        design_bundle(em, loop_calls)
+
+
+def design_bundle(em, loop_calls: int) -> None:
+    """All element matrices of one design evaluation, as an assembly needs them.
+
+    A user of ``lambdify`` calls one lambdified function per element matrix (motor m1, k1,
+    K11..K13; m2, k2 of each of the five beam elements of the paper's 1-2-2 mesh: 15 calls);
+    with CasADi the same Functions are composed into ONE Function of the design numbers and
+    evaluated in one call into preallocated numpy buffers.
+    """
+    from motorlink.symbolic.beam_element import beam_symbols
+    from motorlink.symbolic.motor_element import motor_symbols
+    from motorlink.symbolic.to_casadi import NumpyEvaluator
+
+    B, M = beam_symbols(), motor_symbols()
+    # design numbers: motor shaft/rotor (7), stiffness (2), magnetic (7), three links (length, rhoA, EA, EI)
+    names = ["l11", "l12", "l13", "m1", "J1", "m10", "J10", "EI1", "GJ1",
+             "R1", "L01", "Lambda0", "sigma", "F1m", "F2m", "phi"]
+    names += [f"{k}_{link}" for link in ("crank", "coupler", "rocker") for k in ("le", "rhoA", "EA", "EI")]
+    x = {n: ca.SX.sym(n) for n in names}
+    outs = [em.motor.mass(x["l11"], x["l12"], x["l13"], x["m1"], x["J1"], x["m10"], x["J10"]),
+            em.motor.stiffness(x["l11"], x["l12"], x["l13"], x["EI1"], x["GJ1"])]
+    outs += list(em.motor.magnetic_stiffness_parts(*[x[n] for n in ("R1", "L01", "Lambda0", "sigma", "F1m", "F2m", "phi")]))
+    counts = {"crank": 1, "coupler": 2, "rocker": 2}
+    for link, n in counts.items():
+        le, rho_a, ea, ei = (x[f"{k}_{link}"] for k in ("le", "rhoA", "EA", "EI"))
+        for _ in range(n):  # one evaluation per element, as an assembly would do
+            outs += [em.beam.mass(le, rho_a), em.beam.stiffness(le, ea, ei)]
+    # one dense output vector (all matrices column-major, concatenated): a single buffer to read
+    bundle = ca.Function("design_elements", [x[n] for n in names], [ca.vertcat(*[ca.vec(ca.densify(o)) for o in outs])])
+    shapes = [o.shape for o in outs]
+    values = [0.07, 0.07, 0.045, 2.47, 1.2e-4, 2.93, 0.021, 1649.0, 1.27e3,
+              0.0375, 0.08, 4.19e-3, 3e-4, 997.0, 897.0, 3.0]
+    values += [0.21, 0.16, 5.3e6, 11.0, 0.2925, 0.16, 5.3e6, 11.0, 0.215, 0.16, 5.3e6, 11.0]
+    ev = NumpyEvaluator(bundle)
+    # lambdify baseline: one function per derived matrix, called per element
+    lm1 = sp.lambdify([M.l11, M.l12, M.l13, M.m1, M.J1, M.m10, M.J10], em.sympy["m1"], "numpy")
+    lk1 = sp.lambdify([M.l11, M.l12, M.l13, M.EI1, M.GJ1], em.sympy["k1"], "numpy")
+    lk1x = [sp.lambdify(list(M.magnetic_parameters), em.sympy[k], "numpy") for k in ("K11", "K12", "K13")]
+    lm2 = sp.lambdify([B.length, B.mass_per_length], em.sympy["m2"], "numpy")
+    lk2 = sp.lambdify([B.length, B.EA, B.EI], em.sympy["k2"], "numpy")
+    v = dict(zip(names, values))
+
+    def run_lambdify():
+        out = [lm1(v["l11"], v["l12"], v["l13"], v["m1"], v["J1"], v["m10"], v["J10"]),
+               lk1(v["l11"], v["l12"], v["l13"], v["EI1"], v["GJ1"])]
+        mag = [v[n] for n in ("R1", "L01", "Lambda0", "sigma", "F1m", "F2m", "phi")]
+        out += [f(*mag) for f in lk1x]
+        for link, n in counts.items():
+            for _ in range(n):
+                out += [lm2(v[f"le_{link}"], v[f"rhoA_{link}"]),
+                        lk2(v[f"le_{link}"], v[f"EA_{link}"], v[f"EI_{link}"])]
+        return out
+
+    def unpack(vec):
+        res, k = [], 0
+        for r, c in shapes:
+            res.append(vec[k:k + r * c].reshape(c, r).T)
+            k += r * c
+        return res
+
+    ref = run_lambdify()
+    got = unpack(ev(*values)[0].ravel())
+    ok = all(np.allclose(np.asarray(a, dtype=float), b, rtol=1e-12, atol=1e-9) for a, b in zip(ref, got))
+    reps = max(50, loop_calls // 10)
+    t_la = median_time(lambda: [run_lambdify() for _ in range(reps)], 5) / reps
+    t_ca = median_time(lambda: [unpack(ev(*values, copy=False)[0].ravel()) for _ in range(reps)], 5) / reps
+    print(f"\nall element matrices of a design (motor m1, k1, K11-K13 + 5 beam elements m2, k2: {len(outs)} matrices), "
+          f"median of 5 x {reps} evaluations:")
+    print(f"  lambdify, one call per matrix {t_la * 1e6:8.1f} us   CasADi, one composed Function {t_ca * 1e6:8.1f} us   "
+          f"ratio {t_la / t_ca:5.1f}x (target >= 10x){'' if ok else '  (VALUES DIFFER)'}")
+
 
 if __name__ == "__main__":
     main()
