@@ -1,0 +1,403 @@
+"""Oscillator files: a small TOML format for sets of ordinary differential equations.
+
+This module is neutral: the perturbation engine (:mod:`motorlink.perturbation`) and the
+numeric engine (:mod:`motorlink.numeric`) both read the same files through it. It
+implements no equation of the paper; it hands an :class:`OscillatorFile` (SymPy equations
+in ``expr = 0`` form, parameter values, resonance relations and evaluation requests) to
+the next stage, and :meth:`OscillatorFile.first_order` gives the first-order form
+``x' = f(t, x, p)`` that a numerical integrator needs.
+
+Format
+------
+::
+
+    [system]
+    coordinates = ["u"]
+    equations = ["u'' + w0**2*u + eps*(2*mu*u' + alpha*u**3 - F*cos(Omega*t)) = 0"]
+
+    [parameters]
+    w0 = 1.0
+    mu = 0.005
+    alpha = 1.0
+    F = 0.002
+    eps = 1.0
+
+    [resonance]
+    detuning = "Omega = w0 + eps*sigma"          # or detunings = ["...", "..."]
+
+    [[evaluate]]
+    what = "frequency_response"
+    sigma = {from = -0.5, to = 0.5, points = 201}
+
+Rules
+-----
+* ``u'`` and ``u''`` are the first and second derivatives of coordinate ``u`` with respect
+  to time ``t``; higher derivatives are not allowed.
+* Every other name in an equation must be a coordinate, ``t``, a SymPy function
+  (``cos``, ``sin``, ``exp``, ...) or a key of ``[parameters]`` (numbers). Names that
+  appear only in ``[resonance]`` relations (detunings such as ``sigma``) need no value.
+* An equation is ``lhs = rhs`` (stored as ``lhs - rhs``) or an expression meaning ``= 0``.
+* ``[resonance]`` holds ``detuning`` (one relation) or ``detunings`` (a list of relations
+  holding at once), each ``"symbol = expression"``; other keys are kept as strings.
+* ``[[evaluate]]`` tables are requests for the engine that reads the file; each needs a
+  ``what`` key. The perturbation engine's vocabulary is documented in
+  :mod:`motorlink.perturbation.response`.
+
+Errors name the key (``system.equations[1]``, ``parameters.mu``) and the offending value.
+"""
+from __future__ import annotations
+
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import sympy as sp
+
+from .errors import DesignError
+
+__all__ = [
+    "OscillatorFile",
+    "load_oscillator_file",
+    "parse_oscillator_text",
+    "parse_relation",
+    "TIME",
+]
+
+#: The time symbol of every oscillator file.
+TIME = sp.Symbol("t", real=True)
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_RESERVED = {"t", "I", "E", "S", "N", "O", "Q", "pi", "oo", "cos", "sin", "exp", "sqrt", "Abs", "tan", "log"}
+
+
+def _symbol(name: str) -> sp.Symbol:
+    return sp.Symbol(name, real=True)
+
+
+@dataclass(frozen=True)
+class OscillatorFile:
+    """A parsed oscillator file.
+
+    Attributes
+    ----------
+    coordinates : tuple of str
+        Names of the generalised coordinates, in file order.
+    equations : tuple of sympy.Expr
+        One expression per equation, meaning ``expr = 0``; coordinate ``u`` appears as
+        ``u(t)`` with ``Derivative(u(t), t)`` and ``Derivative(u(t), (t, 2))``.
+    parameters : dict
+        Parameter name -> float value.
+    resonance : dict
+        The ``[resonance]`` table (relations as strings).
+    evaluate : tuple of dict
+        The ``[[evaluate]]`` requests, in file order.
+    source : pathlib.Path or None
+        The file read (None for text).
+    related : tuple of str
+        Names without a value that are defined by a ``[resonance]`` relation (``Omega`` in
+        ``"Omega = w0 + eps*sigma"``) and may appear in the equations.
+    """
+
+    coordinates: tuple[str, ...]
+    equations: tuple[sp.Expr, ...]
+    parameters: dict[str, float]
+    resonance: dict[str, Any] = field(default_factory=dict)
+    evaluate: tuple[dict[str, Any], ...] = ()
+    source: Path | None = None
+    related: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.coordinates:
+            raise DesignError("system.coordinates is empty; list at least one coordinate name")
+        if len(self.equations) != len(self.coordinates):
+            raise DesignError(
+                f"system.equations has {len(self.equations)} equations for {len(self.coordinates)} "
+                f"coordinates {list(self.coordinates)}; they must be equal in number"
+            )
+
+    # ------------------------------------------------------------------ symbols
+    @property
+    def time(self) -> sp.Symbol:
+        """The time symbol ``t``."""
+        return TIME
+
+    def coordinate_functions(self) -> list[sp.Function]:
+        """``[u(t), ...]`` in coordinate order."""
+        return [sp.Function(c, real=True)(TIME) for c in self.coordinates]
+
+    def parameter_symbols(self) -> list[sp.Symbol]:
+        """Parameter symbols in file order, then the names defined by resonance relations."""
+        return [_symbol(n) for n in self.parameters] + [_symbol(n) for n in self.related]
+
+    def symbol_values(self) -> dict[sp.Symbol, float]:
+        """``{Symbol: value}`` of all parameters."""
+        return {_symbol(n): float(v) for n, v in self.parameters.items()}
+
+    def detunings(self) -> list[str]:
+        """The resonance relations of ``[resonance]`` (``detuning`` or ``detunings``)."""
+        res = self.resonance
+        if "detunings" in res:
+            return [str(x) for x in res["detunings"]]
+        if "detuning" in res:
+            d = res["detuning"]
+            return [str(x) for x in d] if isinstance(d, list) else [str(d)]
+        return []
+
+    def state_equations(self) -> tuple[list[sp.Symbol], list[sp.Symbol], list[sp.Symbol], list[sp.Expr]]:
+        """Equations with derivatives replaced by plain symbols.
+
+        Returns ``(x, v, acc, exprs)``: displacement symbols (named like the coordinates),
+        velocity symbols ``<c>_dot``, acceleration symbols ``<c>_ddot`` and the equations.
+        """
+        x = [_symbol(c) for c in self.coordinates]
+        v = [_symbol(c + "_dot") for c in self.coordinates]
+        a = [_symbol(c + "_ddot") for c in self.coordinates]
+        funcs = self.coordinate_functions()
+        rep: dict[Any, Any] = {}
+        for f, xi, vi, ai in zip(funcs, x, v, a):
+            rep[sp.Derivative(f, (TIME, 2))] = ai
+            rep[sp.Derivative(f, TIME)] = vi
+        exprs = []
+        for eq in self.equations:
+            e = eq.subs(rep)
+            e = e.subs({f: xi for f, xi in zip(funcs, x)})
+            exprs.append(e)
+        return x, v, a, exprs
+
+    def first_order(self) -> tuple[sp.Symbol, list[sp.Symbol], list[sp.Expr], list[sp.Symbol]]:
+        """First-order form ``states' = rhs(t, states, params)``.
+
+        Each equation is solved for the second derivatives (jointly: the equations must be
+        linear in them, with a non-singular coefficient matrix).
+
+        Returns
+        -------
+        t : Symbol
+        states : list of Symbol
+            ``[u, v, ..., u_dot, v_dot, ...]`` (displacements first, then velocities).
+        rhs : list of Expr
+            ``[u_dot, ..., u_ddot solved, ...]``.
+        params : list of Symbol
+            Parameter symbols in file order, then those defined only by a resonance
+            relation (e.g. ``Omega``; the caller gives their values).
+
+        Raises
+        ------
+        DesignError
+            If a coordinate has no second derivative in any equation, an equation is not
+            linear in the second derivatives, or they cannot be solved for.
+        """
+        x, v, a, exprs = self.state_equations()
+        for c, ai in zip(self.coordinates, a):
+            if not any(e.has(ai) for e in exprs):
+                raise DesignError(
+                    f"coordinate {c!r} has no second derivative {c}'' in system.equations; "
+                    "every coordinate needs one"
+                )
+        for i, e in enumerate(exprs):
+            for ai, c in zip(a, self.coordinates):
+                if not e.has(ai):
+                    continue
+                try:
+                    poly = sp.Poly(sp.expand(e), *a)
+                except sp.PolynomialError:
+                    poly = None
+                if poly is None or poly.total_degree() > 1 or any(
+                    coef.has(*a) for coef in poly.coeffs()
+                ):
+                    raise DesignError(
+                        f"system.equations[{i}] = {sp.sstr(self.equations[i])!r} is not linear in the "
+                        f"second derivative {c}''; write it as m*{c}'' + ... = 0"
+                    )
+        try:
+            M, b = sp.linear_eq_to_matrix(exprs, a)
+        except Exception as exc:  # pragma: no cover - guarded above
+            raise DesignError(f"system.equations are not linear in the second derivatives: {exc}") from exc
+        if sp.simplify(M.det()) == 0:
+            raise DesignError(
+                "system.equations cannot be solved for the second derivatives "
+                f"{[c + chr(39) * 2 for c in self.coordinates]}: their coefficient matrix is singular"
+            )
+        sol = M.LUsolve(b)
+        rhs = list(v) + [sp.simplify(s) if len(exprs) > 1 else s for s in sol]
+        return TIME, list(x) + list(v), rhs, self.parameter_symbols()
+
+    def summary(self) -> str:
+        """A readable summary."""
+        lines = [f"Oscillator file {self.source or '<text>'}: {len(self.coordinates)} coordinate(s) "
+                 f"{', '.join(self.coordinates)}"]
+        for i, e in enumerate(self.equations):
+            lines.append(f"  eq[{i}]: {sp.sstr(e)} = 0")
+        lines.append("  parameters: " + ", ".join(f"{k}={v:g}" for k, v in self.parameters.items()))
+        if self.detunings():
+            lines.append("  resonance: " + "; ".join(self.detunings()))
+        if self.evaluate:
+            lines.append("  evaluate: " + ", ".join(str(e.get("what")) for e in self.evaluate))
+        return "\n".join(lines)
+
+    __str__ = summary
+
+
+# ---------------------------------------------------------------------- parsing
+def _to_expr(text: str, key: str, coordinates: list[str], names: set[str],
+             extra_ok: bool = False) -> sp.Expr:
+    """Parse one expression with ``u'``/``u''`` notation."""
+    src = text
+    for c in sorted(coordinates, key=len, reverse=True):
+        src = re.sub(rf"\b{re.escape(c)}'''", "\0", src)
+        if "\0" in src:
+            raise DesignError(f"{key} = {text!r}: third derivative {c}''' is not supported (use at most {c}'')")
+        src = re.sub(rf"\b{re.escape(c)}''", f"__d2_{c}", src)
+        src = re.sub(rf"\b{re.escape(c)}'", f"__d1_{c}", src)
+    if "'" in src or '"' in src:
+        raise DesignError(
+            f"{key} = {text!r}: a prime (') follows something that is not a coordinate "
+            f"{coordinates}; write u' or u'' for the derivatives of coordinate u"
+        )
+    local: dict[str, Any] = {"t": TIME}
+    for c in coordinates:
+        f = sp.Function(c, real=True)(TIME)
+        local[c] = f
+        local[f"__d1_{c}"] = sp.Derivative(f, TIME)
+        local[f"__d2_{c}"] = sp.Derivative(f, (TIME, 2))
+    for n in names:
+        local[n] = _symbol(n)
+    try:
+        expr = sp.parse_expr(src, local_dict=local, evaluate=True)
+    except Exception as exc:
+        raise DesignError(f"{key} = {text!r} cannot be parsed: {exc}") from exc
+    if not isinstance(expr, sp.Basic):
+        raise DesignError(f"{key} = {text!r} is not an expression")
+    expr = sp.sympify(expr)
+    known = set(names) | {"t"}
+    unknown = sorted(s.name for s in expr.free_symbols if s.name not in known)
+    if unknown and not extra_ok:
+        raise DesignError(
+            f"{key} = {text!r} uses undeclared name(s) {unknown}; give them a value in [parameters] "
+            f"(or make them coordinates)"
+        )
+    return expr
+
+
+def _equation(text: str, key: str, coordinates: list[str], names: set[str]) -> sp.Expr:
+    if not isinstance(text, str):
+        raise DesignError(f"{key} = {text!r} must be a string like \"u'' + u = 0\"")
+    parts = text.split("=")
+    if len(parts) > 2:
+        raise DesignError(f"{key} = {text!r} has more than one '='")
+    lhs = _to_expr(parts[0], key, coordinates, names)
+    rhs = _to_expr(parts[1], key, coordinates, names) if len(parts) == 2 else sp.Integer(0)
+    return sp.expand(lhs - rhs) if len(parts) == 2 and rhs != 0 else lhs - rhs
+
+
+def parse_relation(text: str, *, key: str = "resonance.detuning",
+                   names: set[str] | None = None) -> tuple[sp.Symbol, sp.Expr]:
+    """Parse a relation ``"symbol = expression"`` (e.g. ``"Omega = w0 + eps*sigma"``).
+
+    The left side may be a multiple of one symbol (``"3*Omega = w0 + eps*sigma"``); the
+    relation is solved for that symbol. Names not in ``names`` become real symbols
+    (detuning parameters such as ``sigma``).
+
+    Returns
+    -------
+    (symbol, expression) with ``symbol = expression``.
+    """
+    if not isinstance(text, str) or text.count("=") != 1:
+        raise DesignError(f"{key} = {text!r} must be one relation 'symbol = expression', e.g. 'Omega = w0 + eps*sigma'")
+    lhs_s, rhs_s = text.split("=")
+    toks = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", text)) - _RESERVED
+    allnames = set(names or ()) | toks
+    lhs = _to_expr(lhs_s, key, [], allnames, extra_ok=True)
+    rhs = _to_expr(rhs_s, key, [], allnames, extra_ok=True)
+    syms = sorted(lhs.free_symbols, key=lambda s: s.name)
+    if len(syms) != 1:
+        raise DesignError(f"{key} = {text!r}: the left side must contain exactly one symbol, found {[s.name for s in syms]}")
+    s = syms[0]
+    sol = sp.solve(sp.Eq(lhs, rhs), s)
+    if len(sol) != 1:
+        raise DesignError(f"{key} = {text!r}: cannot solve uniquely for {s.name}")
+    return s, sp.expand(sol[0])
+
+
+def parse_oscillator_text(text: str, *, source: Path | None = None) -> OscillatorFile:
+    """Parse the text of an oscillator file (see the module docstring for the format)."""
+    where = str(source) if source else "<text>"
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise DesignError(f"{where}: not valid TOML: {exc}") from exc
+    allowed = {"system", "parameters", "resonance", "evaluate"}
+    extra = sorted(set(data) - allowed)
+    if extra:
+        raise DesignError(f"{where}: unknown table(s) {extra}; allowed are {sorted(allowed)}")
+    system = data.get("system")
+    if not isinstance(system, dict):
+        raise DesignError(f"{where}: missing [system] table with 'coordinates' and 'equations'")
+    coords = system.get("coordinates")
+    if not isinstance(coords, list) or not coords or not all(isinstance(c, str) for c in coords):
+        raise DesignError(f"system.coordinates = {coords!r} must be a non-empty list of names")
+    for c in coords:
+        if not _NAME.match(c) or c in _RESERVED:
+            raise DesignError(f"system.coordinates: {c!r} is not an allowed name (letters, digits, _; not {sorted(_RESERVED)})")
+    if len(set(coords)) != len(coords):
+        raise DesignError(f"system.coordinates = {coords!r} has repeated names")
+    eqs = system.get("equations")
+    if not isinstance(eqs, list) or not eqs:
+        raise DesignError(f"system.equations = {eqs!r} must be a non-empty list of strings")
+    extra = sorted(set(system) - {"coordinates", "equations"})
+    if extra:
+        raise DesignError(f"[system]: unknown key(s) {extra}; allowed are ['coordinates', 'equations']")
+    params_raw = data.get("parameters", {})
+    if not isinstance(params_raw, dict):
+        raise DesignError("[parameters] must be a table of name = number")
+    params: dict[str, float] = {}
+    for k, v in params_raw.items():
+        if not _NAME.match(k) or k in _RESERVED or k in coords:
+            raise DesignError(f"parameters.{k}: not an allowed parameter name (reserved, or a coordinate)")
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise DesignError(f"parameters.{k} = {v!r} must be a number")
+        fv = float(v)
+        if fv != fv or fv in (float("inf"), float("-inf")):
+            raise DesignError(f"parameters.{k} = {v!r} must be finite")
+        params[k] = fv
+    names = set(params)
+    resonance = data.get("resonance", {})
+    if not isinstance(resonance, dict):
+        raise DesignError("[resonance] must be a table")
+    related: list[str] = []
+    for key in ("detuning", "detunings"):
+        if key in resonance:
+            vals = resonance[key] if isinstance(resonance[key], list) else [resonance[key]]
+            for j, r in enumerate(vals):
+                s, _ = parse_relation(r, key=f"resonance.{key}" + (f"[{j}]" if isinstance(resonance[key], list) else ""),
+                                      names=names)
+                if s.name not in names and s.name not in related:
+                    related.append(s.name)
+    # a symbol defined by a resonance relation (e.g. Omega) may appear in the equations without a value
+    equations = tuple(_equation(e, f"system.equations[{i}]", list(coords), names | set(related))
+                      for i, e in enumerate(eqs))
+    evaluate = data.get("evaluate", [])
+    if not isinstance(evaluate, list) or not all(isinstance(e, dict) for e in evaluate):
+        raise DesignError("[[evaluate]] must be an array of tables")
+    for j, e in enumerate(evaluate):
+        if "what" not in e or not isinstance(e["what"], str):
+            raise DesignError(f"evaluate[{j}] needs a string key 'what' (e.g. what = \"frequency_response\")")
+    return OscillatorFile(
+        coordinates=tuple(coords),
+        equations=equations,
+        parameters=params,
+        resonance=dict(resonance),
+        evaluate=tuple(dict(e) for e in evaluate),
+        source=source,
+        related=tuple(related),
+    )
+
+
+def load_oscillator_file(path: str | Path) -> OscillatorFile:
+    """Read an oscillator TOML file (see the module docstring for the format)."""
+    p = Path(path)
+    if not p.is_file():
+        raise DesignError(f"oscillator file {str(p)!r} does not exist")
+    return parse_oscillator_text(p.read_text(encoding="utf-8"), source=p)

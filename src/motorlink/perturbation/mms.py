@@ -1,0 +1,662 @@
+"""The method of multiple scales for weakly nonlinear oscillators (paper Section 3).
+
+Implements the multiple-scales analysis the paper applies to its modal equations,
+Eq. (36), for the resonance conditions listed after Eq. (37) (Nayfeh & Mook 1979,
+Ch. 4-6; Nayfeh 1981, Ch. 6). With ``T0 = t``, ``T1 = eps t`` (and ``T2 = eps**2 t`` at
+second order) and
+
+    eta_r = A_r(T1) exp(i omega_r T0) + cc + (particular solution of the hard forcing)
+            + eps eta_r1 + ...
+
+the secular (``exp(i omega_r T0)``) terms at O(eps) give the solvability conditions
+``dA_r/dT1 = G_r(A, conj(A), exp(i s T1))``; at second order the O(eps**2) conditions are
+added by reconstitution, ``dA_r/dT1 = G_r + eps H_r``. From them :func:`solvability_conditions`
+builds the modulation (slow-flow) equations in polar form (``A_r = a_r/2 exp(i beta_r)``,
+phases ``gamma_k``) and Cartesian form (``A_r = (p_r - i q_r)/2 exp(i nu_r T1)``), their
+Jacobians, and hands a :class:`SolvabilityResult` to :mod:`motorlink.perturbation.response`
+(steady states, backbone, stability).
+
+Time-harmonic terms are carried as exponentials: a fast one ``exp(i nu T0)`` is a key of a
+dictionary ("exponential polynomial"), a slow one ``exp(i s T1)`` a symbol ``E`` with
+``D1 E = i s E``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import sympy as sp
+
+from ..errors import DerivationError, UnsupportedTermError
+from .oscillators import OrderedSystem, WeaklyNonlinearSystem
+
+__all__ = ["SolvabilityResult", "solvability_conditions", "T1"]
+
+#: The slow time symbol.
+T1 = sp.Symbol("T1", real=True)
+
+ExpPoly = dict  # fast frequency -> coefficient
+
+
+# ------------------------------------------------------------ exponential polynomials
+def _key(nu: sp.Expr) -> sp.Expr:
+    return sp.expand(nu)
+
+
+def _ep_add(*polys: ExpPoly) -> ExpPoly:
+    out: ExpPoly = {}
+    for p in polys:
+        for k, c in p.items():
+            out[k] = out.get(k, 0) + c
+    return out
+
+
+def _ep_mul(a: ExpPoly, b: ExpPoly, keep: sp.Expr | None = None) -> ExpPoly:
+    out: ExpPoly = {}
+    for ka, ca in a.items():
+        for kb, cb in b.items():
+            k = _key(ka + kb)
+            if keep is not None and k != keep:
+                continue
+            out[k] = out.get(k, 0) + ca * cb
+    return {k: sp.expand(c) for k, c in out.items()}
+
+
+def _ep_d0(a: ExpPoly) -> ExpPoly:
+    return {k: sp.I * k * c for k, c in a.items()}
+
+
+def _ep_clean(a: ExpPoly) -> ExpPoly:
+    out = {}
+    for k, c in a.items():
+        c = sp.expand(c)
+        if c != 0:
+            out[k] = c
+    return out
+
+
+class _Derivation:
+    """The slow-time derivative D1 acting on coefficients."""
+
+    def __init__(self, A, B, slow):
+        self.A, self.B, self.slow = A, B, slow
+        self.G: list[sp.Expr] | None = None
+        self.Gc: list[sp.Expr] | None = None
+        self._swap = {**{a: b for a, b in zip(A, B)}, **{b: a for a, b in zip(A, B)},
+                      **{E: 1 / E for E in slow}}
+
+    def conj(self, expr: sp.Expr) -> sp.Expr:
+        return sp.expand(sp.sympify(expr).xreplace(self._swap).subs(sp.I, -sp.I))
+
+    def __call__(self, expr: sp.Expr, with_amplitudes: bool = True) -> sp.Expr:
+        expr = sp.sympify(expr)
+        out = sp.Integer(0)
+        for E, s in self.slow.items():
+            if expr.has(E):
+                out += sp.diff(expr, E) * sp.I * s * E
+        if with_amplitudes:
+            if self.G is None:
+                raise DerivationError("internal: D1 of an amplitude before the solvability condition")
+            for a, b, g, gc in zip(self.A, self.B, self.G, self.Gc):
+                if expr.has(a):
+                    out += sp.diff(expr, a) * g
+                if expr.has(b):
+                    out += sp.diff(expr, b) * gc
+        return sp.expand(out)
+
+
+def _to_ep(expr: sp.Expr, fast: dict) -> ExpPoly:
+    """An expression polynomial in the fast symbols W -> exponential polynomial."""
+    out: ExpPoly = {}
+    ones = {w: 1 for w in fast}
+    for term in sp.Add.make_args(sp.expand(expr)):
+        if term == 0:
+            continue
+        pw = term.as_powers_dict()
+        nu = sum((fast[w] * p for w, p in pw.items() if w in fast), sp.Integer(0))
+        k = _key(nu)
+        out[k] = out.get(k, 0) + term.xreplace(ones)
+    return _ep_clean(out)
+
+
+def _monomials(expr: sp.Expr, states: list[sp.Symbol], fast: dict) -> dict[tuple[int, ...], ExpPoly]:
+    """Split a right-hand side into state monomials with exponential-polynomial coefficients."""
+    out: dict[tuple[int, ...], sp.Expr] = {}
+    expr = sp.expand(expr)
+    if expr == 0:
+        return {}
+    poly = sp.Poly(expr, *states, domain="EX")
+    for monom, coef in poly.terms():
+        out[monom] = coef
+    return {m: _to_ep(c, fast) for m, c in out.items()}
+
+
+class _Series:
+    """Truncated eps-series of exponential polynomials."""
+
+    def __init__(self, terms: list[ExpPoly]):
+        self.terms = terms
+
+    def mul(self, other: "_Series", order: int, keep=None) -> "_Series":
+        out = [dict() for _ in range(order + 1)]
+        for i, a in enumerate(self.terms[: order + 1]):
+            for j, b in enumerate(other.terms[: order + 1 - i]):
+                if not a or not b:
+                    continue
+                out[i + j] = _ep_add(out[i + j], _ep_mul(a, b, keep if (keep is not None) else None))
+        return _Series(out)
+
+
+def _prefix(factors: tuple, series: list[_Series], order: int, cache: dict) -> _Series:
+    key = (factors, order)
+    if key not in cache:
+        if len(factors) == 1:
+            cache[key] = _Series(series[factors[0]].terms[: order + 1])
+        else:
+            cache[key] = _prefix(factors[:-1], series, order, cache).mul(series[factors[-1]], order)
+    return cache[key]
+
+
+def _evaluate(monos: dict, series: list[_Series], order: int, keep=None, cache=None) -> list[ExpPoly]:
+    """Evaluate ``sum_m coef_m * prod states**m`` as an eps-series up to ``order``.
+
+    ``keep``: only this fast frequency is kept (the secular one).
+    """
+    total = [dict() for _ in range(order + 1)]
+    cache = {} if cache is None else cache
+    for monom, coef in monos.items():
+        factors = tuple(i for i, e in enumerate(monom) for _ in range(e))
+        if factors:
+            res = _Series([coef]).mul(_prefix(factors, series, order, cache), order, keep=keep)
+        else:
+            c0 = {k: c for k, c in coef.items() if keep is None or k == keep}
+            res = _Series([c0])
+        for j in range(min(order + 1, len(res.terms))):
+            total[j] = _ep_add(total[j], res.terms[j])
+    return [_ep_clean(t) for t in total]
+
+
+# ---------------------------------------------------------------- the result
+@dataclass
+class SolvabilityResult:
+    """Solvability conditions and modulation equations of one resonance case.
+
+    Attributes
+    ----------
+    system : WeaklyNonlinearSystem
+        The input.
+    ordered : OrderedSystem
+        The system ordered for the case.
+    order : int
+        Perturbation order (1 or 2).
+    A, Abar : tuple of Symbol
+        Complex amplitudes and their conjugates.
+    conditions : tuple of Expr
+        ``dA_r/dT1`` (reconstituted to the order used), in ``A``, ``Abar`` and slow
+        exponentials ``E`` (``slow`` gives their frequencies).
+    first_order : tuple of Expr
+        The O(eps) conditions ``D1 A_r``; ``second_order`` the O(eps**2) ones ``D2 A_r``
+        (empty at first order).
+    a, beta, gamma : tuple of Symbol
+        Polar amplitudes, phases of the modes and the autonomous phase combinations.
+    gamma_definitions : tuple of Expr
+        ``gamma_k = c_k . beta + s_k T1``.
+    polar : tuple of Expr
+        ``[a_r' ...] + [gamma_k' ...]`` (derivatives with respect to T1).
+    phase_rates : tuple of Expr
+        ``beta_r'`` of every mode (in a and gamma).
+    p, q : tuple of Symbol
+        Cartesian amplitudes; ``nu`` their rotation rates; ``cartesian`` ``[p_r', q_r', ...]``.
+    autonomous : bool
+        Whether the slow flow is autonomous (steady states exist).
+    notes : tuple of str
+    """
+
+    system: WeaklyNonlinearSystem
+    ordered: OrderedSystem
+    order: int
+    A: tuple
+    Abar: tuple
+    conditions: tuple
+    first_order: tuple
+    second_order: tuple
+    slow: dict
+    a: tuple
+    beta: tuple
+    gamma: tuple
+    gamma_definitions: tuple
+    polar: tuple
+    phase_rates: tuple
+    p: tuple
+    q: tuple
+    nu: tuple
+    cartesian: tuple
+    autonomous: bool
+    notes: tuple = ()
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    # ------------------------------------------------------------- derived forms
+    @property
+    def detunings(self) -> tuple:
+        return self.ordered.detunings
+
+    @property
+    def polar_state(self) -> tuple:
+        """State of the polar slow flow: amplitudes then phases."""
+        return tuple(self.a) + tuple(self.gamma)
+
+    @property
+    def cartesian_state(self) -> tuple:
+        out = []
+        for p, q in zip(self.p, self.q):
+            out += [p, q]
+        return tuple(out)
+
+    def polar_jacobian(self) -> sp.Matrix:
+        """Jacobian of the polar slow flow with respect to ``(a, gamma)``."""
+        if "pj" not in self._cache:
+            self._cache["pj"] = sp.Matrix(self.polar).jacobian(list(self.polar_state))
+        return self._cache["pj"]
+
+    def cartesian_jacobian(self) -> sp.Matrix:
+        """Jacobian of the Cartesian slow flow with respect to ``(p1, q1, p2, q2, ...)``."""
+        if "cj" not in self._cache:
+            self._cache["cj"] = sp.Matrix(self.cartesian).jacobian(list(self.cartesian_state))
+        return self._cache["cj"]
+
+    def steady_state_equations(self) -> list[sp.Expr]:
+        """Polar fixed-point equations ``a_r' = 0`` and ``a * gamma_k' = 0`` (denominators cleared)."""
+        out = [sp.expand(e) for e in self.polar[: len(self.a)]]
+        for e in self.polar[len(self.a):]:
+            out.append(sp.expand(sp.numer(sp.together(e))))
+        return out
+
+    def frequency_response(self, mode: int | None = None):
+        """The steady-state amplitude-frequency relation (see :mod:`.response`)."""
+        from .response import FrequencyResponseRelation
+
+        return FrequencyResponseRelation.from_solvability(self, mode=mode)
+
+    def backbone(self, mode: int = 0) -> sp.Expr:
+        """Free-oscillation frequency of mode ``mode`` vs its amplitude (to the order used).
+
+        ``omega_nl(a) = omega_r + eps * beta_r'(a)`` with the phase-dependent (forcing,
+        parametric) terms and the other modes' amplitudes removed.
+        """
+        r = mode
+        rate = self.phase_rates[r]
+        rate = rate.xreplace({g: sp.Symbol("_gzero") for g in self.gamma})
+        free = sp.Integer(0)
+        for term in sp.Add.make_args(sp.expand(rate)):
+            if term.has(sp.Symbol("_gzero")) or any(term.has(aj) for j, aj in enumerate(self.a) if j != r):
+                continue
+            free += term
+        return sp.expand(self.ordered.omegas[r] + self.ordered.eps * free)
+
+    # -------------------------------------------------------------- presentation
+    def to_dict(self) -> dict[str, Any]:
+        """All expressions as strings (for JSON)."""
+        return {
+            "order": self.order,
+            "case": [f"{s} = {e}" for s, e in self.ordered.relations],
+            "omegas": [sp.sstr(w) for w in self.ordered.omegas],
+            "slow_exponentials": {str(E): f"exp(I*({sp.sstr(s)})*T1)" for E, s in self.slow.items()},
+            "solvability": {f"d{A}/dT1": sp.sstr(c) for A, c in zip(self.A, self.conditions)},
+            "gamma": {str(g): sp.sstr(d) for g, d in zip(self.gamma, self.gamma_definitions)},
+            "polar": {f"d{s}/dT1": sp.sstr(e) for s, e in zip(self.polar_state, self.polar)},
+            "phase_rates": {f"d{b}/dT1": sp.sstr(e) for b, e in zip(self.beta, self.phase_rates)},
+            "cartesian_rotation": {str(p): sp.sstr(n) for p, n in zip(self.p, self.nu)},
+            "cartesian": {f"d{s}/dT1": sp.sstr(e) for s, e in zip(self.cartesian_state, self.cartesian)},
+            "autonomous": self.autonomous,
+            "notes": list(self.notes),
+        }
+
+    def latex(self) -> str:
+        """The derivation as LaTeX (an ``align`` environment per form)."""
+        names = {self.ordered.eps: r"\varepsilon"}
+
+        def L(e):
+            return sp.latex(e, symbol_names=names)
+
+        lines = ["% multiple-scales solvability conditions (motorlink)"]
+        if self.ordered.relations:
+            lines.append("Resonance case: $" + ",\\; ".join(f"{L(s)} = {L(e)}" for s, e in self.ordered.relations) + "$.")
+        for E, s in self.slow.items():
+            lines.append(f"${L(E)} = e^{{i ({L(s)}) T_1}}$.")
+        lines.append("\\begin{align}")
+        lines.append(" \\\\\n".join(f"\\frac{{d {L(A)}}}{{d T_1}} &= {L(c)}" for A, c in zip(self.A, self.conditions)))
+        lines.append("\\end{align}")
+        if self.gamma:
+            lines.append("$" + ",\\; ".join(f"{L(g)} = {L(d)}" for g, d in zip(self.gamma, self.gamma_definitions)) + "$")
+        lines.append("\\begin{align}")
+        lines.append(" \\\\\n".join(f"{L(s)}' &= {L(e)}" for s, e in zip(self.polar_state, self.polar)))
+        lines.append("\\end{align}")
+        lines.append("\\begin{align}")
+        lines.append(" \\\\\n".join(f"{L(s)}' &= {L(e)}" for s, e in zip(self.cartesian_state, self.cartesian)))
+        lines.append("\\end{align}")
+        return "\n".join(lines)
+
+    def summary(self) -> str:
+        """A readable summary."""
+        o = self.ordered
+        case = "; ".join(f"{s} = {sp.sstr(e)}" for s, e in o.relations) or "no resonance relation (free oscillation)"
+        lines = [f"Multiple scales, order {self.order}, case: {case}",
+                 "  omegas: " + ", ".join(f"{c}: {sp.sstr(w)}" for c, w in zip(o.coordinates, o.omegas))]
+        for E, s in self.slow.items():
+            lines.append(f"  {E} = exp(I*({sp.sstr(s)})*T1)")
+        lines.append("  solvability conditions (T1 = eps*t):")
+        for A, c in zip(self.A, self.conditions):
+            lines.append(f"    d{A}/dT1 = {sp.sstr(c)}")
+        if self.gamma:
+            lines.append("  phases: " + ", ".join(f"{g} = {sp.sstr(d)}" for g, d in zip(self.gamma, self.gamma_definitions)))
+        lines.append("  polar modulation equations:")
+        for s, e in zip(self.polar_state, self.polar):
+            lines.append(f"    {s}' = {sp.sstr(e)}")
+        for b, e in zip(self.beta, self.phase_rates):
+            lines.append(f"    {b}' = {sp.sstr(e)}")
+        lines.append("  Cartesian modulation equations (A = (p - I*q)/2*exp(I*nu*T1), nu = "
+                     + ", ".join(sp.sstr(n) for n in self.nu) + "):")
+        for s, e in zip(self.cartesian_state, self.cartesian):
+            lines.append(f"    {s}' = {sp.sstr(e)}")
+        if not self.autonomous:
+            lines.append("  the slow flow is NOT autonomous (explicit T1): no steady states")
+        for n in self.notes:
+            lines.append(f"  note: {n}")
+        return "\n".join(lines)
+
+    __str__ = summary
+
+
+# ---------------------------------------------------------------- derivation
+def _first_order(o: OrderedSystem, D: _Derivation, full: bool):
+    n = o.n
+    states = list(o.x) + list(o.v)
+    u0, v0, up = [], [], []
+    for r in range(n):
+        w = _key(o.omegas[r])
+        h = _to_ep(o.hard[r], o.fast)
+        part = {}
+        for k, c in h.items():
+            den = sp.expand(o.omegas[r] ** 2 - k ** 2)
+            if den == 0:
+                raise DerivationError(f"internal: resonant hard forcing of {o.coordinates[r]} at {k}")
+            part[k] = sp.expand(c / den)
+        up.append(part)
+        hom = {w: D.A[r], _key(-w): D.B[r]}
+        u0.append(_ep_add(hom, part))
+        # velocity at O(1): D0 u0
+        v0.append(_ep_d0(_ep_add(hom, part)))
+    series = [_Series([p]) for p in u0] + [_Series([p]) for p in v0]
+    cache: dict = {}
+    G, R1 = [], []
+    for r in range(n):
+        w = _key(o.omegas[r])
+        monos = _monomials(o.f1[r], states, o.fast)
+        if full:
+            rhs = _evaluate(monos, series, 0, cache=cache)[0]
+            # -2 D0 D1 of the particular solution (slow exponentials in the forcing)
+            d1p = {k: D(c, with_amplitudes=False) for k, c in up[r].items()}
+            rhs = _ep_clean(_ep_add(rhs, {k: -2 * c for k, c in _ep_d0(d1p).items()}))
+            R1.append(rhs)
+            sec = rhs.get(w, 0)
+        else:
+            sec = _evaluate(monos, series, 0, keep=w, cache=cache)[0].get(w, 0)
+        G.append(sp.expand(sec / (2 * sp.I * o.omegas[r])))
+    return G, R1, u0, v0, up
+
+
+def _second_order(o: OrderedSystem, D: _Derivation, R1, u0, v0, up):
+    n = o.n
+    states = list(o.x) + list(o.v)
+    u1, v1 = [], []
+    for r in range(n):
+        w = _key(o.omegas[r])
+        part = {}
+        for k, c in R1[r].items():
+            if k == w or k == _key(-w):
+                continue
+            den = sp.expand(o.omegas[r] ** 2 - k ** 2)
+            if den == 0:
+                raise DerivationError(f"internal: small divisor in u1 of {o.coordinates[r]} at {k}")
+            part[k] = sp.expand(c / den)
+        u1.append(part)
+    for r in range(n):
+        w = _key(o.omegas[r])
+        d1u0 = {w: D.G[r], _key(-w): D.Gc[r]}
+        d1u0 = _ep_add(d1u0, {k: D(c, with_amplitudes=False) for k, c in up[r].items()})
+        v1.append(_ep_clean(_ep_add(_ep_d0(u1[r]), d1u0)))
+    series = [_Series([u0[i], u1[i]]) for i in range(n)] + [_Series([v0[i], v1[i]]) for i in range(n)]
+    H = []
+    cache: dict = {}
+    for r in range(n):
+        w = _key(o.omegas[r])
+        m1 = _monomials(o.f1[r], states, o.fast)
+        m2 = _monomials(o.f2[r], states, o.fast)
+        part1 = _evaluate(m1, series, 1, keep=w, cache=cache)[1].get(w, 0)
+        ser0 = [_Series([s.terms[0]]) for s in series]
+        part2 = _evaluate(m2, ser0, 0, keep=w)[0].get(w, 0)
+        sec = sp.expand(-D(D.G[r]) + part1 + part2)
+        H.append(sp.expand(sec / (2 * sp.I * o.omegas[r])))
+    return H
+
+
+def _exp_split(term: sp.Expr, phase_syms: set) -> tuple[sp.Expr, sp.Expr]:
+    """term = coef * exp(I*phase) with the phase in ``phase_syms``; returns (coef, phase)."""
+    coef, phase = sp.Integer(1), sp.Integer(0)
+    for f in sp.Mul.make_args(term):
+        base, ex = f.as_base_exp()
+        if isinstance(f, sp.exp) or (isinstance(base, sp.exp)):
+            arg = (f.args[0] if isinstance(f, sp.exp) else base.args[0] * ex)
+            if arg.free_symbols & phase_syms:
+                phase += sp.expand(arg / sp.I)
+                continue
+        coef *= f
+    return coef, sp.expand(phase)
+
+
+def _re_im(e: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    ec = e.subs(sp.I, -sp.I)
+    return sp.expand((e + ec) / 2), sp.expand((e - ec) / (2 * sp.I))
+
+
+def _polar(o, G, A, B, slow):
+    n = o.n
+    a = tuple(sp.Symbol(f"a{r + 1}" if n > 1 else "a", positive=True) for r in range(n))
+    beta = tuple(sp.Symbol(f"beta{r + 1}" if n > 1 else "beta", real=True) for r in range(n))
+    sub = {}
+    for r in range(n):
+        sub[A[r]] = a[r] / 2 * sp.exp(sp.I * beta[r])
+        sub[B[r]] = a[r] / 2 * sp.exp(-sp.I * beta[r])
+    for E, s in slow.items():
+        sub[E] = sp.exp(sp.I * s * T1)
+    psyms = set(beta) | {T1}
+    terms = []  # per mode: list of (coef, phase)
+    phases: list[sp.Expr] = []
+    for r in range(n):
+        W = sp.expand(2 * G[r].xreplace(sub) * sp.exp(-sp.I * beta[r]))
+        tl = []
+        for term in sp.Add.make_args(W):
+            c, ph = _exp_split(term, psyms)
+            tl.append((c, ph))
+            if ph != 0:
+                canon = -ph if _neg(ph, beta) else ph
+                if canon not in phases:
+                    phases.append(canon)
+        terms.append(tl)
+    # choose a basis of phase combinations
+    def bvec(ph):
+        return [sp.expand(ph).coeff(b) for b in beta]
+
+    phases.sort(key=lambda ph: (sum(1 for c in bvec(ph) if c != 0), sp.default_sort_key(ph)))
+    basis: list[sp.Expr] = []
+    for ph in phases:
+        M = sp.Matrix([bvec(b) for b in basis + [ph]])
+        if M.rank() > len(basis):
+            basis.append(ph)
+    K = len(basis)
+    gamma = tuple(sp.Symbol(f"gamma{k + 1}" if K > 1 else "gamma", real=True) for k in range(K))
+    Bm = sp.Matrix([bvec(b) for b in basis]) if K else sp.zeros(0, n)
+    autonomous = True
+
+    def express(ph):
+        nonlocal autonomous
+        if ph == 0:
+            return sp.Integer(0)
+        if K == 0:
+            autonomous = False
+            return ph
+        lam = sp.symbols(f"_l0:{K}")
+        sol = sp.solve([sp.Eq(sum(l * Bm[k, j] for k, l in enumerate(lam)), bvec(ph)[j]) for j in range(n)], lam, dict=True)
+        if not sol:
+            autonomous = False
+            return ph
+        sol = sol[0]
+        lv = [sol.get(l, 0) for l in lam]
+        comb = sum(lv[k] * gamma[k] for k in range(K))
+        resid = sp.expand(ph - sum(lv[k] * basis[k] for k in range(K)))
+        if resid != 0:
+            autonomous = False
+            comb += resid
+        return comb
+
+    re_eq, im_eq = [], []
+    for r in range(n):
+        e = sp.Integer(0)
+        for c, ph in terms[r]:
+            g = express(ph)
+            e += c * (sp.cos(g) + sp.I * sp.sin(g))
+        re_, im_ = _re_im(sp.expand(e))
+        re_eq.append(re_)
+        im_eq.append(im_)
+    phase_rates = tuple(sp.expand(im_eq[r] / a[r]) for r in range(n))
+    polar = list(re_eq)
+    for k in range(K):
+        s_k = sp.expand(basis[k]).coeff(T1)
+        polar.append(sp.expand(sum(Bm[k, j] * phase_rates[j] for j in range(n)) + s_k))
+    return a, beta, gamma, tuple(basis), tuple(polar), phase_rates, autonomous
+
+
+def _neg(ph, beta):
+    """Canonical sign of a phase: T1 coefficient not negative, else the last beta positive."""
+    s = sp.expand(ph).coeff(T1)
+    if s != 0:
+        return s.could_extract_minus_sign()
+    for b in reversed(beta):
+        c = sp.expand(ph).coeff(b)
+        if c != 0:
+            return bool(c < 0)
+    return False
+
+
+def _cartesian(o, G, A, B, slow):
+    n = o.n
+    nus = sp.symbols(f"_nu0:{n}")
+    rows, rhs = [], []
+    for r in range(n):
+        for term in sp.Add.make_args(sp.expand(G[r])):
+            pw = term.as_powers_dict()
+            row = [0] * n
+            for j in range(n):
+                row[j] += pw.get(A[j], 0) - pw.get(B[j], 0)
+            row[r] -= 1
+            S = sum((s * pw.get(E, 0) for E, s in slow.items()), sp.Integer(0))
+            if any(row) or S != 0:
+                rows.append(row)
+                rhs.append(-S)
+    autonomous = True
+    if rows:
+        M = sp.Matrix(rows)
+        b = sp.Matrix(rhs)
+        nu = M.pinv() * b
+        nu = [sp.expand(z) for z in nu]
+        if any(sp.expand(z) != 0 for z in (M * sp.Matrix(nu) - b)):
+            autonomous = False
+    else:
+        nu = [sp.Integer(0)] * n
+    p = tuple(sp.Symbol(f"p{r + 1}" if n > 1 else "p", real=True) for r in range(n))
+    q = tuple(sp.Symbol(f"q{r + 1}" if n > 1 else "q", real=True) for r in range(n))
+    sub = {}
+    for r in range(n):
+        sub[A[r]] = (p[r] - sp.I * q[r]) / 2 * sp.exp(sp.I * nu[r] * T1)
+        sub[B[r]] = (p[r] + sp.I * q[r]) / 2 * sp.exp(-sp.I * nu[r] * T1)
+    for E, s in slow.items():
+        sub[E] = sp.exp(sp.I * s * T1)
+    eqs = []
+    for r in range(n):
+        Z = sp.expand(2 * G[r].xreplace(sub) * sp.exp(-sp.I * nu[r] * T1) - sp.I * nu[r] * (p[r] - sp.I * q[r]))
+        Z = sp.expand(sp.powsimp(Z, combine="exp"))
+        terms = []
+        for term in sp.Add.make_args(Z):
+            c, ph = _exp_split(term, {T1})
+            ph = sp.expand(ph)
+            if ph != 0:
+                autonomous = False
+                c = c * sp.exp(sp.I * ph)
+            terms.append(c)
+        Z = sp.Add(*terms)
+        re_, im_ = _re_im(Z)
+        eqs += [re_, -im_]
+    return p, q, tuple(nu), tuple(eqs), autonomous
+
+
+def _auto_order(o: OrderedSystem, G: list[sp.Expr], A, B, slow) -> int:
+    if not o.has_nonlinear_terms():
+        return 1
+    amps = list(A) + list(B)
+    for g in G:
+        for term in sp.Add.make_args(sp.expand(g)):
+            if term.has(*slow.keys()) if slow else False:
+                return 1
+            if sp.Poly(term, *amps).total_degree() >= 2:
+                return 1
+    return 2
+
+
+def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, order: int | None = None) -> SolvabilityResult:
+    """Derive the solvability conditions and modulation equations of one resonance case.
+
+    Parameters
+    ----------
+    system : WeaklyNonlinearSystem
+        The oscillators (paper Eq. (36) form or any other).
+    case : str, list of str, ResonanceCase or None
+        The detuning relation(s), e.g. ``"Omega = w0 + eps*sigma"``; simultaneous ones in a
+        list. ``None``: the system's default (possibly none: free oscillation).
+    order : {1, 2, None}
+        Perturbation order. ``None`` chooses 2 when the first-order conditions have no
+        secular nonlinear term and no resonant excitation (a quadratic nonlinearity's
+        backbone needs it), else 1.
+
+    Returns
+    -------
+    SolvabilityResult
+    """
+    if order not in (None, 1, 2):
+        raise UnsupportedTermError(f"order = {order!r}; allowed are 1, 2 or None (automatic)")
+    o = system.ordered(case)
+    n = o.n
+    A = tuple(sp.Symbol(f"A{r + 1}" if n > 1 else "A") for r in range(n))
+    B = tuple(sp.Symbol(f"Abar{r + 1}" if n > 1 else "Abar") for r in range(n))
+    D = _Derivation(A, B, o.slow)
+    need_full = order == 2 or order is None
+    G, R1, u0, v0, up = _first_order(o, D, full=need_full)
+    D.G = G
+    D.Gc = [D.conj(g) for g in G]
+    if order is None:
+        order = _auto_order(o, G, A, B, o.slow)
+    H: list[sp.Expr] = []
+    notes = list(o.notes)
+    if order == 2:
+        H = _second_order(o, D, R1, u0, v0, up)
+        cond = tuple(sp.expand(g + o.eps * h) for g, h in zip(G, H))
+        notes.append("second order: dA/dT1 = D1 A + eps D2 A (reconstitution); u1 without homogeneous part")
+    else:
+        cond = tuple(G)
+    a, beta, gamma, gdef, polar, rates, aut1 = _polar(o, list(cond), A, B, o.slow)
+    p, q, nu, cart, aut2 = _cartesian(o, list(cond), A, B, o.slow)
+    return SolvabilityResult(
+        system=system, ordered=o, order=order, A=A, Abar=B, conditions=cond, first_order=tuple(G),
+        second_order=tuple(H), slow=dict(o.slow), a=a, beta=beta, gamma=gamma, gamma_definitions=gdef,
+        polar=polar, phase_rates=rates, p=p, q=q, nu=nu, cartesian=cart, autonomous=aut1 and aut2,
+        notes=tuple(notes),
+    )

@@ -1,0 +1,571 @@
+"""Weakly nonlinear oscillators: the input of the multiple-scales engine.
+
+The engine treats N coupled oscillators in the form of the paper's modal equations,
+Eq. (36),
+
+    eta_r'' + omega_r**2 eta_r = H_r(t) + eps f_r(eta, eta', t) + eps**2 g_r(eta, eta', t),
+
+where ``H_r`` is hard (O(1)) forcing, and ``f_r``, ``g_r`` are polynomials in the
+coordinates and velocities whose coefficients are constants or products of
+``cos``/``sin`` of any excitation frequencies (parametric terms, parametric-quadratic
+terms ``eta^T K eta cos(Omega0 t)``, modal damping, non-symmetric linear coupling).
+
+:class:`WeaklyNonlinearSystem` holds the equations (built from an oscillator file, from
+SymPy equations or from modal coefficient arrays with :meth:`WeaklyNonlinearSystem.from_modal`);
+:meth:`WeaklyNonlinearSystem.ordered` applies a resonance case (detuning relations) and
+orders the terms, handing an :class:`OrderedSystem` to :mod:`motorlink.perturbation.mms`.
+
+Ordering rules (automatic): the O(1) part must be ``eta_r'' + omega_r**2 eta_r`` plus
+forcing that depends on time only; a forcing harmonic whose fast frequency equals
+``omega_r`` once the detuning relations are substituted is ordered soft (moved to
+O(eps) as ``eps*(F/eps)``), the others stay hard and give a particular solution.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+import sympy as sp
+
+from ..equations import TIME, OscillatorFile, load_oscillator_file, parse_relation
+from ..errors import DesignError, UnsupportedTermError
+
+__all__ = ["WeaklyNonlinearSystem", "OrderedSystem", "to_exact"]
+
+
+def to_exact(x: Any) -> sp.Expr:
+    """A float as a short exact rational (``3.7 -> 37/10``); SymPy input unchanged.
+
+    Frequencies must be exact so that resonance (``Omega0 - omega1 == omega2``) is decided
+    exactly, not to rounding.
+    """
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, (int, np.integer)):
+        return sp.Integer(int(x))
+    xf = float(x)
+    if not np.isfinite(xf):
+        raise DesignError(f"value {x!r} must be finite")
+    return sp.nsimplify(repr(xf), rational=True)
+
+
+@dataclass(frozen=True)
+class OrderedSystem:
+    """A system ordered for one resonance case (the engine's working form).
+
+    Attributes
+    ----------
+    coordinates : tuple of str
+    x, v : tuple of Symbol
+        Displacement and velocity symbols of the coordinates.
+    omegas : tuple of Expr
+        Linear natural frequencies ``omega_r`` (after the detuning relations).
+    hard : tuple of Expr
+        O(1) forcing of each coordinate, in fast-exponential symbols (see ``fast``).
+    f1, f2 : tuple of Expr
+        O(eps) and O(eps**2) right-hand sides (polynomials in x, v, fast and slow symbols).
+    fast : dict
+        Fast-exponential symbol ``W`` -> its frequency ``nu`` (``W = exp(i nu T0)``).
+    slow : dict
+        Slow-exponential symbol ``E`` -> its frequency ``s`` (``E = exp(i s T1)``).
+    eps : Symbol
+    relations : tuple of (Symbol, Expr)
+        The detuning relations applied.
+    detunings : tuple of Symbol
+        Detuning parameters (symbols of the relations without a value).
+    notes : tuple of str
+        What the ordering did (terms moved to O(eps), terms of O(eps**3) neglected ...).
+    """
+
+    coordinates: tuple[str, ...]
+    x: tuple[sp.Symbol, ...]
+    v: tuple[sp.Symbol, ...]
+    omegas: tuple[sp.Expr, ...]
+    hard: tuple[sp.Expr, ...]
+    f1: tuple[sp.Expr, ...]
+    f2: tuple[sp.Expr, ...]
+    fast: dict[sp.Symbol, sp.Expr]
+    slow: dict[sp.Symbol, sp.Expr]
+    eps: sp.Symbol
+    relations: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    detunings: tuple[sp.Symbol, ...]
+    notes: tuple[str, ...] = ()
+
+    @property
+    def n(self) -> int:
+        """Number of oscillators."""
+        return len(self.coordinates)
+
+    def has_nonlinear_terms(self) -> bool:
+        """True if f1 or f2 hold terms of degree >= 2 in the states."""
+        st = list(self.x) + list(self.v)
+        for f in self.f1 + self.f2:
+            for term in sp.Add.make_args(sp.expand(f)):
+                if sp.Poly(term, *st).total_degree() >= 2:
+                    return True
+        return False
+
+
+@dataclass(frozen=True)
+class WeaklyNonlinearSystem:
+    """N weakly nonlinear oscillators (the paper's Eq. (36) form, or any other).
+
+    Attributes
+    ----------
+    coordinates : tuple of str
+        Names of the coordinates.
+    equations : tuple of sympy.Expr
+        ``expr = 0`` in the symbols ``x`` (named like the coordinates), ``<c>_dot``,
+        ``<c>_ddot`` and ``t``.
+    eps : Symbol
+        The bookkeeping (small) parameter.
+    parameters : dict
+        Symbol -> numerical value, used when results are evaluated (may be incomplete).
+    detunings : tuple of str
+        The default resonance case (relations like ``"Omega = w0 + eps*sigma"``).
+    source : object
+        What the system was built from (file path, "equations", "modal").
+    """
+
+    coordinates: tuple[str, ...]
+    equations: tuple[sp.Expr, ...]
+    eps: sp.Symbol
+    parameters: dict[sp.Symbol, float] = field(default_factory=dict)
+    detunings: tuple[str, ...] = ()
+    source: Any = None
+
+    def __post_init__(self) -> None:
+        if len(self.equations) != len(self.coordinates) or not self.coordinates:
+            raise DesignError(
+                f"WeaklyNonlinearSystem: {len(self.equations)} equations for coordinates "
+                f"{list(self.coordinates)}; need one equation per coordinate (at least one)"
+            )
+        if not isinstance(self.eps, sp.Symbol):
+            raise DesignError(f"eps = {self.eps!r} must be a SymPy Symbol")
+
+    # --------------------------------------------------------------- symbols
+    @property
+    def x(self) -> tuple[sp.Symbol, ...]:
+        return tuple(sp.Symbol(c, real=True) for c in self.coordinates)
+
+    @property
+    def v(self) -> tuple[sp.Symbol, ...]:
+        return tuple(sp.Symbol(c + "_dot", real=True) for c in self.coordinates)
+
+    @property
+    def acc(self) -> tuple[sp.Symbol, ...]:
+        return tuple(sp.Symbol(c + "_ddot", real=True) for c in self.coordinates)
+
+    def symbol(self, name: str) -> sp.Symbol:
+        """The real symbol ``name`` as used in the equations."""
+        return sp.Symbol(name, real=True)
+
+    # ---------------------------------------------------------- constructors
+    @classmethod
+    def from_file(cls, source: str | Path | OscillatorFile, *, eps: str = "eps") -> "WeaklyNonlinearSystem":
+        """Build from an oscillator file (path or :class:`~motorlink.equations.OscillatorFile`)."""
+        f = source if isinstance(source, OscillatorFile) else load_oscillator_file(source)
+        _, _, _, exprs = f.state_equations()
+        eps_sym = sp.Symbol(eps, real=True)
+        if not any(e.has(eps_sym) for e in exprs):
+            raise DesignError(
+                f"{f.source or 'oscillator file'}: no equation contains the small parameter {eps!r}; "
+                f"mark the weak terms with it, e.g. u'' + w0**2*u + {eps}*alpha*u**3 = 0"
+            )
+        return cls(
+            coordinates=tuple(f.coordinates),
+            equations=tuple(exprs),
+            eps=eps_sym,
+            parameters=f.symbol_values(),
+            detunings=tuple(f.detunings()),
+            source=f.source or "text",
+        )
+
+    @classmethod
+    def from_equations(
+        cls,
+        equations: Sequence[sp.Expr | sp.Eq],
+        coordinates: Sequence[sp.Expr | str],
+        *,
+        eps: sp.Symbol | str = "eps",
+        parameters: dict[Any, float] | None = None,
+        detunings: Sequence[str] = (),
+    ) -> "WeaklyNonlinearSystem":
+        """Build from SymPy equations written with functions of time.
+
+        Parameters
+        ----------
+        equations : list of Expr or Eq
+            In ``u(t)``, ``u(t).diff(t)``, ``u(t).diff(t, 2)`` and ``t`` =
+            :data:`motorlink.equations.TIME` (any symbol named ``t`` is accepted).
+        coordinates : list of ``u(t)`` applied functions or names.
+        eps : the small parameter.
+        parameters : dict, optional
+            Values (keys: symbols or names) used when results are evaluated.
+        detunings : default resonance relations.
+        """
+        names = [c if isinstance(c, str) else c.func.__name__ for c in coordinates]
+        eps_sym = sp.Symbol(eps, real=True) if isinstance(eps, str) else sp.Symbol(eps.name, real=True)
+        out = []
+        for k, eq in enumerate(equations):
+            e = eq.lhs - eq.rhs if isinstance(eq, sp.Eq) else sp.sympify(eq)
+            # unify symbols: every free symbol becomes a real symbol of the same name
+            e = e.xreplace({s: sp.Symbol(s.name, real=True) for s in e.free_symbols})
+            rep: dict[Any, Any] = {}
+            for d in e.atoms(sp.Derivative):
+                f = d.expr
+                if not (isinstance(f, sp.core.function.AppliedUndef) and f.func.__name__ in names):
+                    raise UnsupportedTermError(f"equation {k}: derivative {d} is not of a coordinate {names}")
+                order = sum(c for _, c in d.variable_count)
+                n = f.func.__name__
+                if order == 1:
+                    rep[d] = sp.Symbol(n + "_dot", real=True)
+                elif order == 2:
+                    rep[d] = sp.Symbol(n + "_ddot", real=True)
+                else:
+                    raise UnsupportedTermError(f"equation {k}: derivative {d} of order {order} (at most 2)")
+            e = e.xreplace(rep)
+            fun = {f: sp.Symbol(f.func.__name__, real=True) for f in e.atoms(sp.core.function.AppliedUndef)
+                   if f.func.__name__ in names}
+            e = e.xreplace(fun)
+            out.append(e)
+        params = {(sp.Symbol(k, real=True) if isinstance(k, str) else sp.Symbol(k.name, real=True)): float(v)
+                  for k, v in (parameters or {}).items()}
+        return cls(tuple(names), tuple(out), eps_sym, params, tuple(detunings), "equations")
+
+    @classmethod
+    def from_modal(
+        cls,
+        omegas: Sequence[float | sp.Expr],
+        damping: Sequence[float | sp.Expr] | None = None,
+        *,
+        forcing: Iterable[tuple[Any, Any, Any]] = (),
+        soft_forcing: Iterable[tuple[Any, Any, Any]] = (),
+        linear: Iterable[Any] = (),
+        linear_parametric: Iterable[tuple[Any, Any, str]] = (),
+        quadratic: Iterable[tuple[Any, Any]] = (),
+        quadratic_parametric: Iterable[tuple[Any, Any, Any, str]] = (),
+        cubic: Any = None,
+        eps: str = "eps",
+        parameters: dict[Any, float] | None = None,
+        names: Sequence[str] | None = None,
+        detunings: Sequence[str] = (),
+    ) -> "WeaklyNonlinearSystem":
+        """Build from modal coefficient arrays (the paper's Eq. (36)).
+
+        The equations are, every term entering the right-hand side as given,
+
+        ``eta'' + diag(omega**2) eta = sum_f a_f cos(Omega_f t + phi_f)
+        + eps [ -c * eta' + L eta + sum (K eta) cos|sin(Omega t) + sum b (eta^T K eta)
+        + sum b (eta^T K eta) cos|sin(Omega t) + sum_jkl C[r,j,k,l] eta_j eta_k eta_l
+        + sum_f a_f cos(Omega_f t + phi_f) (soft) ]``.
+
+        Parameters
+        ----------
+        omegas : array (N,)
+            Linear natural frequencies (rad/s or any consistent unit).
+        damping : array (N,), optional
+            Modal damping coefficients ``c_r`` of the term ``-eps c_r eta_r'`` (the paper's
+            ``C0 = diag(2 xi_r omega_r)``).
+        forcing : list of (amplitude_vector, frequency, phase)
+            Hard (O(1)) forcing ``a cos(Omega t + phi)``; ``frequency`` is a number, a symbol,
+            a name or an expression (``"10*Omega1"``: the paper's ``F_Dk`` at ``k Omega1``);
+            the engine moves a resonant one to O(eps).
+        soft_forcing : like ``forcing`` but at O(eps).
+        linear : list of (N, N) arrays ``L`` (non-symmetric coupling allowed), term ``eps L eta``.
+        linear_parametric : list of (K, frequency, "cos"|"sin"), term ``eps (K eta) cos(Omega t)``.
+        quadratic : list of (b, K), term ``eps b (eta^T K eta)``.
+        quadratic_parametric : list of (b, K, frequency, "cos"|"sin"), as in Eq. (36).
+        cubic : array (N, N, N, N), optional, term ``eps sum C[r,j,k,l] eta_j eta_k eta_l``.
+        eps : name of the small parameter.
+        parameters : dict, optional
+            Values of symbolic frequencies/coefficients (keys: names or symbols).
+        names : coordinate names (default ``eta1 ... etaN``).
+        detunings : default resonance relations.
+        """
+        om = [to_exact(sp.sympify(w) if isinstance(w, str) else w)
+              for w in np.atleast_1d(np.asarray(omegas, dtype=object)).ravel()]
+        # symbolic frequencies: one real symbol per name (as in parameters and relations)
+        om = [w.xreplace({z: sp.Symbol(z.name, real=True) for z in w.free_symbols}) for w in om]
+        n = len(om)
+        if n == 0:
+            raise DesignError("from_modal: omegas is empty; give at least one natural frequency")
+        for i, w in enumerate(om):
+            if w.is_number and not (float(w) > 0):
+                raise DesignError(f"from_modal: omegas[{i}] = {w} must be positive")
+        names = list(names) if names is not None else [f"eta{i + 1}" for i in range(n)]
+        if len(names) != n:
+            raise DesignError(f"from_modal: names has {len(names)} entries for {n} modes")
+        x = sp.Matrix([sp.Symbol(c, real=True) for c in names])
+        v = sp.Matrix([sp.Symbol(c + "_dot", real=True) for c in names])
+        a = sp.Matrix([sp.Symbol(c + "_ddot", real=True) for c in names])
+        e = sp.Symbol(eps, real=True)
+        t = TIME
+
+        def num(z):
+            return z if isinstance(z, sp.Basic) else (sp.Float(float(z)) if not float(z).is_integer() else sp.Integer(int(z)))
+
+        def vec(arr, what):
+            arr = np.asarray(arr, dtype=object).ravel()
+            if arr.shape != (n,):
+                raise DesignError(f"from_modal: {what} has shape {arr.shape}, expected ({n},)")
+            return sp.Matrix([num(z) for z in arr])
+
+        def mat(arr, what):
+            arr = np.asarray(arr, dtype=object)
+            if arr.shape != (n, n):
+                raise DesignError(f"from_modal: {what} has shape {arr.shape}, expected ({n}, {n})")
+            return sp.Matrix(n, n, [num(z) for z in arr.ravel()])
+
+        def freq(f, what):
+            if isinstance(f, str):
+                try:
+                    f = sp.sympify(f)
+                except (sp.SympifyError, SyntaxError) as exc:
+                    raise DesignError(f"from_modal: {what} frequency {f!r} is not an expression") from exc
+            if isinstance(f, sp.Basic):
+                # one symbol per name: every frequency symbol is real (as in the relations)
+                return f.xreplace({z: sp.Symbol(z.name, real=True) for z in f.free_symbols})
+            return to_exact(f)
+
+        def harm(kind, f, what):
+            if kind not in ("cos", "sin"):
+                raise DesignError(f"from_modal: {what} kind = {kind!r}; allowed are 'cos' and 'sin'")
+            return (sp.cos if kind == "cos" else sp.sin)(freq(f, what) * t)
+
+        hard = sp.zeros(n, 1)
+        for j, (amp, f, ph) in enumerate(forcing):
+            hard += vec(amp, f"forcing[{j}] amplitude") * sp.cos(freq(f, "forcing") * t + to_exact(ph))
+        weak = sp.zeros(n, 1)
+        for j, (amp, f, ph) in enumerate(soft_forcing):
+            weak += vec(amp, f"soft_forcing[{j}] amplitude") * sp.cos(freq(f, "soft_forcing") * t + to_exact(ph))
+        if damping is not None:
+            c = vec(damping, "damping")
+            weak -= sp.Matrix([c[i] * v[i] for i in range(n)])
+        for j, L in enumerate(linear):
+            weak += mat(L, f"linear[{j}]") * x
+        for j, (K, f, kind) in enumerate(linear_parametric):
+            weak += mat(K, f"linear_parametric[{j}]") * x * harm(kind, f, f"linear_parametric[{j}]")
+        for j, (b, K) in enumerate(quadratic):
+            q = (x.T * mat(K, f"quadratic[{j}] K") * x)[0, 0]
+            weak += vec(b, f"quadratic[{j}] b") * q
+        for j, (b, K, f, kind) in enumerate(quadratic_parametric):
+            q = (x.T * mat(K, f"quadratic_parametric[{j}] K") * x)[0, 0]
+            weak += vec(b, f"quadratic_parametric[{j}] b") * q * harm(kind, f, f"quadratic_parametric[{j}]")
+        if cubic is not None:
+            C = np.asarray(cubic, dtype=object)
+            if C.shape != (n, n, n, n):
+                raise DesignError(f"from_modal: cubic has shape {C.shape}, expected ({n}, {n}, {n}, {n})")
+            for r in range(n):
+                weak[r] += sum(num(C[r, j, k, l]) * x[j] * x[k] * x[l]
+                               for j in range(n) for k in range(n) for l in range(n) if C[r, j, k, l] != 0)
+        eqs = tuple(sp.expand(a[r] + om[r] ** 2 * x[r] - hard[r] - e * weak[r]) for r in range(n))
+        params = {(sp.Symbol(k, real=True) if isinstance(k, str) else sp.Symbol(k.name, real=True)): float(val)
+                  for k, val in (parameters or {}).items()}
+        params.setdefault(e, 1.0)
+        return cls(tuple(names), eqs, e, params, tuple(detunings), "modal")
+
+    # ---------------------------------------------------------------- ordering
+    def relations(self, case: Any = None) -> list[tuple[sp.Symbol, sp.Expr]]:
+        """Parse a resonance case: None (the default), a relation string, a list of them, or
+        a :class:`~motorlink.perturbation.cases.ResonanceCase`."""
+        if case is None:
+            case = list(self.detunings)
+        if hasattr(case, "relations") and not isinstance(case, (str, list, tuple)):
+            case = list(case.relations)
+        if isinstance(case, str):
+            case = [c for c in case.replace(";", ",").split(",") if c.strip()] if ";" in case or "," in case else [case]
+        out = []
+        names = {s.name for s in self.parameters}
+        for i, rel in enumerate(case):
+            if isinstance(rel, tuple) and len(rel) == 2 and isinstance(rel[0], sp.Symbol):
+                out.append((sp.Symbol(rel[0].name, real=True),
+                            sp.sympify(rel[1]).xreplace({s: sp.Symbol(s.name, real=True) for s in sp.sympify(rel[1]).free_symbols})))
+            else:
+                out.append(parse_relation(str(rel), key=f"case[{i}]", names=names))
+        lhs = [s for s, _ in out]
+        if len(set(lhs)) != len(lhs):
+            raise DesignError(f"resonance case {case!r}: a symbol is defined twice")
+        return out
+
+    def ordered(self, case: Any = None) -> OrderedSystem:
+        """Apply the resonance case and order the terms (see the module docstring)."""
+        rels = self.relations(case)
+        eps = self.eps
+        rep = {s: e for s, e in rels}
+        detunings = []
+        for s, e in rels:
+            for d in sorted(e.free_symbols, key=lambda z: z.name):
+                if d not in self.parameters and d != eps and d not in rep and d not in detunings:
+                    detunings.append(d)
+        x, v, acc = self.x, self.v, self.acc
+        states = list(x) + list(v)
+        eqs = [sp.expand(eq.xreplace(rep)) for eq in self.equations]
+        # trig functions of time -> fast (W) and slow (E) exponential symbols
+        fast: dict[sp.Expr, sp.Symbol] = {}
+        slow: dict[sp.Expr, sp.Symbol] = {}
+
+        def wsym(nu):
+            nu = sp.expand(nu)
+            if nu.could_extract_minus_sign():
+                return 1 / wsym(-nu)
+            if nu == 0:
+                return sp.Integer(1)
+            if nu not in fast:
+                fast[nu] = sp.Symbol(f"W{len(fast)}", positive=True)
+            return fast[nu]
+
+        def esym(s):
+            s = sp.expand(s)
+            if s == 0:
+                return sp.Integer(1)
+            if s.could_extract_minus_sign():
+                return 1 / esym(-s)
+            if s not in slow:
+                slow[s] = sp.Symbol(f"E{len(slow)}", positive=True)
+            return slow[s]
+
+        def trig_rep(expr, k):
+            reps = {}
+            for f in sorted(expr.atoms(sp.cos, sp.sin), key=sp.default_sort_key):  # stable E0, E1 names
+                if not f.has(TIME):
+                    continue
+                arg = sp.expand(f.args[0])
+                try:
+                    pa = sp.Poly(arg, TIME)
+                except sp.PolynomialError:
+                    raise UnsupportedTermError(
+                        f"equation of {self.coordinates[k]!r}: {f} has an argument not linear in t; "
+                        "only cos/sin(Omega*t + phase) excitation is supported")
+                if pa.degree() > 1 or any(c.has(*states) for c in pa.all_coeffs()):
+                    raise UnsupportedTermError(
+                        f"equation of {self.coordinates[k]!r}: {f} has an argument not linear in t")
+                a = pa.coeff_monomial(TIME)
+                b = pa.coeff_monomial(1)
+                a0 = sp.expand(a.subs(eps, 0))
+                s = sp.expand(sp.cancel((a - a0) / eps))
+                if s.has(eps) and sp.limit(s, eps, 0) is sp.oo:
+                    raise UnsupportedTermError(f"{f}: frequency is singular in eps")
+                P = wsym(a0) * esym(s) * sp.exp(sp.I * b)
+                if isinstance(f, sp.cos):
+                    reps[f] = (P + 1 / P) / 2
+                else:
+                    reps[f] = (P - 1 / P) / (2 * sp.I)
+            return expr.xreplace(reps)
+
+        eqs = [sp.expand(trig_rep(e, k)) for k, e in enumerate(eqs)]
+        for k, e in enumerate(eqs):
+            if e.has(TIME):
+                bad = [t_ for t_ in sp.Add.make_args(e) if t_.has(TIME)]
+                raise UnsupportedTermError(
+                    f"equation of {self.coordinates[k]!r}: term {bad[0]} depends on t in a way the engine cannot "
+                    "treat (only products of cos/sin(Omega*t + phase))")
+            for fn in e.atoms(sp.core.function.AppliedUndef):
+                raise UnsupportedTermError(f"equation of {self.coordinates[k]!r}: unknown function {fn}")
+        # solve for the accelerations
+        try:
+            M, b = sp.linear_eq_to_matrix(eqs, list(acc))
+        except Exception as exc:
+            raise UnsupportedTermError(f"equations are not linear in the accelerations: {exc}") from exc
+        if any(M[i, j].has(*states) for i in range(self.n_dof) for j in range(self.n_dof)):
+            raise UnsupportedTermError("the inertia terms depend on the coordinates (not supported)")
+        M0 = M.subs(eps, 0)
+        for i in range(self.n_dof):
+            for j in range(self.n_dof):
+                if i != j and sp.simplify(M0[i, j]) != 0:
+                    raise UnsupportedTermError(
+                        f"O(1) inertia coupling {M0[i, j]} between {self.coordinates[i]} and {self.coordinates[j]}: "
+                        "transform to modal coordinates first (Eq. 35)")
+        g = list(M.LUsolve(b)) if M != sp.eye(self.n_dof) else list(b)
+        notes = []
+        orders: list[list[sp.Expr]] = []
+        for k, gk in enumerate(g):
+            gk = sp.expand(gk)
+            if gk.is_polynomial(eps):
+                # coeff() keeps exact numbers (a Poly would turn rationals into floats)
+                cs = [sp.expand(gk.coeff(eps, j)) for j in range(3)]
+                if sp.Poly(gk, eps, domain="EX").degree() > 2:
+                    notes.append(f"{self.coordinates[k]}: terms of O(eps**3) and higher neglected")
+            else:
+                cs = [sp.expand(gk.subs(eps, 0)), sp.expand(sp.diff(gk, eps).subs(eps, 0)),
+                      sp.expand(sp.diff(gk, eps, 2).subs(eps, 0) / 2)]
+                notes.append(f"{self.coordinates[k]}: expanded in eps to second order (terms of O(eps**3) neglected)")
+            orders.append(cs)
+        # O(1): eta_r'' = -omega_r**2 eta_r + H_r(t)
+        omegas, hard, f1, f2 = [], [], [], []
+        wfreq = {w: nu for nu, w in fast.items()}
+        for k, (g0, g1, g2) in enumerate(orders):
+            name = self.coordinates[k]
+            H = sp.Integer(0)
+            stiff = sp.Integer(0)
+            for term in sp.Add.make_args(g0):
+                if not term.has(*states):
+                    H += term
+                    continue
+                if sp.Poly(term, *states).total_degree() == 1 and term.has(x[k]) and not term.has(*fast.values(), *slow.values()):
+                    stiff += term / x[k]
+                    continue
+                raise UnsupportedTermError(
+                    f"equation of {name!r}: O(1) term {-term} (the engine needs {name}'' + omega**2*{name} at O(1), "
+                    f"in modal form; mark weak terms with {eps})")
+            w2 = sp.expand(-stiff)
+            if w2 == 0 or (w2.is_number and not (w2 > 0)):
+                raise UnsupportedTermError(f"equation of {name!r}: O(1) stiffness omega**2 = {w2} must be positive")
+            w = sp.powdenest(sp.sqrt(w2), force=True)
+            omegas.append(w)
+            # reorder resonant hard forcing to O(eps)
+            Hkeep, Hmove = sp.Integer(0), sp.Integer(0)
+            for term in sp.Add.make_args(sp.expand(H)):
+                nu = sum((wfreq[s] * p for s, p in term.as_powers_dict().items() if s in wfreq), sp.Integer(0))
+                if sp.expand(nu - w) == 0 or sp.expand(nu + w) == 0:
+                    Hmove += term
+                else:
+                    Hkeep += term
+            if Hmove != 0:
+                notes.append(f"{name}: resonant forcing {sp.sstr(self._trig_back(Hmove, fast, slow))} ordered soft (moved to O(eps))")
+            hard.append(Hkeep)
+            f1k = g1 + sp.expand(Hmove / eps)
+            for j, fk in enumerate((f1k, g2)):
+                for term in sp.Add.make_args(sp.expand(fk)):
+                    if term.has(*states) and not term.is_polynomial(*states):
+                        raise UnsupportedTermError(
+                            f"equation of {name!r}: term {self._trig_back(term, fast, slow)} is not polynomial in the "
+                            f"coordinates and velocities; the engine cannot treat it")
+                    if any(a_.has(*states) for a_ in term.atoms(sp.Function)):
+                        raise UnsupportedTermError(
+                            f"equation of {name!r}: term {self._trig_back(term, fast, slow)} has a coordinate inside a function")
+            f1.append(sp.expand(f1k))
+            f2.append(sp.expand(g2))
+        return OrderedSystem(
+            coordinates=self.coordinates, x=tuple(x), v=tuple(v), omegas=tuple(omegas), hard=tuple(hard),
+            f1=tuple(f1), f2=tuple(f2), fast={w: nu for nu, w in fast.items()},
+            slow={e_: s for s, e_ in slow.items()}, eps=eps, relations=tuple(rels), detunings=tuple(detunings),
+            notes=tuple(notes),
+        )
+
+    def _trig_back(self, expr, fast, slow):
+        """A term in fast/slow exponential symbols written back with exp(i*nu*t) (for messages)."""
+        rep = {w: sp.exp(sp.I * nu * TIME) for nu, w in fast.items()}
+        rep.update({e_: sp.exp(sp.I * s * self.eps * TIME) for s, e_ in slow.items()})
+        try:
+            return sp.simplify(sp.sympify(expr).xreplace(rep).rewrite(sp.cos))
+        except Exception:  # pragma: no cover - only used for messages
+            return expr
+
+    @property
+    def n_dof(self) -> int:
+        return len(self.coordinates)
+
+    def summary(self) -> str:
+        """A readable summary."""
+        lines = [f"WeaklyNonlinearSystem ({self.n_dof} oscillator(s): {', '.join(self.coordinates)}; "
+                 f"small parameter {self.eps}; from {self.source})"]
+        for c, e in zip(self.coordinates, self.equations):
+            lines.append(f"  {c}: {sp.sstr(e)} = 0")
+        if self.detunings:
+            lines.append("  default case: " + "; ".join(self.detunings))
+        return "\n".join(lines)
+
+    __str__ = summary

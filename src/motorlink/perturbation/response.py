@@ -1,0 +1,768 @@
+"""Steady states, frequency response, backbone and stability from the modulation equations.
+
+Takes a :class:`~motorlink.perturbation.mms.SolvabilityResult` (paper Section 3: the
+multiple-scales solvability conditions of Eq. (36) for one resonance case) and gives
+
+* :class:`FrequencyResponseRelation` - for one mode with one phase ``gamma``: the
+  steady-state amplitude-frequency relation ``R(a, sigma) = 0`` (``cos gamma`` and
+  ``sin gamma`` eliminated), its branches ``sigma(a)``, backbone, peak, fold (jump)
+  points, and stability from the eigenvalues of the polar Jacobian; evaluated by
+  lambdified NumPy functions (1000 points in a few milliseconds);
+* :func:`steady_states` - fixed points of the Cartesian slow flow of any number of modes
+  (Newton from many starts) with their stability;
+* :func:`stability_boundaries` - detunings where the trivial solution changes stability
+  (e.g. the Mathieu transition curves);
+* :class:`MMSResponse` - an evaluated result with ``.plot()`` and ``.to_frame()``;
+* :func:`mms_command` - the ``motorlink mms`` CLI command.
+
+``[[evaluate]]`` vocabulary of oscillator files (key ``what``)
+----------------------------------------------------------------
+``frequency_response``
+    Steady amplitudes with stability over a detuning sweep. Keys: the detuning name
+    (e.g. ``sigma``) = ``{from = x0, to = x1, points = n}`` or a list of values;
+    optional ``mode`` (0-based, default 0), ``parameters = {name = value}`` overrides,
+    ``plot = "file.png"`` (writes the figure).
+``steady_states``
+    Same keys as ``frequency_response``; fixed points of all modes (any number of modes,
+    Newton on the Cartesian slow flow), each with its stability.
+``backbone``
+    Free-oscillation frequency at given amplitudes: ``a = {from, to, points}`` or
+    ``amplitudes = [...]``; optional ``mode``, ``parameters``.
+``peak``
+    The peak of the frequency response (amplitude, detuning, excitation value).
+``folds``
+    The fold (jump) points: saddle-node points of the frequency response.
+``stability_boundaries``
+    Detuning values where the trivial solution changes stability (transition curves),
+    symbolic and at the parameter values; optional ``parameters`` (e.g. ``{eps = 0.1}``).
+
+Every numeric result also gives the excitation value of the resonance relation (e.g.
+``Omega = w0 + eps*sigma``) at each detuning.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import sympy as sp
+
+from ..errors import DerivationError, DesignError
+from .mms import SolvabilityResult, solvability_conditions
+
+__all__ = [
+    "FrequencyResponseRelation",
+    "SteadyState",
+    "MMSResponse",
+    "steady_states",
+    "stability_boundaries",
+    "evaluate_request",
+    "mms_command",
+]
+
+
+def _values(res: SolvabilityResult, overrides: dict | None) -> dict[sp.Symbol, float]:
+    vals = dict(res.system.parameters)
+    for k, v in (overrides or {}).items():
+        vals[sp.Symbol(k, real=True) if isinstance(k, str) else sp.Symbol(k.name, real=True)] = float(v)
+    return vals
+
+
+def _detuning_symbol(res: SolvabilityResult, name: str | None = None) -> sp.Symbol | None:
+    d = res.detunings
+    if name is not None:
+        for s in d:
+            if s.name == name:
+                return s
+        raise DesignError(f"detuning {name!r} is not a detuning of the case; the case has {[s.name for s in d]}")
+    return d[0] if d else None
+
+
+def _excitation(res: SolvabilityResult, sigma: sp.Symbol | None, vals: dict):
+    """Numeric map detuning -> value of the first relation's left side (e.g. Omega)."""
+    if sigma is None:
+        return None, None
+    for s, e in res.ordered.relations:
+        if e.has(sigma):
+            f = e.subs({k: v for k, v in vals.items() if k != sigma})
+            if f.free_symbols - {sigma}:
+                return s, None
+            return s, sp.lambdify(sigma, f, "numpy")
+    return None, None
+
+
+# ------------------------------------------------------------------ one mode
+@dataclass
+class FrequencyResponseRelation:
+    """Steady-state amplitude-frequency relation of one mode (one phase ``gamma``).
+
+    Attributes
+    ----------
+    solvability : SolvabilityResult
+        Where it comes from.
+    mode : int
+    amplitude, detuning, gamma : Symbol
+    relation : Expr
+        ``R(a, sigma)`` with ``R = 0`` on steady states (trivial factor ``a**k`` removed).
+    cos_gamma, sin_gamma : Expr
+        ``cos gamma`` and ``sin gamma`` on a steady state, in ``a`` and ``sigma``.
+    branches : tuple of Expr
+        ``sigma(a)`` solving the relation (empty when it has no closed form).
+    backbone : Expr
+        ``sigma(a)`` of the free undamped oscillation (phase terms removed).
+    trivial : bool
+        Whether ``a = 0`` is a steady state too.
+    """
+
+    solvability: SolvabilityResult
+    mode: int
+    amplitude: sp.Symbol
+    detuning: sp.Symbol
+    gamma: sp.Symbol
+    relation: sp.Expr
+    cos_gamma: sp.Expr
+    sin_gamma: sp.Expr
+    branches: tuple
+    backbone: sp.Expr
+    trivial: bool
+    _fn: dict = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_solvability(cls, res: SolvabilityResult, mode: int | None = None, detuning: str | None = None):
+        """Eliminate ``gamma`` from the polar steady-state equations of one mode."""
+        if not res.autonomous:
+            raise DerivationError("the slow flow is not autonomous (explicit T1): no steady states")
+        if len(res.gamma) != 1:
+            raise DerivationError(
+                f"a closed-form relation needs one phase; this case has {len(res.gamma)} "
+                f"({[str(g) for g in res.gamma]}): use steady_states() for the fixed points of all modes")
+        sig = _detuning_symbol(res, detuning)
+        if sig is None:
+            raise DerivationError("the case has no detuning parameter: nothing to sweep (use backbone)")
+        g = res.gamma[0]
+        if mode is None:
+            involved = [r for r, b in enumerate(res.beta) if sp.expand(res.gamma_definitions[0]).coeff(b) != 0]
+            mode = involved[0]
+        others = [aj for j, aj in enumerate(res.a) if j != mode]
+        eqs = res.steady_state_equations()
+        a = res.a[mode]
+        e1 = eqs[mode].subs({aj: 0 for aj in others})
+        e2 = eqs[len(res.a)].subs({aj: 0 for aj in others})
+        X, Y = sp.Symbol("_X"), sp.Symbol("_Y")
+        e1, e2 = (sp.expand(e.subs({sp.cos(g): X, sp.sin(g): Y})) for e in (e1, e2))
+        if e1.has(g) or e2.has(g):
+            raise DerivationError("steady-state equations are not linear in cos(gamma), sin(gamma)")
+        sol = sp.solve([e1, e2], [X, Y], dict=True)
+        if len(sol) != 1:
+            raise DerivationError("cannot solve the steady-state equations for cos(gamma), sin(gamma)")
+        cg, sg = sp.simplify(sol[0][X]), sp.simplify(sol[0][Y])
+        rel = sp.numer(sp.together(sp.expand(cg ** 2 + sg ** 2 - 1)))
+        rel = sp.expand(rel)
+        trivial = True
+        if rel.has(a):
+            k = min(m[0] for m in sp.Poly(rel, a).monoms())
+            rel = sp.expand(rel / a ** k)
+        # trivial solution exists if a = 0 is a fixed point of a' (no forcing term)
+        trivial = sp.expand(res.polar[mode].subs(a, 0)) == 0 if not res.polar[mode].has(1 / a) else False
+        branches: tuple = ()
+        if rel.has(sig) and sp.Poly(rel, sig).degree() <= 2:
+            branches = tuple(sp.solve(rel, sig))
+        # backbone: gamma' = 0 without the phase terms
+        ge = sp.expand(res.polar[len(res.a)].subs({aj: 0 for aj in others}))
+        free = sp.Add(*[t for t in sp.Add.make_args(ge) if not t.has(g)])
+        bb = sp.solve(free, sig)
+        backbone = sp.expand(bb[0]) if len(bb) == 1 else sp.nan
+        return cls(res, mode, a, sig, g, rel, cg, sg, branches, backbone, trivial)
+
+    # -------------------------------------------------------------- numerics
+    def _lamb(self, name: str, expr, args, vals):
+        """A NumPy function of ``args`` with the parameters bound from ``vals``.
+
+        Lambdified once per expression (parameters are arguments), so new parameter values
+        cost nothing.
+        """
+        key = (name, tuple(args))
+        if key not in self._fn:
+            e = sp.sympify(expr)
+            params = sorted(e.free_symbols - set(args), key=lambda z: z.name)
+            self._fn[key] = (sp.lambdify(list(args) + params, e, "numpy"), params)
+        f, params = self._fn[key]
+        missing = [p.name for p in params if p not in vals]
+        if missing:
+            raise DesignError(f"{name}: no value for parameter(s) {missing}; give them in [parameters] or as overrides")
+        pv = [vals[p] for p in params]
+        return lambda *x: f(*x, *pv)
+
+    def stability(self, a, sigma, parameters: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Eigenvalues of the polar Jacobian at steady states ``(a, sigma)``.
+
+        Returns ``(stable, eigenvalues)``; ``stable`` is True where all real parts are < 0.
+        """
+        res = self.solvability
+        vals = _values(res, parameters)
+        a = np.atleast_1d(np.asarray(a, float))
+        s = np.broadcast_to(np.asarray(sigma, float), a.shape)
+        cg = self._lamb("cos_gamma", self.cos_gamma, (self.amplitude, self.detuning), vals)(a, s)
+        sg = self._lamb("sin_gamma", self.sin_gamma, (self.amplitude, self.detuning), vals)(a, s)
+        gam = np.arctan2(np.broadcast_to(sg, a.shape), np.broadcast_to(cg, a.shape))
+        others = {aj: 0 for j, aj in enumerate(res.a) if j != self.mode}
+        J = res.polar_jacobian()
+        rows = [self.mode, len(res.a)]
+        Jm = sp.Matrix([[J[i, j].subs(others) for j in rows] for i in rows])
+        M = np.empty((a.size, 2, 2))
+        for i in range(2):
+            for j in range(2):
+                fij = self._lamb(f"jac{i}{j}", Jm[i, j], (self.amplitude, self.gamma, self.detuning), vals)
+                M[:, i, j] = np.broadcast_to(np.asarray(fij(a, gam, s), float), a.shape)
+        ev = np.linalg.eigvals(M)
+        return ev.real.max(axis=1) < 0, ev
+
+    def amplitudes(self, sigma, parameters: dict | None = None) -> dict[str, np.ndarray]:
+        """Steady amplitudes at each detuning value (all positive real roots) with stability.
+
+        Returns a dict of arrays ``sigma``, ``a``, ``stable`` (one entry per steady state;
+        a detuning value with three states gives three entries) and ``excitation``.
+        """
+        res = self.solvability
+        vals = _values(res, parameters)
+        sig = np.atleast_1d(np.asarray(sigma, float))
+        poly = sp.Poly(self.relation, self.amplitude)
+        deg = poly.degree()
+        coeffs = [self._lamb(f"coef{k}", c, (self.detuning,), vals) for k, c in enumerate(poly.all_coeffs())]
+        C = np.stack([np.broadcast_to(np.asarray(f(sig), float), sig.shape) for f in coeffs], axis=1)
+        out_s, out_a = [], []
+        # effective degree per point: leading coefficients below 1e-13 of the largest are zero
+        # (e.g. alpha = 0 turns the Duffing relation from degree 6 into degree 2 in a)
+        big = np.abs(C).max(axis=1, keepdims=True)
+        nz = np.abs(C) > 1e-13 * np.where(big > 0, big, 1.0)
+        first = np.where(nz.any(axis=1), nz.argmax(axis=1), deg + 1)
+        for lead_k in np.unique(first):
+            rows = np.nonzero(first == lead_k)[0]
+            d_eff = deg - lead_k
+            if d_eff < 1:
+                continue
+            Cr = C[rows, lead_k:]
+            comp = np.zeros((rows.size, d_eff, d_eff))
+            comp[:, 0, :] = -Cr[:, 1:] / Cr[:, :1]
+            if d_eff > 1:
+                comp[:, np.arange(1, d_eff), np.arange(d_eff - 1)] = 1.0
+            roots = np.linalg.eigvals(comp)
+            scale = np.abs(roots).max(axis=1, keepdims=True) + 1e-300
+            good = (np.abs(roots.imag) <= 1e-7 * scale) & (roots.real > 0)
+            idx, col = np.nonzero(good)
+            aa = roots.real[idx, col]
+            ii = rows[idx]
+            # polish with two Newton steps on the full polynomial
+            for _ in range(2):
+                pv = sum(C[ii, k] * aa ** (deg - k) for k in range(deg + 1))
+                dp = sum(C[ii, k] * (deg - k) * aa ** (deg - k - 1) for k in range(deg))
+                aa = aa - np.where(np.abs(dp) > 0, pv / np.where(dp == 0, 1, dp), 0)
+            out_s.append(sig[ii])
+            out_a.append(aa)
+        order = np.argsort(np.concatenate(out_s), kind="stable") if out_s else np.zeros(0, int)
+        out_s = np.concatenate(out_s)[order] if out_s else []
+        out_a = np.concatenate(out_a)[order] if out_a else []
+        out_s = np.asarray(out_s, float)
+        out_a = np.asarray(out_a, float)
+        stable = self.stability(out_a, out_s, parameters)[0] if out_a.size else np.zeros(0, bool)
+        exc_sym, exc = _excitation(res, self.detuning, vals)
+        return {"sigma": out_s, "a": out_a, "stable": stable,
+                "excitation": exc(out_s) * np.ones_like(out_s) if exc else np.full_like(out_s, np.nan)}
+
+    __call__ = amplitudes
+
+    def amplitudes_vs_excitation(self, values, parameters: dict | None = None) -> dict[str, np.ndarray]:
+        """Steady amplitudes at values of the excitation (left side of the relation, e.g. Omega)."""
+        res = self.solvability
+        vals = _values(res, parameters)
+        for s_, e in res.ordered.relations:
+            if e.has(self.detuning):
+                X = sp.Symbol("_X")
+                sol = sp.solve(sp.Eq(X, e), self.detuning)
+                if len(sol) != 1:
+                    break
+                f = sp.lambdify(X, sol[0].subs({k: v for k, v in vals.items() if k != self.detuning}), "numpy")
+                return self.amplitudes(np.asarray(f(np.asarray(values, float)), float) * np.ones(np.shape(values)),
+                                       parameters)
+        raise DerivationError(f"cannot express the detuning {self.detuning} through an excitation value")
+
+    def peak(self, parameters: dict | None = None) -> dict[str, float]:
+        """The peak: largest amplitude at which the two branches sigma(a) meet."""
+        vals = _values(self.solvability, parameters)
+        if len(self.branches) != 2:
+            raise DerivationError("the peak needs a relation quadratic in the detuning (two branches)")
+        poly = sp.Poly(self.relation, self.detuning)
+        c2, c1, c0 = [sp.expand(c) for c in poly.all_coeffs()]
+        disc = sp.expand((c1 ** 2 - 4 * c2 * c0).subs({k: v for k, v in vals.items()}))
+        left = disc.free_symbols - {self.amplitude}
+        if left:
+            raise DesignError(f"peak: no value for {sorted(s.name for s in left)}")
+        roots = np.roots([float(c) for c in sp.Poly(disc, self.amplitude).all_coeffs()])
+        real = roots[(np.abs(roots.imag) < 1e-9 * (np.abs(roots).max() + 1e-300)) & (roots.real > 0)].real
+        if real.size == 0:
+            raise DerivationError("the frequency response has no peak (the branches never meet)")
+        ap = float(real.max())
+        dfun = sp.lambdify(self.amplitude, disc)
+        if float(dfun(ap * (1 + 1e-6))) > 0:
+            raise DerivationError(
+                f"the frequency response has no peak: the branches meet at a = {ap:.6g} and open towards "
+                "larger amplitudes (a minimum amplitude, as in a sub-harmonic resonance)")
+        sp_ = float((-c1 / (2 * c2)).subs(vals).subs(self.amplitude, ap))
+        exc_sym, exc = _excitation(self.solvability, self.detuning, vals)
+        return {"a": ap, "sigma": sp_, "excitation": float(exc(sp_)) if exc else float("nan")}
+
+    def curve(self, a_max: float | None = None, points: int = 400, parameters: dict | None = None) -> dict[str, np.ndarray]:
+        """The response curve parametrised by amplitude: both branches ``sigma(a)``.
+
+        Returns arrays ``a``, ``sigma``, ``stable``, ``branch`` (0/1) and ``excitation``.
+        """
+        if not self.branches:
+            raise DerivationError("no closed-form branches sigma(a); use amplitudes(sigma)")
+        vals = _values(self.solvability, parameters)
+        a_max = self._a_max(a_max, parameters)
+        u = np.linspace(0.0, 1.0, points)[1:]
+        a = a_max * (1 - (1 - u) ** 2)
+        a[-1] = a_max
+        out = {"a": [], "sigma": [], "branch": []}
+        for b, expr in enumerate(self.branches):
+            f = self._lamb(f"branch{b}", expr, (self.amplitude,), vals)
+            with np.errstate(invalid="ignore"):
+                s = np.asarray(f(a.astype(complex)), complex) * np.ones_like(a)
+            ok = np.abs(s.imag) < 1e-9 * (1 + np.abs(s.real))
+            out["a"].append(a[ok])
+            out["sigma"].append(s.real[ok])
+            out["branch"].append(np.full(ok.sum(), b))
+        A = np.concatenate(out["a"])
+        S = np.concatenate(out["sigma"])
+        Bn = np.concatenate(out["branch"])
+        stable = self.stability(A, S, parameters)[0]
+        exc_sym, exc = _excitation(self.solvability, self.detuning, vals)
+        return {"a": A, "sigma": S, "branch": Bn, "stable": stable,
+                "excitation": exc(S) * np.ones_like(S) if exc else np.full_like(S, np.nan)}
+
+    def _a_max(self, a_max: float | None, parameters: dict | None) -> float:
+        """Amplitude range of the curve: given, else the peak, else 3x where the branches meet."""
+        if a_max is not None:
+            if not (a_max > 0):
+                raise DesignError(f"a_max = {a_max!r} must be positive")
+            return float(a_max)
+        if len(self.branches) == 2:
+            try:
+                return self.peak(parameters)["a"]
+            except DerivationError:
+                vals = _values(self.solvability, parameters)
+                c2, c1, c0 = sp.Poly(self.relation, self.detuning).all_coeffs()
+                disc = sp.expand((c1 ** 2 - 4 * c2 * c0).subs(vals))
+                if disc.free_symbols == {self.amplitude}:
+                    r = np.roots([float(c) for c in sp.Poly(disc, self.amplitude).all_coeffs()])
+                    r = r[(abs(r.imag) < 1e-9) & (r.real > 0)].real
+                    if r.size:
+                        return float(3 * r.max())
+        return 1.0
+
+    def folds(self, parameters: dict | None = None, points: int = 2000,
+              a_max: float | None = None) -> list[dict[str, float]]:
+        """Fold (jump, saddle-node) points: where a branch sigma(a) has d sigma/da = 0.
+
+        Searched on ``0 < a < a_max`` (default: the peak amplitude, else three times the
+        amplitude where the branches meet).
+        """
+        from scipy.optimize import brentq
+
+        vals = _values(self.solvability, parameters)
+        if not self.branches:
+            raise DerivationError("no closed-form branches sigma(a) to locate folds on")
+        a_max = self._a_max(a_max, parameters)
+        out = []
+        for b, expr in enumerate(self.branches):
+            d = self._lamb(f"dbranch{b}", sp.diff(expr, self.amplitude), (self.amplitude,), vals)
+            f = self._lamb(f"branch{b}", expr, (self.amplitude,), vals)
+            aa = np.linspace(a_max * 1e-3, a_max * (1 - 1e-9), points)
+            with np.errstate(invalid="ignore"):
+                dv = np.real(np.asarray(d(aa.astype(complex)), complex) * np.ones_like(aa))
+            for i in np.nonzero(np.sign(dv[:-1]) * np.sign(dv[1:]) < 0)[0]:
+                ar = brentq(lambda z: float(np.real(d(complex(z)))), aa[i], aa[i + 1], xtol=1e-14)
+                sr = float(np.real(f(complex(ar))))
+                exc_sym, exc = _excitation(self.solvability, self.detuning, vals)
+                out.append({"a": ar, "sigma": sr, "excitation": float(exc(sr)) if exc else float("nan"), "branch": b})
+        return sorted(out, key=lambda p: p["sigma"])
+
+    def backbone_sigma(self, a, parameters: dict | None = None) -> np.ndarray:
+        """Detuning on the backbone at amplitudes ``a``."""
+        vals = _values(self.solvability, parameters)
+        f = self._lamb("backbone", self.backbone, (self.amplitude,), vals)
+        a = np.asarray(a, float)
+        return np.asarray(f(a), float) * np.ones_like(a)
+
+    def summary(self) -> str:
+        lines = [f"Frequency-response relation of mode {self.mode} ({self.amplitude}, {self.detuning}):",
+                 f"  {sp.sstr(self.relation)} = 0",
+                 f"  cos({self.gamma}) = {sp.sstr(self.cos_gamma)}",
+                 f"  sin({self.gamma}) = {sp.sstr(self.sin_gamma)}"]
+        for b in self.branches:
+            lines.append(f"  branch: {self.detuning} = {sp.sstr(b)}")
+        lines.append(f"  backbone: {self.detuning} = {sp.sstr(self.backbone)}")
+        if self.trivial:
+            lines.append("  a = 0 is a steady state too")
+        return "\n".join(lines)
+
+    __str__ = summary
+
+
+# ---------------------------------------------------------------- many modes
+@dataclass(frozen=True)
+class SteadyState:
+    """A fixed point of the Cartesian slow flow (all modes)."""
+
+    detuning: float
+    p: tuple
+    q: tuple
+    amplitudes: tuple
+    stable: bool
+    eigenvalues: tuple
+
+
+def _cart_functions(res: SolvabilityResult, sig: sp.Symbol | None, vals: dict):
+    z = list(res.cartesian_state)
+    args = z + ([sig] if sig is not None else [])
+    F = sp.Matrix(res.cartesian).subs({k: v for k, v in vals.items() if k != sig})
+    J = res.cartesian_jacobian().subs({k: v for k, v in vals.items() if k != sig})
+    left = (F.free_symbols | J.free_symbols) - set(args)
+    if left:
+        raise DesignError(f"steady states: no value for parameter(s) {sorted(s.name for s in left)}")
+    f = sp.lambdify(args, list(F), "numpy")
+    j = sp.lambdify(args, J, "numpy")
+    return f, j
+
+
+def steady_states(res: SolvabilityResult, detuning_values: Sequence[float], *, detuning: str | None = None,
+                  parameters: dict | None = None, starts: int = 12, radius: float | None = None,
+                  seed: int = 0) -> list[SteadyState]:
+    """Fixed points of the Cartesian slow flow at each detuning value, with stability.
+
+    Newton (``scipy.optimize.root``, analytic Jacobian) from the trivial state, the
+    previous value's solutions and ``starts`` random points (fixed ``seed``) of radius up
+    to ``radius`` (default 1). Fixed points with the same amplitudes (images of one
+    another under a phase symmetry such as ``A1 -> -A1``) are reported once.
+    """
+    from scipy.optimize import root
+
+    if not res.autonomous:
+        raise DerivationError("the slow flow is not autonomous (explicit T1): no steady states")
+    vals = _values(res, parameters)
+    sig = _detuning_symbol(res, detuning)
+    f, j = _cart_functions(res, sig, vals)
+    n = len(res.cartesian_state)
+    rng = np.random.default_rng(seed)
+    R = radius if radius is not None else 1.0
+    rand = rng.normal(size=(starts, n))
+    rand *= (R * rng.uniform(0.01, 1.0, size=(starts, 1)) ** 0.5) / np.linalg.norm(rand, axis=1, keepdims=True)
+    out: list[SteadyState] = []
+    prev: list[np.ndarray] = []
+    for s in np.atleast_1d(np.asarray(detuning_values, float)):
+        extra = (s,) if sig is not None else ()
+        fun = lambda z: np.asarray(f(*z, *extra), float).ravel()
+        jac = lambda z: np.asarray(j(*z, *extra), float).reshape(n, n)
+        found: list[np.ndarray] = []
+        for z0 in [np.zeros(n)] + prev + list(rand):
+            try:
+                sol = root(fun, z0, jac=jac, method="hybr", options={"xtol": 1e-12})
+            except Exception:  # pragma: no cover - singular start
+                continue
+            if not sol.success or np.linalg.norm(fun(sol.x)) > 1e-9 * (1 + np.linalg.norm(sol.x)):
+                continue
+            if all(np.linalg.norm(sol.x - y) > 1e-6 * (1 + np.linalg.norm(y)) for y in found):
+                found.append(sol.x)
+        prev = found
+        kept: list[tuple] = []
+        for zz in found:
+            ev = np.linalg.eigvals(jac(zz))
+            scale = 1e-12 * (1 + np.linalg.norm(zz))
+            amps = tuple(float(h) if h > scale else 0.0
+                         for h in (np.hypot(zz[2 * r], zz[2 * r + 1]) for r in range(n // 2)))
+            # states that differ only by a phase symmetry (same amplitudes) are reported once
+            if any(np.allclose(amps, k, rtol=1e-7, atol=1e-10) for k in kept):
+                continue
+            kept.append(amps)
+            out.append(SteadyState(float(s), tuple(zz[0::2]), tuple(zz[1::2]), amps,
+                                   bool(ev.real.max() < 0), tuple(complex(e) for e in ev)))
+    return out
+
+
+def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
+                         parameters: dict | None = None) -> dict[str, Any]:
+    """Detunings where the trivial solution changes stability (transition curves).
+
+    The condition is ``det J(0) = 0`` of the Cartesian slow flow at ``p = q = 0`` (a real
+    eigenvalue crossing zero). Returns the symbolic roots and their values at the
+    parameters (the excitation value too, e.g. ``delta = 1 + eps*delta1``).
+    """
+    sig = _detuning_symbol(res, detuning)
+    if sig is None:
+        raise DerivationError("the case has no detuning parameter")
+    z0 = {s: 0 for s in res.cartesian_state}
+    rhs0 = [sp.expand(e.subs(z0)) for e in res.cartesian]
+    if any(e != 0 for e in rhs0):
+        raise DerivationError("the trivial solution p = q = 0 is not a steady state of this case (forced)")
+    J0 = res.cartesian_jacobian().subs(z0)
+    det = sp.factor(sp.expand(J0.det()))
+    roots = [sp.simplify(r) for r in sp.solve(det, sig)]
+    notes = []
+    if res.order == 2:
+        # reconstitution gives extra roots of size 1/eps, outside the validity of the expansion
+        eps = res.ordered.eps
+        kept = []
+        for r in roots:
+            lim = sp.limit(r, eps, 0, "+")
+            if lim.is_finite is False or lim.has(sp.oo, sp.zoo, -sp.oo):
+                notes.append(f"root {sp.sstr(r)} dropped: it grows like 1/eps (outside the expansion)")
+                continue
+            kept.append(r)
+        roots = kept
+    vals = _values(res, parameters)
+    numeric = []
+    exc_sym, exc = _excitation(res, sig, vals)
+    for r in roots:
+        rv = r.subs({k: v for k, v in vals.items() if k != sig})
+        if rv.free_symbols:
+            numeric.append(None)
+            continue
+        c = complex(rv)
+        if abs(c.imag) > 1e-12:
+            numeric.append(None)
+            continue
+        numeric.append({"sigma": c.real, "excitation": float(exc(c.real)) if exc else None})
+    return {"detuning": sig, "determinant": det, "roots": roots, "values": numeric,
+            "excitation_symbol": exc_sym, "notes": notes}
+
+
+# ---------------------------------------------------------------- results
+@dataclass
+class MMSResponse:
+    """An evaluated multiple-scales result (one ``[[evaluate]]`` request).
+
+    Attributes
+    ----------
+    solvability : SolvabilityResult
+    what : str
+        The request (see the module docstring).
+    request : dict
+        The request as given.
+    data : dict
+        Arrays or values computed.
+    relation : FrequencyResponseRelation or None
+    """
+
+    solvability: SolvabilityResult
+    what: str
+    request: dict
+    data: dict
+    relation: FrequencyResponseRelation | None = None
+
+    def to_frame(self):
+        """The numbers as a pandas DataFrame (one row per point)."""
+        import pandas as pd
+
+        d = self.data
+        if self.what == "frequency_response":
+            return pd.DataFrame({k: np.asarray(d[k]) for k in ("sigma", "excitation", "a", "stable")})
+        if self.what == "backbone":
+            return pd.DataFrame({k: np.asarray(d[k]) for k in ("a", "frequency", "sigma") if k in d})
+        if self.what == "steady_states":
+            rows = []
+            for s in d["states"]:
+                row = {"detuning": s.detuning, "stable": s.stable}
+                for r, a in enumerate(s.amplitudes):
+                    row[f"a{r + 1}"] = a
+                rows.append(row)
+            return pd.DataFrame(rows)
+        if self.what in ("peak",):
+            return pd.DataFrame([d])
+        if self.what == "folds":
+            return pd.DataFrame(d["folds"])
+        if self.what == "stability_boundaries":
+            return pd.DataFrame([v for v in d["values"] if v is not None])
+        return pd.DataFrame([{k: v for k, v in d.items()}])
+
+    def plot(self, path: str | Path | None = None, **kw):
+        """Frequency-response figure (stable solid, unstable dashed, backbone, folds, peak)."""
+        from ..reports.plotting.mms import plot_mms_response
+
+        return plot_mms_response(self, path, **kw)
+
+    def to_jsonable(self) -> dict:
+        def conv(v):
+            if isinstance(v, np.ndarray):
+                return v.tolist()
+            if isinstance(v, (np.floating, np.integer, np.bool_)):
+                return v.item()
+            if isinstance(v, sp.Basic):
+                return sp.sstr(v)
+            if isinstance(v, SteadyState):
+                return {"detuning": v.detuning, "amplitudes": list(v.amplitudes), "stable": v.stable}
+            if isinstance(v, dict):
+                return {str(k): conv(x) for k, x in v.items()}
+            if isinstance(v, (list, tuple)):
+                return [conv(x) for x in v]
+            return v
+
+        return {"what": self.what, "request": conv(self.request), "data": conv(self.data)}
+
+    def summary(self) -> str:
+        d = self.data
+        head = f"{self.what}:"
+        if self.what == "frequency_response":
+            n = len(d["sigma"])
+            ns = int(np.sum(d["stable"]))
+            lines = [f"{head} {n} steady states over {d['sigma_grid'].min():g} .. {d['sigma_grid'].max():g} "
+                     f"({ns} stable, {n - ns} unstable); max amplitude {np.max(d['a']) if n else float('nan'):.6g}"]
+            return "\n".join(lines)
+        if self.what == "backbone":
+            rows = [f"  a = {a:.6g}: frequency = {w:.8g}" for a, w in zip(d["a"], d["frequency"])]
+            return "\n".join([head] + rows[:12] + (["  ..."] if len(rows) > 12 else []))
+        if self.what == "peak":
+            return f"{head} a = {d['a']:.8g} at detuning {d['sigma']:.8g} (excitation {d['excitation']:.8g})"
+        if self.what == "folds":
+            rows = [f"  a = {p['a']:.8g} at detuning {p['sigma']:.8g} (excitation {p['excitation']:.8g})" for p in d["folds"]]
+            return "\n".join([f"{head} {len(rows)} fold point(s)"] + rows)
+        if self.what == "stability_boundaries":
+            rows = [f"  {d['detuning']} = {sp.sstr(r)}" + (f"  = {v['sigma']:.8g} (excitation {v['excitation']})" if v else "")
+                    for r, v in zip(d["roots"], d["values"])]
+            return "\n".join([head] + rows)
+        if self.what == "steady_states":
+            st = d["states"]
+            rows = [f"  detuning {s.detuning:.6g}: amplitudes {', '.join(f'{a:.6g}' for a in s.amplitudes)} "
+                    f"({'stable' if s.stable else 'unstable'})" for s in st[:20]]
+            return "\n".join([f"{head} {len(st)} fixed points"] + rows + (["  ..."] if len(st) > 20 else []))
+        return f"{head} {d}"
+
+    __str__ = summary
+
+
+def _grid(spec: Any, key: str) -> np.ndarray:
+    if isinstance(spec, dict):
+        try:
+            a, b, n = float(spec["from"]), float(spec["to"]), int(spec.get("points", 101))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise DesignError(f"evaluate.{key} = {spec!r} must be {{from = x0, to = x1, points = n}}") from exc
+        if n < 1 or n > 1_000_000:
+            raise DesignError(f"evaluate.{key}.points = {n} must be in [1, 1000000]")
+        return np.linspace(a, b, n)
+    if isinstance(spec, (list, tuple)):
+        return np.asarray(spec, float)
+    if isinstance(spec, (int, float)):
+        return np.asarray([float(spec)])
+    raise DesignError(f"evaluate.{key} = {spec!r} must be a number, a list or {{from, to, points}}")
+
+
+_KNOWN = {"frequency_response", "steady_states", "backbone", "peak", "folds", "stability_boundaries"}
+
+
+def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
+    """Carry out one ``[[evaluate]]`` request (vocabulary in the module docstring)."""
+    what = request.get("what")
+    if what not in _KNOWN:
+        raise DesignError(f"evaluate.what = {what!r}; allowed are {sorted(_KNOWN)}")
+    params = request.get("parameters", {})
+    if not isinstance(params, dict):
+        raise DesignError(f"evaluate.parameters = {params!r} must be a table name = value")
+    mode = request.get("mode")
+    dets = [s.name for s in res.detunings]
+    sweep_key = next((k for k in request if k in dets), None)
+    allowed = {"what", "parameters", "mode", "plot", "a", "amplitudes", "detuning", "starts", "radius"} | set(dets)
+    extra = sorted(set(request) - allowed)
+    if extra:
+        raise DesignError(f"evaluate: unknown key(s) {extra} for what = {what!r}; allowed are {sorted(allowed)}")
+    rel = None
+    if what in ("frequency_response", "peak", "folds") or (what == "backbone" and res.gamma):
+        rel = FrequencyResponseRelation.from_solvability(res, mode=mode)
+    data: dict[str, Any] = {}
+    if what == "frequency_response":
+        if sweep_key is None:
+            raise DesignError(f"evaluate: frequency_response needs a sweep of the detuning {dets}, e.g. {dets[0] if dets else 'sigma'} = {{from = -1, to = 1, points = 201}}")
+        grid = _grid(request[sweep_key], sweep_key)
+        data = rel.amplitudes(grid, params)
+        data["sigma_grid"] = grid
+        try:
+            data["backbone_a"] = np.linspace(0, max(float(np.max(data["a"])) if data["a"].size else 1.0, 1e-12), 100)
+            data["backbone_sigma"] = rel.backbone_sigma(data["backbone_a"], params)
+        except Exception:  # backbone not available: not plotted
+            pass
+        if len(rel.branches) == 2:
+            try:
+                data["fold_points"] = rel.folds(params)
+                data["peak"] = rel.peak(params)
+            except DerivationError:
+                pass
+    elif what == "steady_states":
+        if sweep_key is None:
+            raise DesignError(f"evaluate: steady_states needs detuning values {dets}")
+        grid = _grid(request[sweep_key], sweep_key)
+        kw = {k: request[k] for k in ("starts", "radius") if k in request}
+        data = {"states": steady_states(res, grid, detuning=sweep_key, parameters=params, **kw), "sigma_grid": grid}
+    elif what == "backbone":
+        if "a" in request:
+            a = _grid(request["a"], "a")
+        elif "amplitudes" in request:
+            a = _grid(request["amplitudes"], "amplitudes")
+        else:
+            raise DesignError("evaluate: backbone needs amplitudes: a = {from, to, points} or amplitudes = [...]")
+        vals = _values(res, params)
+        r = mode or 0
+        expr = res.backbone(r).subs({k: v for k, v in vals.items()})
+        left = expr.free_symbols - {res.a[r]}
+        if left:
+            raise DesignError(f"backbone: no value for {sorted(s.name for s in left)}")
+        f = sp.lambdify(res.a[r], expr, "numpy")
+        data = {"a": a, "frequency": np.asarray(f(a), float) * np.ones_like(a)}
+        if rel is not None:
+            data["sigma"] = rel.backbone_sigma(a, params)
+    elif what == "peak":
+        data = rel.peak(params)
+    elif what == "folds":
+        data = {"folds": rel.folds(params)}
+    elif what == "stability_boundaries":
+        data = stability_boundaries(res, detuning=request.get("detuning"), parameters=params)
+    out = MMSResponse(res, what, dict(request), data, rel)
+    if "plot" in request:
+        out.plot(request["plot"])
+    return out
+
+
+def mms_command(path: str | Path, *, order: int | None = None, case: str | None = None,
+                as_json: bool = False, latex_path: str | Path | None = None) -> str:
+    """The ``motorlink mms FILE [--order 1|2] [--case ...] [--json] [--latex FILE]`` command.
+
+    Derives the solvability conditions of the file's resonance case (or ``case``, relations
+    separated by ``;``), carries out its ``[[evaluate]]`` requests and returns the text
+    (or JSON) to print; ``latex_path`` also writes the derivation as LaTeX.
+    """
+    from ..equations import load_oscillator_file
+    from .oscillators import WeaklyNonlinearSystem
+
+    f = load_oscillator_file(path)
+    system = WeaklyNonlinearSystem.from_file(f)
+    res = solvability_conditions(system, case, order=order)
+    evals: list[Any] = []
+    for i, req in enumerate(f.evaluate):
+        try:
+            evals.append(evaluate_request(res, req))
+        except DesignError as exc:
+            raise DesignError(f"{path}: evaluate[{i}]: {exc}") from exc
+        except DerivationError as exc:
+            # e.g. a frequency response asked of a case without one (another --case): say so
+            evals.append(f"evaluate[{i}] ({req.get('what')}): not available for this case: {exc}")
+    if latex_path is not None:
+        Path(latex_path).write_text(res.latex() + "\n", encoding="utf-8")
+    if as_json:
+        return json.dumps({"file": str(path), "derivation": res.to_dict(),
+                           "evaluate": [e.to_jsonable() if isinstance(e, MMSResponse) else {"error": e}
+                                        for e in evals]}, indent=2)
+    parts = [res.summary()]
+    for e in evals:
+        parts.append(e.summary() if isinstance(e, MMSResponse) else e)
+    if latex_path is not None:
+        parts.append(f"wrote {latex_path}")
+    return "\n".join(parts)

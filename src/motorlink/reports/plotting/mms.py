@@ -1,0 +1,155 @@
+"""Figures of multiple-scales results (:class:`motorlink.perturbation.response.MMSResponse`).
+
+Frequency-response curves from the amplitude-frequency relation (stable branches solid,
+unstable dashed, in the one style of :mod:`.style`), the backbone, fold (jump) points and
+the peak; fixed points of multi-mode slow flows; transition curves.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .style import COLORS, MARKERS, STABLE, UNSTABLE, new_figure, save_figure
+
+__all__ = ["plot_mms_response", "plot_branches"]
+
+
+def _segments(x: np.ndarray, y: np.ndarray, stable: np.ndarray):
+    """Split a polyline where the stability flag changes (segments share end points)."""
+    if x.size == 0:
+        return []
+    out = []
+    start = 0
+    for i in range(1, x.size + 1):
+        if i == x.size or stable[i] != stable[start]:
+            end = min(i + 1, x.size)
+            out.append((x[start:end], y[start:end], bool(stable[start])))
+            start = i
+    return out
+
+
+def plot_branches(ax, x: np.ndarray, y: np.ndarray, stable: np.ndarray, *, color: str, label: str | None = None,
+                  labels: bool = True) -> None:
+    """Draw one ordered branch, stable parts solid, unstable parts dashed (``labels=False``:
+    no legend entries, for further branches of the same curve)."""
+    first_s = first_u = labels
+    for xs, ys, st in _segments(np.asarray(x), np.asarray(y), np.asarray(stable, bool)):
+        kw = dict(STABLE if st else UNSTABLE)
+        lab = None
+        if st and first_s:
+            lab, first_s = (f"{label} (stable)" if label else "stable"), False
+        elif not st and first_u:
+            lab, first_u = (f"{label} (unstable)" if label else "unstable"), False
+        ax.plot(xs, ys, color=color, label=lab, **kw)
+
+
+def plot_mms_response(resp: Any, path: str | Path | None = None, *, axis: str = "detuning", ax=None):
+    """Plot an :class:`~motorlink.perturbation.response.MMSResponse`.
+
+    Parameters
+    ----------
+    resp : MMSResponse
+    path : file to write (PDF and PNG side by side), optional.
+    axis : ``"detuning"`` or ``"excitation"`` (the left side of the resonance relation).
+    ax : an existing Axes, optional.
+
+    Returns
+    -------
+    (fig, ax), or the written paths when ``path`` is given.
+    """
+    if ax is None:
+        fig, ax = new_figure()
+    else:
+        fig = ax.figure
+    res = resp.solvability
+    rel = resp.relation
+    d = resp.data
+    sig_name = str(res.detunings[0]) if res.detunings else "detuning"
+    use_exc = axis == "excitation"
+    xlabel = sig_name
+    if resp.what in ("frequency_response", "peak", "folds") and rel is not None:
+        params = resp.request.get("parameters", {})
+        grid = d.get("sigma_grid")
+        if rel.branches:
+            a_top = 1.05 * float(np.max(d["a"])) if np.size(d.get("a", [])) else None
+            c = rel.curve(a_max=a_top, parameters=params, points=800)
+            keep = np.ones(c["a"].size, bool)
+            if grid is not None:  # only the requested detuning range
+                keep = (c["sigma"] >= grid.min()) & (c["sigma"] <= grid.max())
+            x_all = c["excitation"] if use_exc else c["sigma"]
+            for b in np.unique(c["branch"]):
+                m = (c["branch"] == b) & keep
+                order = np.argsort(c["a"][m])
+                plot_branches(ax, x_all[m][order], c["a"][m][order], c["stable"][m][order], color=COLORS[0],
+                              label="response", labels=(b == np.unique(c["branch"])[0]))
+            have = set(ax.get_legend_handles_labels()[1])
+            for st_flag, style in ((True, STABLE), (False, UNSTABLE)):
+                lab = f"response ({'stable' if st_flag else 'unstable'})"
+                if lab not in have and np.any(c["stable"][keep] == st_flag):
+                    ax.plot([], [], color=COLORS[0], label=lab, **style)
+        else:
+            x = d["excitation"] if use_exc else d["sigma"]
+            st = d["stable"]
+            ax.plot(x[st], d["a"][st], ".", color=COLORS[0], label="stable")
+            ax.plot(x[~st], d["a"][~st], "x", color=COLORS[1], label="unstable")
+        if rel.trivial and grid is not None:
+            xs = grid
+            if use_exc:
+                from ...perturbation.response import _excitation, _values
+
+                _, exc = _excitation(res, rel.detuning, _values(res, params))
+                xs = exc(grid) * np.ones_like(grid) if exc else grid
+            ax.plot(xs, np.zeros_like(xs), color=COLORS[3], linewidth=0.8, label="trivial solution")
+        try:
+            amax = float(np.max(d["a"])) if "a" in d and np.size(d["a"]) else rel.peak(params)["a"]
+            ab = np.linspace(0, amax * 1.05, 100)
+            sb = rel.backbone_sigma(ab, params)
+            if grid is not None:
+                inside = (sb >= grid.min()) & (sb <= grid.max())
+                ab, sb = ab[inside], sb[inside]
+            if use_exc:
+                from ...perturbation.response import _excitation, _values
+
+                _, exc = _excitation(res, rel.detuning, _values(res, params))
+                sb = exc(sb) * np.ones_like(sb) if exc else sb
+            ax.plot(sb, ab, color=COLORS[2], linestyle=":", linewidth=1.2, label="backbone")
+        except Exception:
+            pass
+        folds = d.get("fold_points") or (d.get("folds") if resp.what == "folds" else None)
+        if folds:
+            ax.plot([p["excitation" if use_exc else "sigma"] for p in folds], [p["a"] for p in folds],
+                    label="fold (jump)", **MARKERS["fold"])
+        pk = d.get("peak") or (d if resp.what == "peak" else None)
+        if pk:
+            ax.plot([pk["excitation" if use_exc else "sigma"]], [pk["a"]], label="peak", **MARKERS["peak"])
+        if use_exc:
+            xlabel = str(res.ordered.relations[0][0]) if res.ordered.relations else xlabel
+        ax.set_ylabel(f"amplitude {rel.amplitude}")
+    elif resp.what == "steady_states":
+        states = d["states"]
+        n = len(res.a)
+        for r in range(n):
+            x = np.array([s.detuning for s in states])
+            y = np.array([s.amplitudes[r] for s in states])
+            st = np.array([s.stable for s in states])
+            ax.plot(x[st], y[st], "o", markersize=2.5, color=COLORS[r % len(COLORS)], label=f"a{r + 1} stable")
+            ax.plot(x[~st], y[~st], "x", markersize=3, color=COLORS[r % len(COLORS)], label=f"a{r + 1} unstable")
+        ax.set_ylabel("amplitudes")
+    elif resp.what == "backbone":
+        ax.plot(d["frequency"], d["a"], color=COLORS[2], **STABLE, label="backbone")
+        xlabel = "frequency"
+        ax.set_ylabel("amplitude")
+    elif resp.what == "stability_boundaries":
+        vals = [v for v in d["values"] if v]
+        for v in vals:
+            ax.axvline(v["excitation"] if (use_exc and v["excitation"] is not None) else v["sigma"],
+                       color=COLORS[1], **UNSTABLE)
+        ax.set_ylabel("")
+    ax.set_xlabel(xlabel)
+    ax.set_title(f"multiple scales (order {res.order}): {resp.what.replace('_', ' ')}")
+    ax.legend(loc="best")
+    if path is not None:
+        return save_figure(fig, path)
+    return fig, ax
