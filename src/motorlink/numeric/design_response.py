@@ -1,0 +1,753 @@
+"""Design-level time response and spectrum (paper Figs. 8-13) and frequency-response curves
+of the paper's system (Section 4).
+
+* :func:`simulate_design` integrates the coupled system of a design from rest: the full
+  24-DOF Eq. (34) (= Eq. 20 with the rotor equation Eq. 28 substituted through
+  −M U_ε φ̈1) with frozen or configuration-dependent matrices, or the modal equations
+  Eq. (36); CVODES through CasADi, with scipy's ``solve_ivp`` as an independent
+  cross-check.  The response is taken at a node (default the coupler midpoint, DOFs U11,
+  U12, transverse to the coupler at the current crank angle).
+* :class:`DesignSpectrum`: a Hann-windowed FFT amplitude spectrum whose peaks are labelled
+  by the frequency factor of Eq. (37) (kΩ1, Ω0 ± …, ω_r ± …) or the natural frequency
+  that explains them.
+* :func:`simulate_command` is ``motorlink simulate DESIGN``.
+* :func:`paper_frequency_response` compares the multiple-scales frequency-response relation
+  of a resonance case (:mod:`motorlink.perturbation.paper_system`) with the numerical
+  continuation (harmonic balance) of the same modal equations.
+
+Hands :class:`DesignTimeResponse`, :class:`DesignSpectrum` and
+:class:`PaperFrequencyResponse` to the reports.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..errors import ConvergenceError, DesignError
+
+__all__ = [
+    "DesignTimeResponse",
+    "DesignSpectrum",
+    "SpectrumPeak",
+    "amplitude_spectrum",
+    "label_frequency",
+    "simulate_design",
+    "simulate_command",
+    "PaperFrequencyResponse",
+    "paper_frequency_response",
+]
+
+METHODS = ("cvodes", "scipy")
+MATRICES = ("frozen", "configuration")
+MODELS = ("full", "modal")
+
+
+# ----------------------------------------------------------------- spectrum
+@dataclass(frozen=True)
+class SpectrumPeak:
+    """One spectral peak: frequency [Hz], amplitude, its label and the alternatives."""
+
+    frequency_hz: float
+    amplitude: float
+    label: str
+    family: str
+    alternatives: tuple[str, ...] = ()
+
+    def __str__(self) -> str:
+        alt = f" (also {', '.join(self.alternatives)})" if self.alternatives else ""
+        return f"{self.frequency_hz:9.3f} Hz  {self.amplitude:.4g}  {self.label or '?'} [{self.family or '-'}]{alt}"
+
+
+def _candidates(omega0_hz: float, omega1_hz: float, natural_hz: Sequence[float], kmax: int,
+                effective_hz: Sequence[float] = (), sidebands: int = 3, omega0_factors: bool = True):
+    """(value Hz, label, family, complexity) of every candidate explanation of a peak.
+
+    The Eq. (37) factors (complexity: sum of |coefficients|), the natural frequencies
+    ``omega<r>`` (1), the effective frequencies of Eq. (36)'s linear part ``omega<r>_eff`` (1)
+    and their sidebands ``omega<r>_eff ± k*Omega1`` (1 + k, k ≤ ``sidebands``: the node
+    response is projected on the moving link axis, which modulates it at kΩ1).  With
+    ``omega0_factors=False`` the factors containing Ω0 are left out.
+    """
+    from ..perturbation.frequency_factors import frequency_factors
+
+    nat = np.asarray(natural_hz, float)
+    out = [(float(w), f"omega{r + 1}", "natural frequency", 1) for r, w in enumerate(nat)]
+    for r, w in enumerate(effective_hz):
+        out.append((float(w), f"omega{r + 1}_eff", "effective natural frequency", 1))
+        for k in range(1, sidebands + 1):
+            kk = "" if k == 1 else f"{k}*"
+            out.append((float(w) + k * omega1_hz, f"omega{r + 1}_eff + {kk}Omega1", "sideband", 1 + k))
+            out.append((abs(float(w) - k * omega1_hz), f"omega{r + 1}_eff - {kk}Omega1", "sideband", 1 + k))
+    for f in frequency_factors(len(nat), kmax):
+        if not omega0_factors and f.coefficients[0] != 0:
+            continue
+        v = f.value(omega0_hz, omega1_hz, nat)
+        out.append((abs(float(v)), f.expression if v >= 0 else f"-({f.expression})", f.family,
+                    int(sum(abs(c) for c in f.coefficients))))
+    return out
+
+
+def label_frequency(frequency_hz: float, omega0_hz: float, omega1_hz: float, natural_hz: Sequence[float], *,
+                    kmax: int = 12, tolerance_hz: float = 0.25, harmonic_tolerance_hz: float | None = None,
+                    effective_hz: Sequence[float] = (), candidates=None) -> tuple[str, str, tuple[str, ...]]:
+    """The explanation of a spectral line at ``frequency_hz``.
+
+    1. A harmonic kΩ1 (k ≤ ``kmax``) within ``harmonic_tolerance_hz`` (default a tenth of
+       ``tolerance_hz``): forced lines sit exactly on the excitation frequencies;
+    2. otherwise the simplest candidate of :func:`_candidates` within ``tolerance_hz``
+       (smallest complexity, then nearest).
+
+    Returns ``(label, family, alternatives)``; ``("", "", ())`` when nothing is within tolerance.
+    """
+    cands = candidates if candidates is not None else _candidates(omega0_hz, omega1_hz, natural_hz, kmax,
+                                                                  effective_hz)
+    htol = 0.1 * tolerance_hz if harmonic_tolerance_hz is None else harmonic_tolerance_hz
+    near = sorted(((abs(v - frequency_hz), c, lab, fam) for v, lab, fam, c in cands
+                   if abs(v - frequency_hz) <= tolerance_hz), key=lambda n: (n[0], n[1]))
+    k = int(round(frequency_hz / omega1_hz)) if omega1_hz > 0 else 0
+    if 1 <= k <= kmax and abs(k * omega1_hz - frequency_hz) <= htol:
+        lab = "Omega1" if k == 1 else f"{k}*Omega1"
+        return lab, "k*Omega1", tuple(n[2] for n in near if n[2] != lab)[:4]
+    if not near:
+        return "", "", ()
+    best = min(near, key=lambda n: (n[1], n[0]))
+    return best[2], best[3], tuple(n[2] for n in near if n[2] != best[2])[:4]
+
+
+@dataclass(frozen=True)
+class DesignSpectrum:
+    """Single-sided amplitude spectrum (Hann window, amplitude-corrected) with labelled peaks.
+
+    Attributes
+    ----------
+    frequency_hz, amplitude : the spectrum (a pure tone A cos 2πft shows as ≈ A at f).
+    peaks : labelled peaks, largest first.
+    name : what was analysed.  omega0_hz, omega1_hz, natural_hz, effective_hz : the
+    labelling frequencies.   resolution_hz : bin width.
+    """
+
+    frequency_hz: np.ndarray
+    amplitude: np.ndarray
+    peaks: tuple[SpectrumPeak, ...]
+    name: str
+    omega0_hz: float
+    omega1_hz: float
+    natural_hz: tuple[float, ...]
+    resolution_hz: float
+    effective_hz: tuple[float, ...] = ()
+
+    def peak_near(self, frequency_hz: float, tolerance_hz: float | None = None) -> SpectrumPeak | None:
+        """The labelled peak nearest ``frequency_hz`` within ``tolerance_hz`` (default 2 bins)."""
+        tol = 2 * self.resolution_hz if tolerance_hz is None else tolerance_hz
+        near = [p for p in self.peaks if abs(p.frequency_hz - frequency_hz) <= tol]
+        return min(near, key=lambda p: abs(p.frequency_hz - frequency_hz)) if near else None
+
+    def amplitude_at(self, frequency_hz: float) -> float:
+        """Largest spectrum value within one bin of ``frequency_hz``."""
+        m = np.abs(self.frequency_hz - frequency_hz) <= self.resolution_hz
+        return float(self.amplitude[m].max()) if np.any(m) else 0.0
+
+    def summary(self) -> str:
+        lines = [f"Spectrum of {self.name}: resolution {self.resolution_hz:.4g} Hz, {len(self.peaks)} peaks"]
+        lines += ["  " + str(p) for p in self.peaks]
+        return "\n".join(lines)
+
+    __str__ = summary
+
+    def to_frame(self) -> Any:
+        import pandas as pd
+
+        return pd.DataFrame({"frequency_hz": self.frequency_hz, "amplitude": self.amplitude})
+
+    def plot(self, path: Any = None, *, ax: Any = None, max_hz: float | None = None) -> Any:
+        """Amplitude spectrum with the labelled peaks (paper Figs. 9, 11, 13)."""
+        return _plot_spectrum(self, path, ax=ax, max_hz=max_hz)
+
+
+def amplitude_spectrum(t: np.ndarray, y: np.ndarray, *, omega0_hz: float, omega1_hz: float,
+                       natural_hz: Sequence[float], effective_hz: Sequence[float] = (), kmax: int = 12,
+                       omega0_factors: bool = True, max_peaks: int = 12,
+                       min_relative_height: float = 1e-3, max_hz: float | None = None,
+                       name: str = "signal") -> DesignSpectrum:
+    """Hann-windowed FFT of uniformly sampled ``y(t)``; peaks labelled by :func:`label_frequency`.
+
+    Peaks: local maxima above ``min_relative_height`` times the largest, refined by a
+    parabola through the log amplitudes of the three bins, at most ``max_peaks``; label
+    tolerance max(bin, 0.5 % of the frequency), harmonics kΩ1 within 0.1 bin + 0.1 %.
+    """
+    from scipy.signal import find_peaks
+
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    if t.ndim != 1 or y.shape != t.shape or t.size < 16:
+        raise DesignError(f"amplitude_spectrum: t and y must be 1D of the same length >= 16 (got {t.shape}, {y.shape})")
+    dt = np.diff(t)
+    if not np.allclose(dt, dt[0], rtol=1e-6, atol=0):
+        raise DesignError("amplitude_spectrum: t must be uniformly spaced")
+    if not np.all(np.isfinite(y)):
+        raise DesignError("amplitude_spectrum: y has non-finite values")
+    n = t.size
+    w = np.hanning(n)
+    Y = np.fft.rfft((y - y.mean()) * w)
+    amp = 2.0 * np.abs(Y) / w.sum()
+    f = np.fft.rfftfreq(n, dt[0])
+    df = f[1] - f[0]
+    top = amp.max() if amp.size else 0.0
+    cands = _candidates(omega0_hz, omega1_hz, natural_hz, kmax, effective_hz, omega0_factors=omega0_factors)
+    peaks: list[SpectrumPeak] = []
+    if top > 0:
+        idx, _ = find_peaks(amp, height=min_relative_height * top)
+        idx = idx[np.argsort(-amp[idx])]
+        for i in idx:
+            if max_hz is not None and f[i] > max_hz:
+                continue
+            if len(peaks) >= max_peaks:
+                break
+            fi, ai = f[i], amp[i]
+            if 0 < i < n // 2:
+                la, lb, lc = np.log(amp[i - 1] + 1e-300), np.log(amp[i] + 1e-300), np.log(amp[i + 1] + 1e-300)
+                den = la - 2 * lb + lc
+                if den < 0:
+                    d = 0.5 * (la - lc) / den
+                    fi = f[i] + d * df
+                    ai = math.exp(lb - 0.25 * (la - lc) * d)
+            lab, fam, alt = label_frequency(fi, omega0_hz, omega1_hz, natural_hz, kmax=kmax,
+                                            tolerance_hz=max(df, 0.005 * fi),
+                                            harmonic_tolerance_hz=0.1 * df + 0.001 * fi, candidates=cands)
+            peaks.append(SpectrumPeak(float(fi), float(ai), lab, fam, alt))
+    return DesignSpectrum(f, amp, tuple(peaks), name, float(omega0_hz), float(omega1_hz),
+                          tuple(float(x) for x in natural_hz), float(df), tuple(float(x) for x in effective_hz))
+
+
+# ----------------------------------------------------------------- time response
+@dataclass
+class DesignTimeResponse:
+    """Time response of a design (result of :func:`simulate_design`).
+
+    Attributes
+    ----------
+    design, include_motor, model, matrices, method, node : the inputs.
+    t : (nt,) times [s].  U : (nt, n) global DOFs (full model; modal: φη).
+    response : (nt,) displacement at the node transverse to the link [m].
+    natural_hz : the model's natural frequencies (frozen matrices, lowest 5).
+    effective_hz : the lowest 5 frequencies of Eq. (36)'s constant linear part (with the
+        rotor feedback −φᵀMU_ε U_ε1ᵀφ and K011; :func:`effective_frequencies`).
+    omega0_active : whether an Ω0 term (K012, K013, or φᵀMU_ε with K0ε2, K0ε3) reaches a mode
+        the self-excitation forces; if not, Ω0 factors are not used as peak labels.
+    omega0_hz, omega1_hz : Ω0, Ω1 [Hz].   labels : DOF labels.
+    stats : integrator statistics.
+    """
+
+    design: Any
+    include_motor: bool
+    model: str
+    matrices: str
+    method: str
+    node: str
+    t: np.ndarray
+    U: np.ndarray
+    response: np.ndarray
+    natural_hz: np.ndarray
+    omega0_hz: float
+    omega1_hz: float
+    labels: tuple
+    kmax: int = 12
+    stats: dict = field(default_factory=dict)
+    effective_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    omega0_active: bool = True
+
+    def spectrum(self, *, settle: float = 0.0, max_peaks: int = 12, max_hz: float | None = 100.0) -> DesignSpectrum:
+        """Spectrum of the node response from ``settle`` seconds on."""
+        if not (0 <= settle < self.t[-1] - self.t[0]):
+            raise DesignError(f"settle = {settle!r}: must lie in [0, {self.t[-1] - self.t[0]:.4g}) s")
+        m = self.t >= self.t[0] + settle
+        return amplitude_spectrum(self.t[m], self.response[m], omega0_hz=self.omega0_hz, omega1_hz=self.omega1_hz,
+                                  natural_hz=self.natural_hz, effective_hz=self.effective_hz, kmax=self.kmax,
+                                  omega0_factors=self.omega0_active,
+                                  max_peaks=max_peaks, max_hz=max_hz,
+                                  name=f"{self.node} of {self.design.name}")
+
+    @property
+    def rms(self) -> float:
+        return float(np.sqrt(np.mean(self.response ** 2)))
+
+    @property
+    def peak_to_peak(self) -> float:
+        return float(self.response.max() - self.response.min())
+
+    def summary(self) -> str:
+        sp_ = self.spectrum()
+        lines = [
+            f"Time response of {self.design.name!r} ({'with' if self.include_motor else 'without'} the motor), "
+            f"{self.model} model, {self.matrices} matrices, {self.method}",
+            f"  {self.t.size} samples over {self.t[-1] - self.t[0]:.4g} s; node {self.node} (transverse)",
+            f"  natural frequencies: " + ", ".join(f"{x:.2f}" for x in self.natural_hz) + " Hz (effective, with the "
+            "rotor feedback of Eq. 36: " + ", ".join(f"{x:.2f}" for x in self.effective_hz) + " Hz); "
+            f"Omega1 = {self.omega1_hz:.4g} Hz, Omega0 = {self.omega0_hz:.4g} Hz",
+            f"  response: peak-to-peak {self.peak_to_peak:.4g} m, rms {self.rms:.4g} m",
+            "  spectral peaks (Hz, amplitude m, label):"
+            + ("" if self.omega0_active else " [no Omega0 term reaches the forced modes: Omega0 factors not used]"),
+        ]
+        lines += ["    " + str(p) for p in sp_.peaks]
+        return "\n".join(lines)
+
+    __str__ = summary
+
+    def to_dict(self, *, max_samples: int = 2000) -> dict[str, Any]:
+        """JSON-ready: inputs, statistics, peaks and the (decimated) node response."""
+        step = max(1, self.t.size // max_samples)
+        sp_ = self.spectrum()
+        return {
+            "design": self.design.name,
+            "include_motor": self.include_motor,
+            "model": self.model,
+            "matrices": self.matrices,
+            "method": self.method,
+            "node": self.node,
+            "natural_hz": [float(x) for x in self.natural_hz],
+            "effective_hz": [float(x) for x in self.effective_hz],
+            "omega0_hz": self.omega0_hz,
+            "omega1_hz": self.omega1_hz,
+            "peak_to_peak_m": self.peak_to_peak,
+            "rms_m": self.rms,
+            "peaks": [{"frequency_hz": p.frequency_hz, "amplitude_m": p.amplitude, "label": p.label,
+                       "family": p.family, "alternatives": list(p.alternatives)} for p in sp_.peaks],
+            "t": [float(x) for x in self.t[::step]],
+            "response_m": [float(x) for x in self.response[::step]],
+        }
+
+    def to_frame(self) -> Any:
+        """Columns ``t``, ``response`` and one per global DOF."""
+        import pandas as pd
+
+        df = pd.DataFrame(self.U, columns=list(self.labels))
+        df.insert(0, "response", self.response)
+        df.insert(0, "t", self.t)
+        return df
+
+    def plot(self, path: Any = None, *, settle: float = 0.0, max_hz: float = 100.0) -> Any:
+        """Time history (paper Figs. 8, 10, 12) above its spectrum (Figs. 9, 11, 13)."""
+        return _plot_time_response(self, path, settle=settle, max_hz=max_hz)
+
+
+def _node_dofs(system: Any, node: str) -> tuple[int, int, str]:
+    """Global indices of the X, Y DOFs of ``node`` and the link it is transverse to."""
+    if node == "coupler_mid":
+        link, s = "coupler", 0.5
+    elif node == "rocker_mid":
+        link, s = "rocker", 0.5
+    else:
+        raise DesignError(f"node = {node!r}: must be 'coupler_mid' or 'rocker_mid'")
+    best = None
+    for i, d in enumerate(system.dofmap.dofs):
+        if d.link == link and d.kind == "x":
+            if best is None or abs(d.s - s) < abs(best[1] - s):
+                best = (i, d.s)
+    if best is None or abs(best[1] - s) > 1e-9:
+        raise DesignError(f"node = {node!r}: the mesh has no node at the {link} midpoint (mesh.{link} must be even)")
+    ix = best[0]
+    iy = [i for i, d in enumerate(system.dofmap.dofs) if d.link == link and d.kind == "y" and abs(d.s - s) < 1e-9]
+    return ix, iy[0], link
+
+
+def _integrate(f: Any, nx: int, tgrid: np.ndarray, method: str, rtol: float, atol: float, params: Any = None
+               ) -> tuple[np.ndarray, dict]:
+    """Integrate x' = f(t, x) from x(0) = 0 on ``tgrid`` (CasADi Function f(t, x) -> xdot)."""
+    import casadi as ca
+
+    x0 = np.zeros(nx)
+    if method == "cvodes":
+        t = ca.MX.sym("t")
+        x = ca.MX.sym("x", nx)
+        dae = {"x": x, "t": t, "ode": f(t, x)}
+        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 1_000_000}
+        F = ca.integrator("design_sim", "cvodes", dae, float(tgrid[0]), [float(s) for s in tgrid[1:]], opts)
+        try:
+            sol = F(x0=x0)
+        except RuntimeError as exc:
+            raise ConvergenceError(f"CVODES failed: {exc}", reason="integrator failure",
+                                   hint="shorten the duration, loosen rtol or use method='scipy'") from exc
+        X = np.hstack([x0[:, None], np.array(sol["xf"])]).T
+        st = F.stats()
+        return X, {"steps": int(st.get("nsteps", -1)) if isinstance(st, dict) else -1}
+    from scipy.integrate import solve_ivp
+
+    tt, xx = ca.SX.sym("t"), ca.SX.sym("x", nx)
+    fx = ca.Function("fx", [tt, xx], [f(tt, xx)])
+    J = ca.Function("J", [tt, xx], [ca.jacobian(f(tt, xx), xx)])
+    sol = solve_ivp(lambda s, z: np.asarray(fx(s, z)).ravel(), (tgrid[0], tgrid[-1]), x0, method="BDF",
+                    t_eval=tgrid, rtol=rtol, atol=atol, jac=lambda s, z: np.asarray(J(s, z)))
+    if not sol.success:
+        raise ConvergenceError(f"solve_ivp failed: {sol.message}", reason=sol.message,
+                               hint="shorten the duration or use method='cvodes'")
+    return sol.y.T, {"steps": int(sol.nfev)}
+
+
+def simulate_design(
+    design: Any,
+    *,
+    duration: float | None = None,
+    include_motor: bool = True,
+    matrices: str = "frozen",
+    method: str = "cvodes",
+    node: str = "coupler_mid",
+    model: str = "full",
+    modes: Sequence[int] | None = None,
+    angle: float = 0.0,
+    sample_rate: float = 1000.0,
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+    include_mean_force: bool = False,
+    epsilon_terms: Sequence[str] | None = None,
+) -> DesignTimeResponse:
+    """Time response of a design from rest (paper Section 4, Figs. 8-13).
+
+    Parameters
+    ----------
+    design : Design, preset name or path.
+    duration : seconds (default 10 crank revolutions).
+    include_motor : with the motor element and its magnetic terms (False: the linkage
+        alone, as in the paper's Figs. 8-9).
+    matrices : ``"frozen"`` (M, K at ``angle``, Eq. 34 as printed; force as the Fourier
+        series Eq. 31-32) or ``"configuration"`` (M(θ2), K(θ2), U_ω, U_ε at θ2 = angle + Ω1t).
+    method : ``"cvodes"`` (CasADi) or ``"scipy"`` (solve_ivp BDF, the cross-check).
+    node : ``"coupler_mid"`` (U11, U12) or ``"rocker_mid"``.
+    model : ``"full"`` (24-DOF Eq. 34) or ``"modal"`` (Eq. 36 with ``modes``, frozen only).
+    modes : 1-based modes of the modal model (default the 5 lowest).
+    sample_rate : output samples per second [Hz].
+    rtol, atol : integrator tolerances.
+    include_mean_force : frozen matrices only: add the k = 0 term of the self-excitation
+        (the paper's Eq. 31 sums from k = 1; the configuration-dependent force contains it).
+    epsilon_terms : modal model only: the ε-groups of Eq. (36) kept
+        (:data:`~motorlink.perturbation.paper_system.EPSILON_TERMS`, default all); e.g.
+        ``("damping",)`` drives the crank at exactly constant speed (no rotor feedback).
+    """
+    from ..model import build_system
+
+    probs = []
+    if matrices not in MATRICES:
+        probs.append(f"matrices = {matrices!r}: must be one of {MATRICES}")
+    if method not in METHODS:
+        probs.append(f"method = {method!r}: must be one of {METHODS}")
+    if model not in MODELS:
+        probs.append(f"model = {model!r}: must be one of {MODELS}")
+    if model == "modal" and matrices != "frozen":
+        probs.append("model = 'modal' needs matrices = 'frozen' (Eq. 36 has constant modal matrices)")
+    if epsilon_terms is not None and model != "modal":
+        probs.append("epsilon_terms applies to model = 'modal' (the full Eq. 34 keeps every term)")
+    if include_mean_force and matrices != "frozen":
+        probs.append("include_mean_force applies to matrices = 'frozen' (the configuration force contains the mean)")
+    if not (isinstance(sample_rate, (int, float)) and 10 <= sample_rate <= 1e5):
+        probs.append(f"sample_rate = {sample_rate!r}: must lie in [10, 1e5] Hz")
+    if duration is not None and not (isinstance(duration, (int, float)) and 0 < duration <= 120):
+        probs.append(f"duration = {duration!r}: must lie in (0, 120] s")
+    if not (0 < rtol < 1e-2 and 0 < atol < 1e-3):
+        probs.append(f"rtol, atol = {rtol!r}, {atol!r}: need 0 < rtol < 1e-2 and 0 < atol < 1e-3")
+    if probs:
+        raise DesignError(probs)
+    import casadi as ca
+
+    system = build_system(design, include_motor=include_motor)
+    d = system.design
+    W1 = float(d.operating.crank_speed)
+    W0 = float(d.magnetic_frequency)
+    T = float(duration) if duration is not None else 10 * 2 * math.pi / W1
+    nt = int(round(T * sample_rate)) + 1
+    tgrid = np.linspace(0.0, T, nt)
+    ix, iy, link = _node_dofs(system, node)
+    from ..perturbation.paper_system import effective_frequencies, modal_coefficients, modal_rhs
+
+    natural = system.natural_frequencies(angle, min(5, system.dofmap.n_independent))
+    n_all = system.dofmap.n_independent
+    ms = system.modal(n_all, angle=angle)
+    call = modal_coefficients(ms)
+    effective = effective_frequencies(call)[:5]
+    forced = np.nonzero(np.abs(call.F0D).max(axis=0) > 0)[0]
+    fx = np.ix_(forced, forced)
+    omega0_active = bool(np.any(call.K01[1][fx] != 0) or np.any(call.K01[2][fx] != 0)
+                         or (np.any(call.b[forced] != 0) and (np.any(call.K0eps[1][fx] != 0)
+                                                               or np.any(call.K0eps[2][fx] != 0))))
+    if model == "full":
+        eq = system.equations(matrices, angle=angle, include_mean_force=include_mean_force)
+        Tm = system.T
+        Tp = np.linalg.pinv(Tm)
+        nq = Tm.shape[1]
+        TD, TpD = ca.DM(Tm), ca.DM(Tp)
+
+        def f(t, x):
+            q, dq = x[:nq], x[nq:]
+            return ca.vertcat(dq, TpD @ eq(t, TD @ q, TD @ dq))
+
+        X, stats = _integrate(f, 2 * nq, tgrid, method, rtol, atol)
+        U = X[:, :nq] @ Tm.T
+    else:
+        mods = tuple(range(1, min(5, n_all) + 1)) if modes is None else tuple(modes)
+        co = modal_coefficients(ms, mods)
+        from ..perturbation.paper_system import EPSILON_TERMS
+
+        g = modal_rhs(co, include_mean_force=include_mean_force,
+                      epsilon_terms=EPSILON_TERMS if epsilon_terms is None else epsilon_terms)
+        r = co.count
+        pw = ca.DM([W1, W0])
+
+        def f(t, x):
+            return ca.vertcat(x[r:], g(t, x[:r], x[r:], pw))
+
+        X, stats = _integrate(f, 2 * r, tgrid, method, rtol, atol)
+        phi = ms.phi[:, np.array(mods) - 1]
+        U = X[:, :r] @ phi.T
+    th = angle + W1 * tgrid
+    t3, t4 = system.fourbar.angles(th)
+    psi = t3 if link == "coupler" else t4 + math.pi
+    w = -np.sin(psi) * U[:, ix] + np.cos(psi) * U[:, iy]
+    if not np.all(np.isfinite(w)):
+        raise ConvergenceError("the time response has non-finite values", reason="non-finite state",
+                               hint="check the design (negative stiffness?) or use tighter tolerances")
+    return DesignTimeResponse(d, system.include_motor, model, matrices, method, node, tgrid, U, w,
+                              np.asarray(natural, float), W0 / (2 * math.pi), W1 / (2 * math.pi),
+                              system.dofmap.labels, d.options.fourier_terms, stats, np.asarray(effective, float),
+                              omega0_active)
+
+
+def simulate_command(design: Any, *, duration: float | None = None, no_motor: bool = False, plot: Any = None,
+                     as_json: bool = False, model: str = "modal", modes: Sequence[int] | None = None) -> str:
+    """``motorlink simulate DESIGN [--duration S] [--no-motor] [--plot FILE] [--json]``.
+
+    Integrates the design from rest (CVODES, frozen matrices): by default the modal
+    equations Eq. (36) with the 10 lowest modes (``model="full"``: the 24-DOF Eq. (34),
+    about 20 s of CPU per simulated second because CVODES follows the kHz modes the start
+    from rest excites; the two agree to 1e-10 with all modes); writes the time history and
+    labelled spectrum to ``plot`` when given and returns the summary (or JSON with the peaks
+    and the decimated coupler-midpoint response).
+    """
+    if model == "modal" and modes is None:
+        from ..model import build_system
+
+        n = build_system(design, include_motor=not no_motor).dofmap.n_independent
+        modes = tuple(range(1, min(10, n) + 1))
+    resp = simulate_design(design, duration=duration, include_motor=not no_motor, model=model, modes=modes)
+    if plot:
+        resp.plot(plot)
+    if as_json:
+        return json.dumps(resp.to_dict())
+    return resp.summary()
+
+
+# ----------------------------------------------------------------- frequency response
+@dataclass
+class PaperFrequencyResponse:
+    """Frequency-response curve of one resonance case: multiple scales beside continuation.
+
+    Attributes
+    ----------
+    analysis : the :class:`~motorlink.perturbation.paper_system.CaseAnalysis` (MMS relation).
+    coefficients : the retained modal coefficients (force already scaled for the case).
+    numeric : the :class:`~motorlink.numeric.results.FrequencyResponse` (harmonic balance).
+    excitation : (m,) the case variable (Ω1) along the numeric branch [rad/s].
+    numeric_amplitude : (m,) amplitude of the resonant harmonic of the resonant mode.
+    mms_amplitude : (m,) the MMS amplitude at the same detunings (largest root).
+    harmonic : which harmonic of Ω1 is resonant (k of kΩ1 ≈ ω_j).
+    mode : 1-based resonant mode.
+    agreement : peak frequencies and amplitudes of both and their relative differences.
+    """
+
+    analysis: Any
+    coefficients: Any
+    numeric: Any
+    excitation: np.ndarray
+    numeric_amplitude: np.ndarray
+    mms_amplitude: np.ndarray
+    harmonic: int
+    mode: int
+    agreement: dict
+    epsilon_terms: tuple = ()
+
+    def summary(self) -> str:
+        a = self.agreement
+        return "\n".join([
+            f"Frequency response of {self.analysis.case.name} (mode {self.mode}, harmonic {self.harmonic} of Omega1), "
+            f"epsilon terms {list(self.epsilon_terms)}",
+            f"  multiple scales: peak {a['mms_peak_amplitude']:.5g} at Omega1 = {a['mms_peak_hz']:.5f} Hz",
+            f"  harmonic balance: peak {a['numeric_peak_amplitude']:.5g} at Omega1 = {a['numeric_peak_hz']:.5f} Hz "
+            f"({len(self.excitation)} points, status {getattr(self.numeric, 'status', '?')})",
+            f"  difference: peak frequency {100 * a['peak_frequency_rel_diff']:+.3f} %, "
+            f"peak amplitude {100 * a['peak_amplitude_rel_diff']:+.2f} %",
+        ])
+
+    __str__ = summary
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"case": self.analysis.case.name, "mode": self.mode, "harmonic": self.harmonic,
+                "agreement": {k: float(v) for k, v in self.agreement.items()},
+                "excitation_hz": [float(x / (2 * math.pi)) for x in self.excitation],
+                "numeric_amplitude": [float(x) for x in self.numeric_amplitude],
+                "mms_amplitude": [float(x) for x in self.mms_amplitude]}
+
+    def to_frame(self) -> Any:
+        import pandas as pd
+
+        return pd.DataFrame({"Omega1_hz": self.excitation / (2 * math.pi), "harmonic_balance": self.numeric_amplitude,
+                             "multiple_scales": self.mms_amplitude})
+
+    def plot(self, path: Any = None) -> Any:
+        """Both curves against the crank speed."""
+        from ..reports.plotting.style import COLORS, MARKERS, STABLE, UNSTABLE, new_figure, save_figure
+
+        fig, ax = new_figure()
+        x = self.excitation / (2 * math.pi)
+        st = np.asarray(self.numeric.stable, bool)
+        ax.plot(x, np.where(st, self.numeric_amplitude, np.nan), color=COLORS[0],
+                label="harmonic balance (continuation)", **STABLE)
+        if np.any(~st):
+            ax.plot(x, np.where(~st, self.numeric_amplitude, np.nan), color=COLORS[0], **UNSTABLE)
+        ax.plot(x, self.mms_amplitude, color=COLORS[1], label="multiple scales", linestyle=":", linewidth=1.6)
+        a = self.agreement
+        ax.plot([a["mms_peak_hz"]], [a["mms_peak_amplitude"]], **MARKERS["peak"])
+        ax.set_xlabel("crank speed Omega1 [Hz]")
+        ax.set_ylabel(f"amplitude of eta{self.mode} at {self.harmonic}*Omega1")
+        ax.set_title(f"{self.analysis.case.name}")
+        ax.legend(loc="best")
+        if path is not None:
+            save_figure(fig, path)
+        return fig
+
+
+def paper_frequency_response(
+    design: Any,
+    case: Any,
+    *,
+    include_motor: bool | None = None,
+    modes: Sequence[int] = (1, 2, 3),
+    angle: float = 0.0,
+    span: float = 0.08,
+    epsilon_terms: Sequence[str] | None = None,
+    harmonics: int | None = None,
+) -> PaperFrequencyResponse:
+    """Frequency-response curve of a super-harmonic case kΩ1 ≈ ω_j of the design's Eq. (36):
+    harmonic-balance continuation in Ω1 beside the multiple-scales relation.
+
+    Parameters
+    ----------
+    design : Design, preset name or path.
+    case : a :class:`~motorlink.perturbation.paper_system.PaperCase` or its relation text
+        ``"k*Omega1 - omega<j>"`` (one relation in Ω1 only).
+    modes : retained modes (1-based).
+    span : the branch covers σ in ±span·ω_j around the case.
+    epsilon_terms : ε-groups kept (default all; the Ω0 groups vanish in linkage modes and
+        are required to vanish for a periodic response in Ω1).
+    harmonics : HB harmonics of Ω1 (default N + 2).
+    """
+    from ..model import build_system
+    from ..perturbation.paper_system import (
+        EPSILON_TERMS, PaperCase, _make_case, analyse_case, modal_coefficients, modal_problem)
+    from ..perturbation.resonance import parse_combination
+    from .continuation import frequency_response
+    from .options import ContinuationOptions, HarmonicBalanceOptions
+
+    terms = tuple(EPSILON_TERMS if epsilon_terms is None else epsilon_terms)
+    system = build_system(design, include_motor=include_motor)
+    ms = system.modal(system.dofmap.n_independent, angle=angle)
+    co = modal_coefficients(ms, modes)
+    if isinstance(case, str):
+        v = parse_combination(case.replace("≈ 0", "").strip(), max(co.modes))
+        case = _make_case(case, [v], "user", "super-harmonic")
+    if not isinstance(case, PaperCase) or len(case.vectors) != 1 or case.vectors[0][0] != 0 or case.vectors[0][1] == 0:
+        raise DesignError(f"case = {getattr(case, 'name', case)!r}: need one relation k*Omega1 - omega_j (no Omega0)")
+    an = analyse_case(co, case, epsilon_terms=terms, span=span)
+    if an.relation is None:
+        raise DesignError(f"case {case.name!r}: no multiple-scales frequency response ({'; '.join(an.notes)})")
+    v = case.vectors[0]
+    k = abs(int(v[1]))
+    mode = next(m for m in range(1, len(v) - 1) if v[1 + m] * np.sign(v[1]) < 0)
+    j = co.modes.index(mode)
+    cs = co.scaled(an.force_scale)
+    pr = modal_problem(cs, frequency="Omega1", epsilon_terms=terms)
+    wj = float(co.omega[j])
+    pk = an.relation.peak()
+    lo, hi = (wj + pk["sigma"] - span * wj) / k, (wj + pk["sigma"] + span * wj) / k
+    H = harmonics if harmonics is not None else co.F0D.shape[0] + 2
+    hb = HarmonicBalanceOptions(harmonics=max(H, k + 1))
+    opts = ContinuationOptions(step=0.02, max_step=0.05, max_points=600, stability=True, progress=False)
+    frc = frequency_response(pr, "Omega1", (lo, hi), method="harmonic_balance", harmonic_balance=hb, options=opts)
+    if len(frc) < 3:
+        raise ConvergenceError(f"continuation gave {len(frc)} points: {frc.message}", reason=frc.message)
+    amp = np.empty(len(frc))
+    for i in range(len(frc)):
+        c = frc.discretization.harmonics(frc.solutions[i], count=k)
+        amp[i] = abs(c[k, j])
+    lam = np.asarray(frc.parameter, float)
+    sig = k * lam - wj
+    res_m = an.relation.amplitudes(sig)
+    mms = np.full(lam.shape, np.nan)
+    for i, s in enumerate(sig):
+        m = np.isclose(res_m["sigma"], s, rtol=0, atol=1e-12 * (1 + abs(s)))
+        if np.any(m):
+            mms[i] = res_m["a"][m].max()
+    ip = int(np.nanargmax(amp))
+    mms_peak_hz = (wj + pk["sigma"]) / k / (2 * math.pi)
+    num_peak_hz = lam[ip] / (2 * math.pi)
+    agreement = {
+        "mms_peak_hz": mms_peak_hz,
+        "mms_peak_amplitude": pk["a"],
+        "numeric_peak_hz": num_peak_hz,
+        "numeric_peak_amplitude": float(amp[ip]),
+        "peak_frequency_rel_diff": (mms_peak_hz - num_peak_hz) / num_peak_hz,
+        "peak_amplitude_rel_diff": (pk["a"] - amp[ip]) / amp[ip],
+        "max_curve_rel_diff": float(np.nanmax(np.abs(mms - amp)) / amp[ip]),
+    }
+    return PaperFrequencyResponse(an, cs, frc, lam, amp, mms, k, mode, agreement, terms)
+
+
+# ----------------------------------------------------------------- figures
+def _plot_spectrum(spec: DesignSpectrum, path: Any = None, *, ax: Any = None, max_hz: float | None = None) -> Any:
+    from ..reports.plotting.style import COLORS, MARKERS, new_figure, save_figure
+
+    if ax is None:
+        fig, ax = new_figure()
+    else:
+        fig = ax.figure
+    f, a = spec.frequency_hz, spec.amplitude
+    m = f <= max_hz if max_hz is not None else np.ones_like(f, bool)
+    ax.semilogy(f[m][1:], a[m][1:] + 1e-300, color=COLORS[0], linewidth=0.9)
+    shown = [p for p in spec.peaks if max_hz is None or p.frequency_hz <= max_hz]
+    for i, p in enumerate(shown):
+        ax.plot([p.frequency_hz], [p.amplitude], **MARKERS["peak"])
+        if p.label and i < 8:
+            lab = p.label.replace("Omega", "Ω").replace("omega", "ω").replace("*", "")
+            ax.annotate(lab, (p.frequency_hz, p.amplitude), textcoords="offset points", xytext=(2, 3 + 7 * (i % 2)),
+                        fontsize=6.5)
+    for w in spec.natural_hz:
+        if max_hz is None or w <= max_hz:
+            ax.axvline(w, color=COLORS[2], linewidth=0.7, linestyle=":")
+    for w in spec.effective_hz:
+        if max_hz is None or w <= max_hz:
+            ax.axvline(w, color=COLORS[3], linewidth=0.7, linestyle="--")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("amplitude [m]")
+    ax.text(0.99, 0.97, "dotted: ω_r   dashed: ω_r,eff (Eq. 36 linear part)", transform=ax.transAxes,
+            ha="right", va="top", fontsize=6.5)
+    lo = max(a[m][1:].max() * 1e-5, 1e-300) if np.any(a[m][1:] > 0) else 1e-12
+    ax.set_ylim(lo, None)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def _plot_time_response(resp: DesignTimeResponse, path: Any = None, *, settle: float = 0.0,
+                        max_hz: float = 100.0) -> Any:
+    from ..reports.plotting.style import COLORS, new_figure, save_figure
+
+    fig, (a1, a2) = new_figure(2, 1, width=6.0, height=5.2)
+    a1.plot(resp.t, resp.response * 1e3, color=COLORS[0], linewidth=0.7)
+    a1.set_xlabel("t [s]")
+    a1.set_ylabel("transverse displacement [mm]")
+    a1.set_title(f"{resp.design.name}, {'with' if resp.include_motor else 'without'} the motor: {resp.node} "
+                 f"({resp.model}, {resp.matrices})")
+    resp.spectrum(settle=settle, max_hz=max_hz).plot(ax=a2, max_hz=max_hz)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
