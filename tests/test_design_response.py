@@ -81,9 +81,10 @@ def test_spectrum_bad_input():
 
 def test_figs_8_13_qualitative(responses):
     """Peaks at kΩ1 (the paper's 'forced vibrations') in every case; no Ω0 line (the rotor
-    transverse DOFs do not couple to the linkage, so the magnetic terms never reach it); the
-    motor element changes the coupler response by < 2 %, but the rotor feedback of Eq. (36)
-    (finite J0 instead of an ideal constant-speed drive) makes it larger (paper claim (1))."""
+    transverse DOFs do not couple to the linkage, so the magnetic terms never reach it).
+    Without the motor the crank is driven at constant speed (an ideal drive, no rotor equation),
+    which equals the modal model with damping only; with the motor the rotor feedback of
+    Eq. (36) (finite J0) makes the response larger (paper claim (1))."""
     for (name, motor), r in responses.items():
         sp_ = r.spectrum()
         labels = [p.label for p in sp_.peaks]
@@ -93,8 +94,8 @@ def test_figs_8_13_qualitative(responses):
         assert all(not p.label.startswith("Omega0") for p in sp_.peaks)
     for name in ("paper-1links", "paper-2links"):
         a, b = responses[(name, False)].rms, responses[(name, True)].rms
-        assert abs(b - a) < 0.02 * a
-        assert responses[(name, "ideal")].rms < 0.97 * b
+        assert a < 0.97 * b
+        assert responses[(name, "ideal")].rms == pytest.approx(a, rel=0.02)
 
 
 def test_figures_written(responses, tmp_path):

@@ -110,14 +110,18 @@ def shaft_polar_inertia(shaft: Any) -> float:
 def rotor_coupling(design: Any, dofmap: DofMap, element_models: Any, crank_EI: float) -> RotorCoupling:
     """Build :class:`RotorCoupling` for ``design`` (Eq. 21-28, 33).
 
-    ``crank_EI`` is E2 I2 of the crank root (Eq. 26).
+    ``crank_EI`` is E2 I2 of the crank root (Eq. 26). Without the motor element the crank
+    is driven by an ideal constant-speed drive, so every coupling term is zero.
     """
     n = dofmap.n
     motor = design.motor
     J0 = motor.rotor_inertia + shaft_polar_inertia(motor.shaft)
     s = motor.slip
     U_eps1 = np.zeros(n)
-    U_eps1[dofmap.named["crank_root_curvature"]] = -crank_EI / J0
+    if dofmap.motor is not None:
+        # Without the motor (the paper's "linkage without the effect of the electromotor") the
+        # crank is driven at constant speed by an ideal drive: no rotor equation, no feedback.
+        U_eps1[dofmap.named["crank_root_curvature"]] = -crank_EI / J0
     K_eps = np.zeros((3, n, n))
     K1 = np.zeros((3, n, n))
     g1 = 0.0
