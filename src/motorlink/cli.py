@@ -307,7 +307,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                       else f"hint: see `motorlink {args.command} --help`", file=sys.stderr)
         return 1
     if out:
-        print(out)
+        try:
+            print(out)
+        except BrokenPipeError:  # e.g. `motorlink modes ... | head`
+            sys.stderr.close()
     return 0
 
 
