@@ -1,0 +1,110 @@
+"""Command-line entry points of the numeric engine (``motorlink frc`` and ``motorlink backbone``).
+
+``source`` is an oscillator TOML file (:mod:`motorlink.equations`) or the name of a built-in
+example (``duffing``, ``mathieu``); the functions return the text (or JSON) the CLI prints.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from motorlink.errors import DesignError
+
+__all__ = ["frc_command", "backbone_command", "load_problem", "parse_range", "parse_collocation"]
+
+EXAMPLES = ("duffing", "mathieu", "parametric_duffing")
+
+
+def load_problem(source: str):
+    """A PeriodicProblem from an oscillator TOML path or an example name."""
+    from motorlink.numeric import problem as pr
+
+    if source in EXAMPLES:
+        return {"duffing": pr.duffing_example, "mathieu": pr.mathieu_example,
+                "parametric_duffing": pr.parametric_duffing_example}[source]()
+    return pr.problem_from_oscillator_file(source)
+
+
+def parse_range(range_: str | tuple) -> tuple[float, float]:
+    """``"A:B"`` -> (A, B)."""
+    if isinstance(range_, (tuple, list)):
+        a, b = range_
+    else:
+        parts = str(range_).split(":")
+        if len(parts) != 2:
+            raise DesignError(f"--range {range_!r}: expected START:END, e.g. 0.5:1.6")
+        try:
+            a, b = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise DesignError(f"--range {range_!r}: START and END must be numbers") from None
+    if not (np.isfinite(a) and np.isfinite(b)) or a == b:
+        raise DesignError(f"--range {range_!r}: need finite START != END")
+    return float(a), float(b)
+
+
+def parse_collocation(spec):
+    """``"N,D"`` (or a tuple) -> CollocationOptions(intervals=N, degree=D)."""
+    from motorlink.numeric.options import CollocationOptions
+
+    if spec is None:
+        return None
+    if isinstance(spec, str):
+        try:
+            n, d = (int(v) for v in spec.split(","))
+        except ValueError:
+            raise DesignError(f"--collocation {spec!r}: expected N,D (intervals, degree), e.g. 20,4") from None
+    else:
+        n, d = spec
+    return CollocationOptions(intervals=int(n), degree=int(d))
+
+
+def frc_command(source: str, parameter: str, range_, *, harmonics: int | None = None, collocation=None,
+                as_json: bool = False, plot: str | None = None) -> str:
+    """``motorlink frc SOURCE --parameter NAME --range A:B [--harmonics H | --collocation N,D]``.
+
+    Harmonic balance with H harmonics when ``harmonics`` is given, else collocation (default
+    20 intervals of degree 4).  Returns the summary text, or JSON with ``as_json``; writes the
+    figure to ``plot`` (PDF + PNG) when given.
+    """
+    from motorlink.numeric.continuation import frequency_response
+    from motorlink.numeric.options import HarmonicBalanceOptions
+
+    if harmonics is not None and collocation is not None:
+        raise DesignError("give either --harmonics or --collocation, not both")
+    problem = load_problem(source)
+    a, b = parse_range(range_)
+    problem.index(parameter)
+    if harmonics is not None:
+        frc = frequency_response(problem, parameter, (a, b), method="harmonic_balance",
+                                 harmonic_balance=HarmonicBalanceOptions(harmonics=int(harmonics)))
+    else:
+        frc = frequency_response(problem, parameter, (a, b), method="collocation",
+                                 collocation=parse_collocation(collocation))
+    if plot:
+        frc.plot(plot)
+    return json.dumps(frc.to_dict()) if as_json else frc.summary()
+
+
+def backbone_command(source: str, *, amplitude: float = 1.0, mode: int = 0, collocation=None,
+                     as_json: bool = False, plot: str | None = None, zero: tuple[str, ...] = ()) -> str:
+    """``motorlink backbone SOURCE [--amplitude A] [--mode K]``: the nonlinear normal mode ``mode``.
+
+    Parameters named in ``zero`` (e.g. damping and forcing amplitude) are set to zero first; for the
+    built-in Duffing example ``c`` and ``F`` are zeroed automatically.
+    """
+    from motorlink.numeric.continuation import backbone
+
+    problem = load_problem(source)
+    if source == "duffing" and not zero:
+        zero = ("c", "F")
+    params = {z: 0.0 for z in zero}
+    bb = backbone(problem, mode=int(mode), amplitude_max=float(amplitude), params=params,
+                  collocation=parse_collocation(collocation))
+    if plot:
+        bb.plot(plot)
+    if as_json:
+        d = bb.to_dict()
+        d["linear_frequency"] = bb.linear_frequency
+        return json.dumps(d)
+    return bb.summary()

@@ -1,0 +1,423 @@
+"""Orthogonal collocation of periodic orbits, with Floquet multipliers by condensation.
+
+The period is scaled to ``tau in [0, 1]`` (``x' = T f``), cut into N intervals; on each the state
+is a polynomial of degree d through the mesh value and d collocation points (Gauss-Legendre or
+Radau IIA).  Unknowns per interval: ``x_i, X_i1..X_id``; equations: collocation
+``sum_k C_kj X_ik = h T f(t_ij, X_ij)`` and continuity ``x_{i+1} = sum_k D_k X_ik`` with
+``x_N = x_0`` (periodicity).  Autonomous problems add the period (limit cycles) or the unfolding
+parameter mu of ``x' = T (f + mu g)`` (backbones of conservative systems) and an integral phase
+condition.  Condensing the interval unknowns gives each interval's transfer matrix; their product
+is the monodromy matrix, whose eigenvalues are the Floquet multipliers.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from motorlink.errors import DesignError
+from motorlink.numeric.base import Discretization, FastFunction
+from motorlink.numeric.options import CollocationOptions
+
+__all__ = ["CollocationDiscretization", "collocation_coefficients"]
+
+
+def collocation_coefficients(degree: int, scheme: str = "legendre"):
+    """Nodes ``tau`` (d+1, with 0 first), derivative matrix C, continuity D and quadrature B.
+
+    ``C[k, j] = L_k'(tau_j)``, ``D[k] = L_k(1)``, ``B[j] = int_0^1 l_j`` over the d collocation nodes.
+    """
+    tau = np.append(0.0, ca.collocation_points(degree, scheme))
+    d = degree
+    C = np.zeros((d + 1, d + 1))
+    D = np.zeros(d + 1)
+    for k in range(d + 1):
+        others = np.delete(tau, k)
+        poly = np.poly1d(np.poly(others)) / np.prod(tau[k] - others)
+        D[k] = poly(1.0)
+        dp = np.polyder(poly)
+        C[k] = dp(tau)
+    B = np.zeros(d)
+    nodes = tau[1:]
+    for j in range(d):
+        others = np.delete(nodes, j)
+        poly = np.poly1d(np.poly(others)) / np.prod(nodes[j] - others) if d > 1 else np.poly1d([1.0])
+        B[j] = np.polyint(poly)(1.0)
+    return tau, C, D, B
+
+
+class CollocationDiscretization(Discretization):
+    """Collocation of a :class:`PeriodicProblem` (see module docstring).
+
+    Parameters
+    ----------
+    problem : PeriodicProblem
+    parameter : str or None
+        Continuation parameter; None for a backbone (autonomous, lam = period T).
+    params : Mapping[str, float], optional
+    options : CollocationOptions, optional
+    fine : int
+        Samples per interval for output and peak-to-peak.
+    """
+
+    method = "collocation"
+
+    def __init__(self, problem, parameter, params=None, options: CollocationOptions | None = None,
+                 fine: int = 12) -> None:
+        super().__init__(problem, parameter, params)
+        self.options = options or CollocationOptions()
+        N, d, nx = self.options.intervals, self.options.degree, problem.nx
+        self.N, self.d = N, d
+        self.tau, self.C, self.D, self.B = collocation_coefficients(d, self.options.scheme)
+        self.n_states = N * (d + 1) * nx
+        if problem.autonomous:
+            if parameter is None and problem.unfolding is None:
+                raise DesignError(
+                    "a backbone (parameter=None) of an autonomous problem needs problem.unfolding")
+            self.mode = "backbone" if parameter is None else "limit_cycle"
+            self.n = self.n_states + 1
+            self.aux_size = nx * N * d
+        else:
+            if parameter is None:
+                raise DesignError("a forced problem needs a continuation parameter name")
+            self.mode = "forced"
+            self.n = self.n_states
+        self.fine = int(fine)
+        h = 1.0 / N
+        self.t_stage = np.array([(i + self.tau[j]) * h for i in range(N) for j in range(1, d + 1)])
+        self.stage_cols = np.array([i * (d + 1) + j for i in range(N) for j in range(1, d + 1)])
+        self.mesh_cols = np.arange(N) * (d + 1)
+        # derivative (wrt tau) at stages and continuity as sparse linear maps on U (nx x N(d+1))
+        self.Dstage = np.kron(np.eye(N), self.C[:, 1:]) * N  # (N(d+1)) x (N d): dU/dtau at stages
+        self.Dend = np.kron(np.eye(N), self.D.reshape(-1, 1))  # (N(d+1)) x N: end values
+        fine_tau = np.linspace(0.0, 1.0, self.fine, endpoint=False)
+        L = np.zeros((self.fine, d + 1))
+        for k in range(d + 1):
+            others = np.delete(self.tau, k)
+            L[:, k] = np.prod((fine_tau[:, None] - others) / (self.tau[k] - others), axis=1)
+        self.L_fine = L
+        # dense interpolation matrix: fine samples (N*fine) from the unknown points (N(d+1))
+        self.L_big = np.kron(np.eye(N), L)
+        # quadrature weights of the stages over [0, 1]
+        self.w_stage = np.tile(self.B, N) * h
+        cs = np.cos(2 * np.pi * self.t_stage) * self.w_stage * 2
+        sn = np.sin(2 * np.pi * self.t_stage) * self.w_stage * 2
+        Cc = np.zeros((nx, self.n))
+        Cs = np.zeros((nx, self.n))
+        for s, col in enumerate(self.stage_cols):
+            for k in range(nx):
+                Cc[k, col * nx + k] = cs[s]
+                Cs[k, col * nx + k] = sn[s]
+        self._Cc, self._Cs = Cc, Cs
+
+    # --------------------------------------------------------------- residual
+    def _period_sym(self, u, lam, p):
+        if self.mode == "forced":
+            om = p[self.problem.index(self.problem.frequency)]
+            return 2 * np.pi * self.problem.subharmonic / om, 0
+        if self.mode == "backbone":
+            return lam, u[-1]
+        return u[-1], 0
+
+    def _residual(self, u, lam, p, aux):
+        nx, N, d = self.nx, self.N, self.d
+        U = ca.reshape(u[: self.n_states], nx, N * (d + 1))
+        T, mu = self._period_sym(u, lam, p)
+        Xs = U[:, list(self.stage_cols)]
+        dX = ca.mtimes(U, ca.sparsify(ca.DM(self.Dstage)))
+        fm = self.problem.rhs.map(N * d)
+        ts = ca.DM(self.t_stage).T * T
+        F = fm(ts, Xs, ca.repmat(p, 1, N * d))
+        if self.mode == "backbone":
+            F = F + mu * self.problem.unfolding.map(N * d)(Xs)
+        Rc = dX - T * F
+        ends = ca.mtimes(U, ca.sparsify(ca.DM(self.Dend)))
+        nxt = U[:, [int(c) for c in np.roll(self.mesh_cols, -1)]]
+        Rp = ends - nxt
+        parts = [ca.vec(Rc), ca.vec(Rp)]
+        if self.mode != "forced":
+            ref = ca.reshape(aux, nx, N * d)
+            wq = ca.DM(self.w_stage).T
+            parts.append(ca.sum2(ca.sum1(Xs * ref) * wq))
+        return ca.vertcat(*parts)
+
+    def _build_extra(self) -> None:
+        S = ca.SX
+        x = S.sym("x", self.nx)
+        t = S.sym("t")
+        p = S.sym("p", self.p_base.size)
+        mu = S.sym("mu")
+        f = self.problem.rhs(t, x, p)
+        if self.problem.unfolding is not None:
+            f = f + mu * self.problem.unfolding(x)
+        jf = ca.Function("jf", [t, x, p, mu], [ca.densify(ca.jacobian(f, x))])
+        self._stage_jac = FastFunction(jf.map("stage_jac", "serial", self.N * self.d, [2, 3], []))
+        nx, d = self.nx, self.d
+        self._A0 = np.kron(self.C[1:, 1:].T, np.eye(nx))
+        r, c = [], []
+        for j in range(d):
+            for a in range(nx):
+                for b in range(nx):
+                    r.append(j * nx + a)
+                    c.append(j * nx + b)
+        self._bd_r, self._bd_c = np.array(r), np.array(c)
+        B = np.zeros((d * nx, nx))
+        for j in range(d):
+            B[j * nx:(j + 1) * nx] = -self.C[0, j + 1] * np.eye(nx)
+        self._Bc = B
+        self._Dk = np.kron(self.D[1:].reshape(1, -1), np.eye(nx))
+        # monodromy in one CasADi call (small systems): per-interval dense solves inside an MX graph
+        self._mono = None
+        if nx * d <= 64:
+            wm = ca.MX.sym("w", self.n + 1)
+            pm = ca.MX.sym("p", self.p_base.size)
+            lam = wm[self.n]
+            psub = self._params_sym(lam, pm)
+            Um = ca.reshape(wm[: self.n_states], nx, self.N * (d + 1))
+            Tm, mum = self._period_sym(wm[: self.n], lam, psub)
+            Xsm = Um[:, list(self.stage_cols)]
+            Jm = jf.map(self.N * d)(ca.DM(self.t_stage).T * Tm, Xsm, ca.repmat(psub, 1, self.N * d), mum)
+            A0 = ca.DM(self._A0)
+            Bc = ca.DM(self._Bc)
+            Dk = ca.DM(self._Dk)
+            Mo = ca.MX.eye(nx)
+            for i in range(self.N):
+                blocks = [Jm[:, (i * d + j) * nx:(i * d + j + 1) * nx] for j in range(d)]
+                Ai = A0 - (Tm / self.N) * ca.diagcat(*blocks)
+                Yi = ca.solve(Ai, Bc, "qr")
+                Phi = self.D[0] * ca.MX.eye(nx) + ca.mtimes(Dk, Yi)
+                Mo = ca.mtimes(Phi, Mo)
+            self._mono = FastFunction(ca.Function("monodromy", [wm, pm], [Mo]))
+        solver = self.options.linear_solver
+        self.condensed = self.mode == "forced" and (solver == "condensed" or (solver == "auto" and nx >= 8))
+        if self.condensed:
+            w = ca.SX.sym("w", self.n + 1)
+            pp = ca.SX.sym("p", self.p_base.size)
+            lam = w[self.n]
+            psub = self._params_sym(lam, pp)
+            R = self._residual(w[: self.n], lam, psub, ca.SX.sym("aux", 0))
+            U = ca.reshape(w[: self.n_states], nx, self.N * (d + 1))
+            Tt, _ = self._period_sym(w[: self.n], lam, psub)
+            Xs = U[:, list(self.stage_cols)]
+            Jst = jf.map(self.N * d)(ca.DM(self.t_stage).T * Tt, Xs, ca.repmat(psub, 1, self.N * d), 0)
+            dRdl = ca.densify(ca.jacobian(R, lam))
+            self._blocks = FastFunction(ca.Function("blocks", [w, pp], [R, ca.densify(Jst), dRdl]))
+            self._Cn = np.kron(self.C[1:, 1:].T, np.eye(nx)) * self.N  # dRc/dX without the f part
+            self._Bn = np.kron(self.C[0, 1:].reshape(-1, 1), np.eye(nx)) * self.N  # dRc/dx_i
+            self._last = None
+
+    # ------------------------------------------------------------- interface
+    @property
+    def weights(self) -> np.ndarray:
+        w = np.full(self.n + 1, 1.0 / (self.N * (self.d + 1)))
+        w[self.n_states:] = 1.0
+        return w
+
+    def _U(self, w):
+        return np.asarray(w[: self.n_states]).reshape(self.N * (self.d + 1), self.nx).T
+
+    def period(self, w) -> float:
+        if self.mode == "forced":
+            return self.problem.period(self.full_params(w))
+        if self.mode == "backbone":
+            return float(w[-1])
+        return float(w[self.n_states])
+
+    def aux(self, w) -> np.ndarray:
+        if self.mode == "forced":
+            return super().aux(w)
+        U = self._U(w)
+        return (U @ self.Dstage).T.ravel()
+
+    def step(self, w, wp, tw, aux):
+        """Bordered Newton iteration by condensation (forced problems, see CollocationOptions)."""
+        if not self.condensed:
+            return super().step(w, wp, tw, aux)
+        nx, N, d = self.nx, self.N, self.d
+        R, Jnz, g = self._blocks(w, self.p_base)
+        T = self.period(w)
+        J = Jnz.reshape(N * d, nx, nx).transpose(0, 2, 1)  # J[s] = df/dx at stage s
+        A = np.broadcast_to(self._Cn, (N, d * nx, d * nx)).copy()
+        Jb = J.reshape(N, d, nx, nx)
+        for j in range(d):
+            A[:, j * nx:(j + 1) * nx, j * nx:(j + 1) * nx] -= T * Jb[:, j]
+        nc = N * d * nx
+        Rc = R[:nc].reshape(N, d * nx)
+        Rp = R[nc:].reshape(N, nx)
+        gc = g[:nc].reshape(N, d * nx)
+        gp = g[nc:].reshape(N, nx)
+        # columns: [Y (nx) | y for Newton | y for tangent (= 0) | z]
+        rhs = np.concatenate([np.broadcast_to(-self._Bn, (N, d * nx, nx)), -Rc[:, :, None],
+                              np.zeros((N, d * nx, 1)), -gc[:, :, None]], axis=2)
+        try:
+            S = np.linalg.solve(A, rhs)
+        except np.linalg.LinAlgError:
+            nan = np.full(self.n + 1, np.nan)
+            return nan, nan, float(np.max(np.abs(R)))
+        Y = S[:, :, :nx]
+        Dk = self._Dk
+        Phi = self.D[0] * np.eye(nx) + Dk @ Y
+        b = Dk @ S[:, :, nx:nx + 2] + np.stack([Rp, np.zeros_like(Rp)], axis=2)  # (N, nx, 2)
+        e = (Dk @ S[:, :, nx + 2:]).reshape(N, nx) + gp
+        tvec = tw[: self.n_states].reshape(N, d + 1, nx)
+        tx, tX = tvec[:, 0], tvec[:, 1:].reshape(N, d * nx)
+        ci = tx + np.einsum("nab,na->nb", Y, tX)
+        P = np.eye(nx)
+        q = np.zeros((nx, 2))
+        sv = np.zeros(nx)
+        rowP = np.zeros(nx)
+        rowq = np.zeros(2)
+        rows = 0.0
+        Ps, qs, ss = [], [], []
+        for i in range(N):
+            Ps.append(P); qs.append(q); ss.append(sv)
+            rowP += ci[i] @ P
+            rowq += ci[i] @ q
+            rows += ci[i] @ sv
+            P = Phi[i] @ P
+            q = Phi[i] @ q + b[i]
+            sv = Phi[i] @ sv + e[i]
+        self._last = (w, P)
+        rows += float(np.sum(tX * S[:, :, nx + 2])) + tw[-1]
+        rowq += np.einsum("na,nac->c", tX, S[:, :, nx:nx + 2])
+        rho = np.array([-float(np.dot(tw, w - wp)), 1.0]) - rowq
+        K = np.zeros((nx + 1, nx + 1))
+        K[:nx, :nx] = P - np.eye(nx)
+        K[:nx, nx] = sv
+        K[nx, :nx] = rowP
+        K[nx, nx] = rows
+        rhs2 = np.vstack([-q, rho])
+        try:
+            sol = np.linalg.solve(K, rhs2)  # (nx+1, 2)
+        except np.linalg.LinAlgError:
+            nan = np.full(self.n + 1, np.nan)
+            return nan, nan, float(np.max(np.abs(R)))
+        dx0, dl = sol[:nx], sol[nx]
+        out = np.zeros((N, d + 1, nx, 2))
+        for i in range(N):
+            dxi = Ps[i] @ dx0 + qs[i] + np.outer(ss[i], dl)
+            out[i, 0] = dxi
+            dX = Y[i] @ dxi + S[i, :, nx:nx + 2] + np.outer(S[i, :, nx + 2], dl)
+            out[i, 1:] = dX.reshape(d, nx, 2)
+        flat = out.reshape(self.n_states, 2)
+        dw = np.append(flat[:, 0], dl[0])
+        tn = np.append(flat[:, 1], dl[1])
+        self._last = (w + dw, P)
+        return dw, tn, float(np.max(np.abs(R)))
+
+    def solve_fixed(self, w0, *, tolerance: float = 1e-10, max_iterations: int = 30, aux=None):
+        """Newton at fixed lam; by condensation when ``self.condensed`` (the bordering row is e_lam)."""
+        if not self.condensed:
+            return super().solve_fixed(w0, tolerance=tolerance, max_iterations=max_iterations, aux=aux)
+        from motorlink.errors import ConvergenceError
+
+        self.build()
+        w = np.array(w0, dtype=float)
+        e = np.zeros(self.n + 1)
+        e[-1] = 1.0
+        rn = np.inf
+        for it in range(1, max_iterations + 1):
+            dw, _, rn = self.step(w, w, e, np.zeros(0))
+            if not np.all(np.isfinite(dw)):
+                raise ConvergenceError(f"collocation: singular Jacobian at {self.parameter} = {w[-1]:.10g}",
+                                       reason="singular Jacobian", parameter=float(w[-1]), residual=rn)
+            w = w + dw
+            if np.max(np.abs(dw)) < tolerance * (1 + np.max(np.abs(w[:-1]))):
+                return w, it
+        raise ConvergenceError(f"collocation: Newton did not converge in {max_iterations} iterations at "
+                               f"{self.parameter} = {w[-1]:.10g} (residual {rn:.3e})", reason="no convergence",
+                               parameter=float(w[-1]), residual=rn)
+
+    def point_multipliers(self, w):
+        """Multipliers from the monodromy of the last condensed Newton iterate (error ~ last correction)."""
+        if self.condensed and self._last is not None and self._last[0].shape == w.shape and np.array_equal(self._last[0], w):
+            from motorlink.numeric.floquet import eigenvalues_sorted
+
+            return eigenvalues_sorted(self._last[1])
+        return self.multipliers(w)
+
+    def transfer_matrices(self, w) -> tuple[np.ndarray, np.ndarray]:
+        """Condensation of each interval: stage sensitivities Y_i (d nx x nx) and transfer Phi_i.
+
+        Linearising the collocation equations of interval i, ``dX_i = Y_i dx_i`` and
+        ``dx_{i+1} = Phi_i dx_i``; batched dense solves of size d nx.
+        """
+        self.build()
+        nx, N, d = self.nx, self.N, self.d
+        T = self.period(w)
+        mu = float(w[self.n_states]) if self.mode == "backbone" else 0.0
+        p = self.full_params(w)
+        U = self._U(w)
+        Xs = U[:, self.stage_cols]
+        (J,) = self._stage_jac(self.t_stage * T, Xs.T.ravel(), p, mu)
+        # output is nx x (N d nx), column-major: entry (a, s*nx + b) at index (s*nx + b)*nx + a
+        Jb = J.reshape(N * d, nx, nx).transpose(0, 2, 1).reshape(N, d * nx * nx)
+        A = np.broadcast_to(self._A0, (N, d * nx, d * nx)).copy()
+        A[:, self._bd_r, self._bd_c] -= (T / N) * Jb
+        Y = np.linalg.solve(A, np.broadcast_to(self._Bc, (N, d * nx, nx)))
+        Phi = self.D[0] * np.eye(nx) + self._Dk @ Y
+        return Y, Phi
+
+    def monodromy(self, w) -> np.ndarray:
+        """Monodromy matrix: product of the interval transfer matrices (condensation)."""
+        self.build()
+        if self._mono is not None:
+            (Mo,) = self._mono(w, self.p_base)
+            return Mo.reshape(self.nx, self.nx).T.copy()
+        _, Phi = self.transfer_matrices(w)
+        Mo = np.eye(self.nx)
+        for P in Phi:
+            Mo = P @ Mo
+        return Mo
+
+    def multipliers(self, w) -> np.ndarray:
+        from motorlink.numeric.floquet import eigenvalues_sorted
+
+        return eigenvalues_sorted(self.monodromy(w))
+
+    def harmonic_maps(self):
+        return self._Cc, self._Cs
+
+    def samples(self, w, fine: bool = False):
+        U = self._U(w)
+        T = self.period(w)
+        nx, N, d = self.nx, self.N, self.d
+        if not fine:
+            t = np.append(self.t_stage, 1.0) * T
+            X = np.vstack([U[:, self.stage_cols].T, U[:, 0]])
+            return t, X
+        Xf = self.L_big @ U.T
+        t = np.arange(N * self.fine + 1) / (N * self.fine) * T
+        return t, np.vstack([Xf, U[:, 0]])
+
+    def error_estimate(self, w) -> float:
+        """Relative size of the jump of the derivative between intervals (mesh adequacy)."""
+        U = self._U(w)
+        N, d = self.N, self.d
+        blocks = U.reshape(self.nx, N, d + 1)
+        dC = [np.polyder(np.poly1d(np.poly(np.delete(self.tau, k))) / np.prod(self.tau[k] - np.delete(self.tau, k)))
+              for k in range(d + 1)]
+        d0 = np.array([dC[k](0.0) for k in range(d + 1)])
+        d1 = np.array([dC[k](1.0) for k in range(d + 1)])
+        left = np.einsum("k,xik->xi", d1, blocks)
+        right = np.einsum("k,xik->xi", d0, np.roll(blocks, -1, axis=1))
+        scale = np.max(np.abs(U @ self.Dstage)) / N + 1e-300
+        return float(np.max(np.abs(left - right)) / scale)
+
+    def initial_guess(self, lam: float, orbit_samples=None) -> np.ndarray:
+        """Zero orbit (a Newton step from it is the linear response) or interpolated samples.
+
+        ``orbit_samples`` = ``(tau, X)`` with tau in [0, 1] and X (len(tau), nx).
+        """
+        w = np.zeros(self.n + 1)
+        w[-1] = lam
+        if orbit_samples is not None:
+            tau, X = orbit_samples
+            taus = np.array([(i + self.tau[k]) / self.N for i in range(self.N) for k in range(self.d + 1)])
+            Ui = np.column_stack([np.interp(taus, tau, X[:, j], period=1.0) for j in range(self.nx)])
+            w[: self.n_states] = Ui.ravel()
+        return w
+
+    def shift_samples(self, w) -> tuple[np.ndarray, np.ndarray]:
+        """``(tau, X)`` at all unknown points (for re-meshing and warm starts)."""
+        taus = np.array([(i + self.tau[k]) / self.N for i in range(self.N) for k in range(self.d + 1)])
+        return taus, self._U(w).T

@@ -1,0 +1,501 @@
+"""Pseudo-arclength continuation of periodic orbits with bifurcation detection.
+
+Works on any :class:`~motorlink.numeric.base.Discretization`.  Predictor along the tangent,
+corrector on ``[R(w); t^T W (w - w_pred)] = 0`` (one CasADi call per Newton iteration solves the
+bordered system for the correction AND the new tangent), adaptive steps (Newton count, tangent
+angle), and on every accepted step the test functions
+
+* fold (saddle-node): the parameter component of the tangent changes sign;
+* peak: the slope of the first-harmonic amplitude of a chosen coordinate changes from + to -;
+* branch point: a real multiplier crosses +1 without a fold, ``prod(mu - 1)``;
+* period doubling: a real multiplier crosses -1, ``prod(mu + 1)``;
+* Neimark-Sacker: a complex pair crosses the unit circle, ``|mu| - 1``.
+
+Each crossing is located by an Illinois (safeguarded secant) iteration on the arclength, every
+trial point being a converged corrector, so a fold parameter is accurate to ~1e-10.  Branch
+switching: at period doubling onto the period-2T branch (doubled mesh, tangent = the Floquet
+eigenfunction with ``v(t + T) = -v(t)``), at branch points along the second kernel direction.
+Backbone curves (nonlinear normal modes) continue the unforced, undamped orbits in the period,
+starting from the linear mode.  A failed step keeps the branch so far.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from motorlink.errors import ConvergenceError, DesignError
+from motorlink.numeric.floquet import classify_multipliers, drop_trivial
+from motorlink.numeric.options import CollocationOptions, ContinuationOptions
+
+__all__ = [
+    "continue_branch",
+    "frequency_response",
+    "backbone",
+    "switch_branch",
+]
+
+
+class _Progress:
+    def __init__(self, enabled: bool | None, label: str) -> None:
+        self.on = sys.stderr.isatty() if enabled is None else bool(enabled)
+        self.label = label
+
+    def update(self, npts: int, lam: float) -> None:
+        if self.on:
+            sys.stderr.write(f"\r{self.label}: {npts:5d} points, parameter = {lam:.6g}   ")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.on:
+            sys.stderr.write("\n")
+
+
+class _Tracer:
+    """Corrector, tangent and test functions of one branch."""
+
+    def __init__(self, disc, opts: ContinuationOptions, coordinate: int) -> None:
+        self.d = disc.build()
+        self.o = opts
+        self.W = disc.weights
+        self.coord = coordinate
+        self.p = disc.p_base
+        self.n_trivial = 0
+        if disc.problem.autonomous:
+            self.n_trivial = 2 if getattr(disc, "mode", "") == "backbone" else 1
+
+    def norm(self, v: np.ndarray) -> float:
+        return math.sqrt(float(np.dot(self.W * v, v)))
+
+    def correct(self, wp: np.ndarray, t: np.ndarray, wa: np.ndarray | None = None):
+        """Corrector from predictor wp with arclength row t (through wp).
+
+        Returns ``(w, t_new, iterations, residual, why)``; w is None on failure.  A correction
+        whose successor is predicted below the tolerance by the quadratic rate
+        ``e_{k+1} ~ e_k^3 / e_{k-1}^2`` is accepted without one more iteration.
+        """
+        d, o = self.d, self.o
+        aux = d.aux(wp)
+        tw = self.W * t
+        w = wp.copy()
+        rn = np.inf
+        prev = None
+        for it in range(1, o.max_iterations + 1):
+            dw, tn, rn = d.step(w, wp, tw, aux)
+            if not np.all(np.isfinite(dw)):
+                return None, None, it, rn, "singular Jacobian"
+            w = w + dw
+            e = self.norm(dw)
+            lim = o.tolerance * (1.0 + self.norm(w))
+            if e < lim or (prev is not None and e < 1e-3 and e < prev and e**3 < lim * prev**2):
+                tn = tn / self.norm(tn)
+                if np.dot(tw, tn) < 0:
+                    tn = -tn
+                return w, tn, it, rn, ""
+            if it > 2 and e > 1e3:
+                return None, None, it, rn, "diverging Newton iteration"
+            prev = e
+        return None, None, o.max_iterations, rn, "no convergence"
+
+    def tangent_at(self, w: np.ndarray, direction_row: np.ndarray) -> np.ndarray:
+        _, tn, _ = self.d.step(w, w, self.W * direction_row, self.d.aux(w))
+        tn = tn / self.norm(tn)
+        return tn if np.dot(self.W * direction_row, tn) >= 0 else -tn
+
+    def multipliers(self, w: np.ndarray, reuse: bool = False) -> np.ndarray:
+        m = self.d.point_multipliers(w) if reuse else self.d.multipliers(w)
+        return drop_trivial(m, self.n_trivial) if self.n_trivial else m
+
+    def tests(self, w, t, mult) -> dict[str, float]:
+        out = {"fold": float(t[-1]), "peak": self.d.amplitude_slope(w, t, self.coord)}
+        if mult is not None and len(mult):
+            pd = bp = 1.0 + 0j
+            ns = np.nan
+            for m in mult.tolist():
+                pd *= m + 1.0
+                bp *= m - 1.0
+                if abs(m.imag) > 1e-7 * max(1.0, abs(m)):
+                    v = abs(m) - 1.0
+                    if ns != ns or abs(v) < abs(ns):
+                        ns = v
+            out["period_doubling"] = pd.real
+            out["branch_point"] = bp.real
+            out["neimark_sacker"] = ns
+        return out
+
+    def locate(self, wa, ta, h, fn, ga, gb, tol):
+        """Illinois iteration on s in (0, h) for fn(w, t) = 0; returns (w, t, s)."""
+        lo, hi, glo, ghi = 0.0, h, ga, gb
+        side = 0
+        best = None
+        s_prev = None
+        for _ in range(80):
+            s = (lo * ghi - hi * glo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
+            if not (lo < s < hi):
+                s = 0.5 * (lo + hi)
+            w, t, _, _, _ = self.correct(wa + s * ta, ta)
+            if w is None:
+                s = 0.5 * (lo + hi)
+                w, t, _, _, _ = self.correct(wa + s * ta, ta)
+                if w is None:
+                    break
+            g = fn(w, t)
+            best = (w, t, s)
+            if g == 0 or abs(hi - lo) < tol or (s_prev is not None and abs(s - s_prev) < tol):
+                break
+            s_prev = s
+            if np.sign(g) == np.sign(ghi):
+                hi, ghi = s, g
+                if side == 1:
+                    glo *= 0.5
+                side = 1
+            else:
+                lo, glo = s, g
+                if side == -1:
+                    ghi *= 0.5
+                side = -1
+        return best
+
+
+def continue_branch(
+    disc,
+    w0: np.ndarray,
+    *,
+    lam_range: tuple[float, float] = (-np.inf, np.inf),
+    options: ContinuationOptions | None = None,
+    tangent: np.ndarray | None = None,
+    coordinate: int = 0,
+    amplitude_max: float = np.inf,
+    solve_first: bool = True,
+    label: str = "continuation",
+    raise_on_failure: bool = False,
+):
+    """Trace a branch of periodic orbits from ``w0`` (``[u, lam]``).
+
+    Parameters
+    ----------
+    disc : Discretization
+    w0 : ndarray (n + 1)
+        Start (corrected at fixed lam first when ``solve_first``).
+    lam_range : (float, float)
+        The branch ends where lam leaves this interval (the end point is located on the boundary).
+    options : ContinuationOptions
+    tangent : ndarray, optional
+        Initial tangent (branch switching); default the tangent with ``dlam/ds`` of sign
+        ``options.direction``.
+    coordinate : int
+        State whose first-harmonic amplitude defines "peak" points and ``amplitude_max``.
+    amplitude_max : float
+        Stop when that amplitude exceeds this value.
+    raise_on_failure : bool
+        Raise :class:`ConvergenceError` (with the branch in ``.partial``) instead of returning a
+        result with ``status = "failed"``.
+
+    Returns
+    -------
+    FrequencyResponse
+    """
+    from motorlink.numeric.results import FrequencyResponse, SpecialPoint
+
+    o = options or ContinuationOptions()
+    tr = _Tracer(disc, o, coordinate)
+    lo, hi = float(min(lam_range)), float(max(lam_range))
+    w = np.array(w0, dtype=float)
+    if solve_first:
+        w, _ = disc.solve_fixed(w, tolerance=o.tolerance)
+    if tangent is None:
+        e = np.zeros(disc.n + 1)
+        e[-1] = o.direction
+        t = tr.tangent_at(w, e)
+        switching = False
+    else:
+        t = np.asarray(tangent, dtype=float)
+        t = t / tr.norm(t)
+        switching = True
+    pts: list[dict[str, Any]] = []
+    specials: list = []
+
+    def record(wv, tv, mult):
+        a1, ptp = disc.amplitudes(wv)
+        pts.append({"w": wv, "t": tv, "mult": mult, "a1": a1, "ptp": ptp})
+
+    mult = tr.multipliers(w) if o.stability else None
+    record(w, t, mult)
+    tests = tr.tests(w, t, mult)
+    counts = classify_multipliers(mult) if mult is not None else None
+    h = o.step
+    status, message = "success", "reached the end of the parameter range"
+    prog = _Progress(o.progress, label)
+    first = True
+    last_rn = float("nan")
+    while True:
+        if len(pts) >= o.max_points:
+            status, message = "max_points", f"stopped at max_points = {o.max_points}"
+            break
+        wa, ta = pts[-1]["w"], pts[-1]["t"]
+        wn, tn, it, rn, why = tr.correct(wa + h * ta, ta)
+        if wn is not None and not first:
+            cosang = float(np.dot(tr.W * ta, tn))
+            if cosang < 0.97 and h > o.min_step * 4:
+                wn = None
+                why = f"tangent turned by {np.degrees(np.arccos(np.clip(cosang, -1, 1))):.1f} deg"
+        if wn is None:
+            h *= 0.5
+            last_rn = rn
+            if h < o.min_step:
+                status = "failed"
+                message = (f"step below minimum ({o.min_step:g}) at {disc.parameter} = {wa[-1]:.10g}: "
+                           f"{why} (residual {rn:.3e})")
+                break
+            continue
+        first_step = first
+        first = False
+        multn = tr.multipliers(wn, reuse=not o.exact_multipliers) if o.stability else None
+        testn = tr.tests(wn, tn, multn)
+        countn = classify_multipliers(multn) if multn is not None else None
+        found = []
+        if o.detect and not (switching and first_step):
+            if np.sign(testn["fold"]) != np.sign(tests["fold"]) and tests["fold"] != 0:
+                found.append("fold")
+            if tests["peak"] > 0 >= testn["peak"]:
+                found.append("peak")
+            if counts is not None and countn is not None:
+                if countn[1] != counts[1]:
+                    found.append("period_doubling")
+                if countn[2] != counts[2]:
+                    found.append("neimark_sacker")
+                if countn[0] != counts[0] and "fold" not in found:
+                    found.append("branch_point")
+        # boundary / amplitude end
+        end = None
+        if not (lo <= wn[-1] <= hi):
+            bound = hi if wn[-1] > hi else lo
+            end = ("end", lambda wv, tv, b=bound: wv[-1] - b, wa[-1] - bound, wn[-1] - bound)
+        elif np.isfinite(amplitude_max) and pts[-1]["a1"][coordinate] <= amplitude_max < disc.amplitudes(wn)[0][coordinate]:
+            end = ("end", lambda wv, tv: disc.amplitudes(wv)[0][coordinate] - amplitude_max,
+                   pts[-1]["a1"][coordinate] - amplitude_max, disc.amplitudes(wn)[0][coordinate] - amplitude_max)
+        located = []
+        for kind in found:
+            def fn(wv, tv, kind=kind):
+                m = tr.multipliers(wv) if kind not in ("fold", "peak") else None
+                return tr.tests(wv, tv, m)[kind]
+            res = tr.locate(wa, ta, h, fn, tests[kind], testn[kind], o.locate_tolerance)
+            if res is not None:
+                located.append((res[2], kind, res[0], res[1]))
+        if end is not None:
+            res = tr.locate(wa, ta, h, end[1], end[2], end[3], o.locate_tolerance)
+            endpt = (res[2], "end", res[0], res[1]) if res is not None else None
+        else:
+            endpt = None
+        located.sort(key=lambda r: r[0])
+        stop_s = endpt[0] if endpt else np.inf
+        for s, kind, wv, tv in located:
+            if s > stop_s:
+                continue
+            mv = tr.multipliers(wv) if o.stability else None
+            record(wv, tv, mv)
+            specials.append(SpecialPoint(kind=kind, parameter=float(wv[-1]), index=len(pts) - 1,
+                                         first_harmonic=pts[-1]["a1"], multipliers=mv,
+                                         solution=wv, tangent=tv))
+        if endpt is not None:
+            mv = tr.multipliers(endpt[2]) if o.stability else None
+            record(endpt[2], endpt[3], mv)
+            break
+        record(wn, tn, multn)
+        tests, counts = testn, countn
+        prog.update(len(pts), wn[-1])
+        if it <= 3:
+            h = min(h * 1.5, o.max_step)
+        elif it >= 6:
+            h = max(h * 0.6, o.min_step)
+    prog.close()
+    frc = FrequencyResponse.from_points(disc, pts, specials, status, message, o)
+    if status == "failed" and raise_on_failure:
+        raise ConvergenceError(message, reason=message.split(": ")[-1], parameter=float(pts[-1]["w"][-1]),
+                               residual=last_rn, partial=frc, hint="reduce ContinuationOptions.min_step or refine the discretisation")
+    return frc
+
+
+def _make_disc(problem, parameter, params, method, collocation, harmonic_balance, shooting):
+    from motorlink.numeric.solvers import make_discretization
+
+    return make_discretization(problem, parameter, params=params, method=method, collocation=collocation,
+                               harmonic_balance=harmonic_balance, shooting=shooting)
+
+
+def frequency_response(
+    problem,
+    parameter: str | None = None,
+    lam_range: tuple[float, float] | None = None,
+    *,
+    method: str = "collocation",
+    params=None,
+    options: ContinuationOptions | None = None,
+    collocation: CollocationOptions | None = None,
+    harmonic_balance=None,
+    shooting=None,
+    coordinate: int = 0,
+    raise_on_failure: bool = False,
+):
+    """Frequency-response curve (or any one-parameter branch) of a forced problem.
+
+    Parameters
+    ----------
+    problem : PeriodicProblem
+    parameter : str, optional
+        Continuation parameter (default: the excitation frequency).
+    lam_range : (start, end)
+        The branch starts at ``start`` and runs towards ``end``.
+    method : {"collocation", "harmonic_balance", "shooting"}
+    """
+    if problem.autonomous:
+        raise DesignError("frequency_response needs a forced problem; use backbone() for autonomous ones")
+    parameter = parameter or problem.frequency
+    if lam_range is None or len(lam_range) != 2 or not np.all(np.isfinite(lam_range)) or lam_range[0] == lam_range[1]:
+        raise DesignError(f"lam_range = {lam_range!r}: need (start, end) with finite start != end")
+    a, b = map(float, lam_range)
+    o = options or ContinuationOptions()
+    if (b - a) * o.direction < 0:
+        from dataclasses import replace
+
+        o = replace(o, direction=-o.direction)
+    disc = _make_disc(problem, parameter, params, method, collocation, harmonic_balance, shooting)
+    w0 = disc.initial_guess(a)
+    return continue_branch(disc, w0, lam_range=(a, b), options=o, coordinate=coordinate,
+                           label=f"{method} {parameter}", raise_on_failure=raise_on_failure)
+
+
+def backbone(
+    problem,
+    *,
+    mode: int = 0,
+    amplitude_max: float = 1.0,
+    coordinate: int = 0,
+    params=None,
+    options: ContinuationOptions | None = None,
+    collocation: CollocationOptions | None = None,
+    frequency_range: tuple[float, float] = (0.0, np.inf),
+):
+    """Backbone curve (nonlinear normal mode) of the unforced, undamped system.
+
+    The autonomous problem ``x' = f(0, x, p)`` (pass the problem with its forcing and damping
+    parameters set to zero; a forced problem is made autonomous by evaluating at ``t = 0`` with
+    ``params``) is continued in the period from the linear mode ``mode`` (sorted by frequency)
+    until the first-harmonic amplitude of ``coordinate`` reaches ``amplitude_max``.
+
+    Returns
+    -------
+    Backbone
+    """
+    import casadi as ca
+
+    from motorlink.numeric.collocation import CollocationDiscretization
+    from motorlink.numeric.problem import PeriodicProblem
+    from motorlink.numeric.results import Backbone
+
+    if problem.unfolding is None:
+        raise DesignError("backbone needs problem.unfolding (from_second_order and the examples provide it)")
+    pv = problem.param_vector(params)
+    pr = problem
+    if not problem.autonomous:
+        t, x, p = ca.SX.sym("t"), ca.SX.sym("x", problem.nx), ca.SX.sym("p", pv.size)
+        f = problem.rhs(0, x, p)
+        rhs = ca.Function("rhs", [t, x, p], [f], ["t", "x", "p"], ["xdot"])
+        pr = PeriodicProblem(rhs, problem.nx, problem.param_names, dict(zip(problem.param_names, pv)), None, 1,
+                             problem.state_names, problem.unfolding, problem.ndof, problem.name + " (autonomous)")
+    disc = CollocationDiscretization(pr, None, params=params, options=collocation).build()
+    xs = ca.SX.sym("x", pr.nx)
+    A = np.asarray(ca.Function("A", [xs], [ca.jacobian(pr.rhs(0, xs, pv), xs)])(np.zeros(pr.nx)))
+    ev, V = np.linalg.eig(A)
+    osc = [i for i in np.argsort(np.abs(ev.imag)) if ev[i].imag > 1e-9]
+    if mode >= len(osc):
+        raise DesignError(f"backbone: mode = {mode}: the linearised system has {len(osc)} oscillating modes")
+    i = osc[mode]
+    om = ev[i].imag
+    v = V[:, i] / V[coordinate, i] if abs(V[coordinate, i]) > 1e-12 else V[:, i]
+    taus, _ = disc.shift_samples(np.zeros(disc.n + 1))
+    shape = np.real(np.outer(np.exp(2j * np.pi * taus), v))  # (points, nx)
+    t0 = np.zeros(disc.n + 1)
+    t0[: disc.n_states] = shape.ravel()
+    w0 = np.zeros(disc.n + 1)
+    w0[-1] = 2 * np.pi / om
+    o = options or ContinuationOptions(step=0.02, max_step=0.05)
+    lo = 2 * np.pi / frequency_range[1] if frequency_range[1] > 0 else 0.0
+    hi = 2 * np.pi / frequency_range[0] if frequency_range[0] > 0 else np.inf
+    frc = continue_branch(disc, w0, lam_range=(lo, hi), options=o, tangent=t0, coordinate=coordinate,
+                          amplitude_max=amplitude_max, solve_first=False, label="backbone")
+    return Backbone.from_response(frc, linear_frequency=float(om), mode=mode)
+
+
+def switch_branch(frc, point, *, options: ContinuationOptions | None = None, lam_range=None,
+                  step: float | None = None, direction: int = 1):
+    """Branch switching at a special point of ``frc``.
+
+    ``period_doubling``: onto the period-2T branch (collocation on 2N intervals of the doubled
+    period); ``branch_point``: along the kernel direction of the monodromy matrix at +1.
+
+    Parameters
+    ----------
+    frc : FrequencyResponse
+        A collocation branch.
+    point : SpecialPoint or int
+        The special point (or its index in ``frc.special_points``).
+    lam_range : (float, float), optional
+        Parameter interval of the new branch (default: that of ``frc``).
+    step : float, optional
+        First arclength step along the new direction.
+    direction : +1 or -1
+        Which side of the bifurcating branch.
+    """
+    from dataclasses import replace
+
+    from motorlink.numeric.collocation import CollocationDiscretization
+
+    if isinstance(point, (int, np.integer)):
+        point = frc.special_points[int(point)]
+    disc = frc.discretization
+    if not isinstance(disc, CollocationDiscretization) or disc.mode != "forced":
+        raise DesignError("switch_branch works on forced collocation branches (method='collocation')")
+    if point.kind not in ("period_doubling", "branch_point"):
+        raise DesignError(f"switch_branch: point kind {point.kind!r}: need 'period_doubling' or 'branch_point'")
+    w = point.solution
+    Y, Phi = disc.transfer_matrices(w)
+    Mo = np.eye(disc.nx)
+    for P in Phi:
+        Mo = P @ Mo
+    ev, V = np.linalg.eig(Mo)
+    target = -1.0 if point.kind == "period_doubling" else 1.0
+    k = int(np.argmin(np.abs(ev - target)))
+    v = np.real(V[:, k])
+    v /= np.max(np.abs(v))
+    nx, N, d = disc.nx, disc.N, disc.d
+    dU = np.zeros((N, d + 1, nx))
+    x = v.copy()
+    for i in range(N):
+        dU[i, 0] = x
+        dU[i, 1:] = (Y[i] @ x).reshape(d, nx)
+        x = Phi[i] @ x
+    dU = dU.reshape(-1)
+    U = np.asarray(w[: disc.n_states])
+    o = options or frc.options
+    lam_range = lam_range or frc.lam_range
+    if point.kind == "period_doubling":
+        pr2 = disc.problem.with_subharmonic(2 * disc.problem.subharmonic)
+        d2 = CollocationDiscretization(pr2, disc.parameter, params=dict(zip(disc.problem.param_names, disc.p_base)),
+                                       options=replace(disc.options, intervals=2 * N), fine=disc.fine)
+        w2 = np.concatenate([U, U, [w[-1]]])
+        t2 = np.concatenate([dU, -dU, [0.0]]) * direction
+    else:
+        d2 = disc
+        w2 = np.array(w, dtype=float)
+        # second kernel direction: the Floquet mode, made orthogonal to the branch tangent
+        t2 = np.concatenate([dU, [0.0]]) * direction
+        W = disc.weights
+        tb = point.tangent
+        t2 = t2 - np.dot(W * t2, tb) / np.dot(W * tb, tb) * tb
+    if step is not None:
+        o = replace(o, step=step)
+    return continue_branch(d2, w2, lam_range=lam_range, options=o, tangent=t2, solve_first=False,
+                           label=f"switch at {point.kind}")

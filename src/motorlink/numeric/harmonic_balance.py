@@ -1,0 +1,256 @@
+"""Harmonic balance (HB) with alternating frequency-time evaluation and Hill stability.
+
+The response over one period ``T = 2 pi m / Omega`` is ``x(t) = c0 + sum_{h=1..H} a_h cos(h w t) +
+b_h sin(h w t)``, ``w = 2 pi / T``.  The residual is the Fourier projection of ``x' - f(t, x, p)``
+sampled at M equidistant times (AFT: any nonlinearity, exact for polynomials when M is large
+enough), built as one CasADi SX expression so its Jacobian is exact and sparse.  Stability by
+Hill's method (:func:`motorlink.numeric.floquet.hill_multipliers`); the error estimate is the
+time-domain residual at 4x oversampling and the decay of the highest harmonics, with automatic
+refinement of H (:func:`refine_harmonics`).  Quasi-periodic responses to two incommensurate
+frequencies use :mod:`.quasi_periodic`.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from motorlink.numeric.base import Discretization
+from motorlink.numeric.floquet import hill_multipliers
+from motorlink.numeric.options import HarmonicBalanceOptions
+
+__all__ = ["HarmonicBalanceDiscretization", "fourier_matrices", "refine_harmonics"]
+
+
+def fourier_matrices(H: int, M: int):
+    """Synthesis E (M x 2H+1), projection P (2H+1 x M) and derivative Dm (d/dtheta on coefficients)."""
+    th = 2 * np.pi * np.arange(M) / M
+    E = np.ones((M, 2 * H + 1))
+    P = np.full((2 * H + 1, M), 1.0 / M)
+    Dm = np.zeros((2 * H + 1, 2 * H + 1))
+    for h in range(1, H + 1):
+        E[:, 2 * h - 1] = np.cos(h * th)
+        E[:, 2 * h] = np.sin(h * th)
+        P[2 * h - 1] = 2.0 / M * np.cos(h * th)
+        P[2 * h] = 2.0 / M * np.sin(h * th)
+        Dm[2 * h - 1, 2 * h] = h  # cos coefficient of x' gets h b_h
+        Dm[2 * h, 2 * h - 1] = -h
+    return E, P, Dm
+
+
+class HarmonicBalanceDiscretization(Discretization):
+    """Harmonic balance of a forced :class:`PeriodicProblem` (see module docstring).
+
+    Unknowns ``u = [c0, a1, b1, ..., aH, bH]`` (each a vector of nx), then the parameter.
+    """
+
+    method = "harmonic_balance"
+
+    def __init__(self, problem, parameter, params=None, options: HarmonicBalanceOptions | None = None) -> None:
+        super().__init__(problem, parameter, params)
+        if problem.autonomous:
+            from motorlink.errors import DesignError
+
+            raise DesignError("harmonic_balance supports forced problems; use collocation for autonomous ones")
+        self.options = options or HarmonicBalanceOptions()
+        self.H = self.options.harmonics
+        self.M = self.options.n_samples
+        self.n = (2 * self.H + 1) * problem.nx
+        self.E, self.P, self.Dm = fourier_matrices(self.H, self.M)
+        self._synth: dict[int, np.ndarray] = {}
+
+    def _residual(self, u, lam, p, aux):
+        nx, H, M = self.nx, self.H, self.M
+        Cm = ca.reshape(u, nx, 2 * H + 1)
+        om = p[self.problem.index(self.problem.frequency)]
+        T = 2 * np.pi * self.problem.subharmonic / om
+        Xs = ca.mtimes(Cm, ca.DM(self.E.T))
+        ts = ca.DM(np.arange(M) / M).T * T
+        F = self.problem.rhs.map(M)(ts, Xs, ca.repmat(p, 1, M))
+        R = (2 * np.pi / T) * ca.mtimes(Cm, ca.DM(self.Dm.T)) - ca.mtimes(F, ca.DM(self.P.T))
+        self._sym = (ts, Xs, p, T)
+        return ca.vec(R)
+
+    def _jacobian(self, R, w, p, aux):
+        """AFT Jacobian: ``dR/dc = w Dm (x) I - [P diag(df/dx(t_m)) E]`` assembled from the discrete
+        Fourier sums ``Sc(j), Ss(j)`` (j <= 2H) of each entry of df/dx, exact for the discrete residual
+        and far cheaper than differentiating the projection; dR/dlam by AD."""
+        ts, Xs, psub, T = self._sym
+        nx, H, M = self.nx, self.H, self.M
+        K = 2 * H + 1
+        xs, tt = ca.SX.sym("x", nx), ca.SX.sym("t")
+        pp = ca.SX.sym("p", psub.numel())
+        Jf_sym = ca.jacobian(self.problem.rhs(tt, xs, pp), xs)
+        jf = ca.Function("jf", [tt, xs, pp], [ca.densify(Jf_sym)])
+        G = jf.map(M)(ts, Xs, ca.repmat(psub, 1, M))  # nx x (nx M)
+        th = 2 * np.pi * np.arange(M) / M
+        jj = np.arange(2 * H + 1)
+        Cmat = ca.DM(np.cos(np.outer(th, jj)) / M)
+        Smat = ca.DM(np.sin(np.outer(th, jj)) / M)
+        om = 2 * np.pi / T
+        rows, cols, vals = [], [], []
+
+        def basis(k):  # (harmonic, kind) of coefficient row k
+            return (0, "0") if k == 0 else ((k + 1) // 2, "c" if k % 2 == 1 else "s")
+
+        for a in range(nx):
+            for b in range(nx):
+                e = Jf_sym[a, b]
+                if e.is_zero():
+                    continue
+                const = e.is_constant() if hasattr(e, "is_constant") else False
+                if const:
+                    val = float(ca.DM(e))
+                    for k in range(K):
+                        rows.append(k * nx + a)
+                        cols.append(k * nx + b)
+                        vals.append(-val)
+                    continue
+                g = G[a, [b + nx * m for m in range(M)]]
+                Sc = ca.mtimes(g, Cmat)
+                Ss = ca.mtimes(g, Smat)
+
+                def sc(j):
+                    return Sc[abs(j)]
+
+                def ss(j):
+                    return Ss[j] if j >= 0 else -Ss[-j]
+
+                for k in range(K):
+                    hk, tk = basis(k)
+                    for l in range(K):
+                        hl, tl = basis(l)
+                        if tk == "0":
+                            v = sc(0) if tl == "0" else (sc(hl) if tl == "c" else ss(hl))
+                        elif tl == "0":
+                            v = 2 * (sc(hk) if tk == "c" else ss(hk))
+                        elif tk == "c" and tl == "c":
+                            v = sc(hk - hl) + sc(hk + hl)
+                        elif tk == "s" and tl == "s":
+                            v = sc(hk - hl) - sc(hk + hl)
+                        elif tk == "c" and tl == "s":
+                            v = ss(hk + hl) - ss(hk - hl)
+                        else:
+                            v = ss(hk + hl) + ss(hk - hl)
+                        rows.append(k * nx + a)
+                        cols.append(l * nx + b)
+                        vals.append(-v)
+        for k in range(K):
+            for l in range(K):
+                if self.Dm[k, l] != 0:
+                    for a in range(nx):
+                        rows.append(k * nx + a)
+                        cols.append(l * nx + a)
+                        vals.append(om * self.Dm[k, l])
+        acc: dict = {}
+        for r, c, v in zip(rows, cols, vals):  # duplicates are summed (triplet would drop them)
+            acc[(r, c)] = acc[(r, c)] + v if (r, c) in acc else v
+        keys = list(acc)
+        Ju = ca.SX.triplet([k[0] for k in keys], [k[1] for k in keys], ca.vertcat(*[acc[k] for k in keys]),
+                           self.n, self.n)
+        Jl = ca.jacobian(R, w[self.n])
+        return ca.horzcat(Ju, Jl)
+
+    @property
+    def weights(self) -> np.ndarray:
+        w = np.full(self.n + 1, 0.5)
+        w[: self.nx] = 1.0
+        w[-1] = 1.0
+        return w
+
+    def coefficients(self, w) -> np.ndarray:
+        """Fourier coefficients (2H+1, nx): rows c0, a1, b1, ..."""
+        return np.asarray(w[: self.n]).reshape(2 * self.H + 1, self.nx)
+
+    def harmonic_maps(self):
+        nx = self.nx
+        Cc = np.zeros((nx, self.n))
+        Cs = np.zeros((nx, self.n))
+        for j in range(nx):
+            Cc[j, nx + j] = 1.0
+            Cs[j, 2 * nx + j] = 1.0
+        return Cc, Cs
+
+    def hill_matrix(self, w) -> np.ndarray:
+        """Hill matrix ``-dR/du`` (its eigenvalues are the Floquet exponents modulo i w)."""
+        return -self.jacobian_dense(w)[:, : self.n]
+
+    def multipliers(self, w) -> np.ndarray:
+        return hill_multipliers(self.hill_matrix(w), self.period(w), self.nx)
+
+    def samples(self, w, fine: bool = False):
+        m = max(8 * self.H, 64) if fine else self.M
+        T = self.period(w)
+        if m not in self._synth:
+            self._synth[m] = fourier_matrices(self.H, m)[0]
+        E = self._synth[m]
+        X = E @ self.coefficients(w)
+        t = np.arange(m + 1) / m * T
+        return t, np.vstack([X, X[:1]])
+
+    def error_estimates(self, w) -> dict[str, float]:
+        """Time-domain residual at 4x oversampling (relative to max |x'|) and highest-harmonic decay."""
+        self.build()
+        m = 4 * self.M
+        T = self.period(w)
+        E, _, Dm = fourier_matrices(self.H, m)
+        Cf = self.coefficients(w)
+        X = E @ Cf
+        Xd = (2 * np.pi / T) * E @ (Dm @ Cf)
+        p = self.full_params(w)
+        F = np.asarray(self.problem.rhs.map(m)(np.arange(m) / m * T, X.T, np.tile(p[:, None], (1, m)))).T
+        res = float(np.max(np.abs(Xd - F)) / (np.max(np.abs(Xd)) + 1e-300))
+        amp = np.hypot(Cf[1::2], Cf[2::2])  # (H, nx)
+        decay = float(np.max(amp[-1]) / (np.max(amp) + 1e-300))
+        return {"residual": res, "harmonic_decay": decay}
+
+    def error_estimate(self, w) -> float:
+        e = self.error_estimates(w)
+        return max(e["residual"], e["harmonic_decay"])
+
+    def initial_guess(self, lam: float, orbit_samples=None) -> np.ndarray:
+        w = np.zeros(self.n + 1)
+        w[-1] = lam
+        if orbit_samples is not None:
+            tau, X = orbit_samples
+            th = np.arange(self.M) / self.M
+            Xi = np.column_stack([np.interp(th, tau, X[:, j], period=1.0) for j in range(self.nx)])
+            w[: self.n] = (self.P @ Xi).ravel()
+        return w
+
+
+def refine_harmonics(problem, *, params=None, options: HarmonicBalanceOptions | None = None,
+                     tolerance: float | None = None, growth: float = 1.5):
+    """Solve one orbit by HB, increasing H until the error estimate is below ``tolerance``.
+
+    Returns
+    -------
+    (PeriodicOrbit, list of (H, error estimate))
+        The orbit at the final H and the refinement history.
+    """
+    from dataclasses import replace
+
+    from motorlink.errors import ConvergenceError
+
+    o = options or HarmonicBalanceOptions()
+    tol = tolerance if tolerance is not None else o.error_tolerance
+    history = []
+    H = o.harmonics
+    guess = None
+    lam = problem.param_vector(params)[problem.index(problem.frequency)]
+    while True:
+        oH = replace(o, harmonics=H, samples=None)
+        disc = HarmonicBalanceDiscretization(problem, problem.frequency, params=params, options=oH).build()
+        w0 = disc.initial_guess(lam, guess)
+        w, _ = disc.solve_fixed(w0)
+        err = disc.error_estimate(w)
+        history.append((H, err))
+        orbit = disc.orbit(w)
+        if err <= tol:
+            return orbit, history
+        if H >= o.max_harmonics:
+            raise ConvergenceError(
+                f"harmonic balance: error estimate {err:.2e} > {tol:.1e} at H = {H} = max_harmonics",
+                reason="no convergence", residual=err, partial=(orbit, history),
+                hint="raise HarmonicBalanceOptions.max_harmonics or use collocation")
+        guess = (orbit.t / orbit.period, orbit.x)
+        H = min(o.max_harmonics, max(H + 1, int(np.ceil(H * growth))))
