@@ -18,7 +18,8 @@ def run_cli(*args: str) -> tuple[int, str, str]:
 def test_every_subcommand_has_help_with_an_example():
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
-    assert {"analyze", "presets", "init", "material", "modes", "check", "mms", "frc", "calibrate"} <= set(sub.choices)
+    assert {"analyze", "presets", "init", "material", "elements", "modes", "check", "mms", "frc", "backbone", "simulate",
+            "calibrate"} <= set(sub.choices)
     for name, sp in sub.choices.items():
         assert sp.description, name
         assert "example:" in (sp.epilog or ""), name
@@ -77,3 +78,14 @@ def test_check_with_given_frequencies_reproduces_paper_statement(capsys):
 def test_check_bad_input_is_reported(args):
     rc, out, err = run_cli(*args)
     assert rc == 1 and "error:" in err and "Traceback" not in err
+
+
+def test_frc_of_the_builtin_duffing_finds_both_folds(capsys):
+    # NLvib Duffing q'' + 0.05q' + q + 0.1q^3 = 0.18 cos(Omega t): the one-term harmonic-balance
+    # backbone w^2 = 1 + 0.075 a^2 and the damped peak a ~ F/(c w) put the peak near
+    # (1.27, 2.83) (Krack & Gross, Harmonic Balance for Nonlinear Vibration Problems, 2019, Sec. 5).
+    assert main(["frc", "duffing", "--parameter", "Omega", "--range", "0.5:1.6", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    folds = [p for p in data["special_points"] if p["type"] == "fold"]
+    assert len(folds) == 2
+    assert 1.25 < max(p["parameter"] for p in folds) < 1.29

@@ -38,7 +38,8 @@ EPILOG = """examples:
   motorlink check paper-1links --json
   motorlink check --frequencies 47,153,269 --omega0 50 --omega1 4.8
   motorlink mms examples/oscillators/duffing_primary.toml
-  motorlink frc examples/oscillators/duffing_nlvib.toml --parameter Omega --range 0.5:1.6
+  motorlink frc duffing --parameter Omega --range 0.5:1.6
+  motorlink simulate paper-1links --duration 2 --plot response.png
 """
 
 
@@ -154,9 +155,10 @@ def _cmd_frc(args: argparse.Namespace) -> str:
 def _cmd_backbone(args: argparse.Namespace) -> str:
     from .numeric import backbone_command
 
+    zero = tuple(z for z in (args.zero or "").split(",") if z.strip())
     return backbone_command(
-        args.source, args.parameter, args.range, harmonics=args.harmonics, collocation=args.collocation,
-        as_json=args.json, plot=args.plot,
+        args.source, amplitude=args.amplitude, mode=args.mode, collocation=args.collocation, as_json=args.json,
+        plot=args.plot, zero=zero,
     )
 
 
@@ -251,20 +253,27 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--latex", metavar="FILE", help="write the derivation as LaTeX")
 
-    for name, func, help_ in (
-        ("frc", _cmd_frc, "frequency-response curve by pseudo-arclength continuation with stability"),
-        ("backbone", _cmd_backbone, "backbone curve (nonlinear normal mode) by continuation"),
-    ):
-        sp = add(name, func, help_,
-                 f"motorlink {name} examples/oscillators/duffing_nlvib.toml --parameter Omega --range 0.5:1.6")
-        sp.add_argument("source", help="an oscillator TOML file")
-        sp.add_argument("--parameter", required=True, help="the continuation parameter")
-        sp.add_argument("--range", required=True, help="A:B, the parameter range")
-        g = sp.add_mutually_exclusive_group()
-        g.add_argument("--harmonics", type=int, help="harmonic balance with H harmonics")
-        g.add_argument("--collocation", help="collocation N,D (intervals, degree)")
-        sp.add_argument("--json", action="store_true", help="print JSON")
-        sp.add_argument("--plot", metavar="FILE", help="write a figure")
+    source_help = "an oscillator TOML file, or a built-in example: duffing, mathieu, parametric_duffing"
+    sp = add("frc", _cmd_frc, "frequency-response curve by pseudo-arclength continuation with stability",
+             "motorlink frc duffing --parameter Omega --range 0.5:1.6 --collocation 20,4 --plot frc.png")
+    sp.add_argument("source", help=source_help)
+    sp.add_argument("--parameter", required=True, help="the continuation parameter")
+    sp.add_argument("--range", required=True, help="A:B, the parameter range")
+    g = sp.add_mutually_exclusive_group()
+    g.add_argument("--harmonics", type=int, help="harmonic balance with H harmonics")
+    g.add_argument("--collocation", help="collocation N,D (intervals, degree)")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.add_argument("--plot", metavar="FILE", help="write a figure")
+
+    sp = add("backbone", _cmd_backbone, "backbone curve (nonlinear normal mode) by continuation in amplitude",
+             "motorlink backbone duffing --amplitude 2 --plot backbone.png")
+    sp.add_argument("source", help=source_help)
+    sp.add_argument("--amplitude", type=float, default=1.0, help="largest amplitude of the backbone")
+    sp.add_argument("--mode", type=int, default=0, help="which linear mode to start from (0 = the lowest)")
+    sp.add_argument("--zero", help="parameters set to zero first (damping, forcing), comma-separated")
+    sp.add_argument("--collocation", help="collocation N,D (intervals, degree)")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.add_argument("--plot", metavar="FILE", help="write a figure")
 
     sp = add("calibrate", _cmd_calibrate, "fit uncertain parameters to measured natural frequencies",
              "motorlink calibrate paper-1links --target-hz 47,153,269 --free fibre_volume_fraction")

@@ -282,13 +282,15 @@ class FrequencyResponse:
             "message": self.message, "parameter": self.parameter.tolist(),
             "first_harmonic": self.first_harmonic.tolist(), "peak_to_peak": self.peak_to_peak.tolist(),
             "stable": self.stable.tolist(), "state_names": list(self.state_names),
-            "special_points": [{"kind": s.kind, "parameter": s.parameter, "index": s.index,
+            "floquet_multipliers": (None if self.multipliers is None else
+                                    [[[float(m.real), float(m.imag)] for m in row] for row in np.asarray(self.multipliers)]),
+            "special_points": [{"kind": s.kind, "type": s.kind, "parameter": s.parameter, "index": s.index,
                                 "first_harmonic": np.asarray(s.first_harmonic).tolist()} for s in self.special_points],
         }
 
     def save(self, path) -> Path:
         meta = self.to_dict()
-        for k in ("parameter", "first_harmonic", "peak_to_peak", "stable"):
+        for k in ("parameter", "first_harmonic", "peak_to_peak", "stable", "floquet_multipliers"):
             meta.pop(k)
         meta["type"] = type(self).__name__
         meta.update(self._extra_meta())
