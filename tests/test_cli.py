@@ -89,3 +89,19 @@ def test_frc_of_the_builtin_duffing_finds_both_folds(capsys):
     folds = [p for p in data["special_points"] if p["type"] == "fold"]
     assert len(folds) == 2
     assert 1.25 < max(p["parameter"] for p in folds) < 1.29
+
+
+def test_design_and_oscillator_sources_are_told_apart(tmp_path):
+    from motorlink.cli import _is_design
+    from motorlink.design import write_preset
+
+    assert _is_design("paper-1links")
+    design_file = write_preset("paper-2links", tmp_path / "d.toml")
+    assert _is_design(str(design_file))
+    assert not _is_design("examples/oscillators/duffing_primary.toml")
+    assert not _is_design("duffing")
+
+
+def test_frc_of_a_design_needs_a_case():
+    rc, out, err = run_cli("frc", "paper-1links")
+    assert rc == 1 and "--case" in err and "Traceback" not in err

@@ -132,15 +132,64 @@ def _cmd_check(args: argparse.Namespace) -> str:
     )
 
 
+def _is_design(source: str) -> bool:
+    """A preset name or a TOML design file (not an oscillator file, which has [system])."""
+    import tomllib
+    from pathlib import Path
+
+    from .design import PRESETS
+
+    if source in PRESETS:
+        return True
+    path = Path(source)
+    if path.suffix == ".toml" and path.is_file():
+        try:
+            data = tomllib.loads(path.read_text())
+        except (OSError, tomllib.TOMLDecodeError):
+            return False
+        return "system" not in data and ("motor" in data or "links" in data)
+    return False
+
+
 def _cmd_mms(args: argparse.Namespace) -> str:
+    if _is_design(args.file):
+        from pathlib import Path
+
+        from .perturbation.paper_system import paper_resonance_analysis
+
+        if args.order not in (None, 1):
+            from .errors import DesignError
+
+            raise DesignError(f"--order = {args.order}: the design analysis is first order (use an oscillator file "
+                              "for second order)")
+        analysis = paper_resonance_analysis(_load(args.file))
+        if args.latex:
+            Path(args.latex).write_text(analysis.latex())
+        return analysis.to_json() if args.json else analysis.summary()
     from .perturbation import mms_command
 
     return mms_command(args.file, order=args.order, case=args.case, as_json=args.json, latex_path=args.latex)
 
 
 def _cmd_frc(args: argparse.Namespace) -> str:
+    if _is_design(args.source):
+        from .numeric.design_response import paper_frequency_response
+
+        if not args.case:
+            from .errors import DesignError
+
+            raise DesignError("frc DESIGN needs --case 'k*Omega1 - omega<j>' (a super-harmonic case of the design)",
+                              hint="find the cases with `motorlink check DESIGN`, e.g. --case '6*Omega1 - omega1'")
+        res = paper_frequency_response(_load(args.source), args.case, harmonics=args.harmonics)
+        if args.plot:
+            res.plot(args.plot)
+        return json.dumps(res.to_dict(), indent=2, default=float) if args.json else res.summary()
     from .numeric import frc_command
 
+    if not args.parameter or not args.range:
+        from .errors import DesignError
+
+        raise DesignError("frc FILE needs --parameter NAME and --range A:B", hint="e.g. --parameter Omega --range 0.5:1.6")
     return frc_command(
         args.source,
         args.parameter,
@@ -246,8 +295,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print JSON")
 
     sp = add("mms", _cmd_mms, "multiple-scales solvability conditions and response relations",
-             "motorlink mms examples/oscillators/duffing_primary.toml --json")
-    sp.add_argument("file", help="an oscillator TOML file")
+             "motorlink mms examples/oscillators/duffing_primary.toml --json\n  motorlink mms paper-1links")
+    sp.add_argument("file", help="an oscillator TOML file, or a design (preset or TOML): its Eq. (36) cases")
     sp.add_argument("--order", type=int, choices=(1, 2), help="perturbation order (default: automatic)")
     sp.add_argument("--case", help="the resonance case (default: the file's [resonance])")
     sp.add_argument("--json", action="store_true", help="print JSON")
@@ -255,10 +304,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     source_help = "an oscillator TOML file, or a built-in example: duffing, mathieu, parametric_duffing"
     sp = add("frc", _cmd_frc, "frequency-response curve by pseudo-arclength continuation with stability",
-             "motorlink frc duffing --parameter Omega --range 0.5:1.6 --collocation 20,4 --plot frc.png")
-    sp.add_argument("source", help=source_help)
-    sp.add_argument("--parameter", required=True, help="the continuation parameter")
-    sp.add_argument("--range", required=True, help="A:B, the parameter range")
+             "motorlink frc duffing --parameter Omega --range 0.5:1.6 --collocation 20,4 --plot frc.png\n"
+             "  motorlink frc paper-1links --case '6*Omega1 - omega1'")
+    sp.add_argument("source", help=source_help + "; or a design (preset or TOML) with --case")
+    sp.add_argument("--parameter", help="the continuation parameter (oscillator files)")
+    sp.add_argument("--range", help="A:B, the parameter range (oscillator files)")
+    sp.add_argument("--case", help="a design's resonance case, e.g. '6*Omega1 - omega1' (designs)")
     g = sp.add_mutually_exclusive_group()
     g.add_argument("--harmonics", type=int, help="harmonic balance with H harmonics")
     g.add_argument("--collocation", help="collocation N,D (intervals, degree)")
