@@ -25,6 +25,47 @@ from .errors import (  # noqa: F401
     UnsupportedTermError,
 )
 
+#: The most used names, imported on first use (``motorlink.load_design`` ...), so that
+#: ``import motorlink`` stays light.
+_LAZY = {
+    "load_design": "design",
+    "save_design": "design",
+    "paper_design": "design",
+    "list_presets": "design",
+    "Design": "design",
+    "effective_material": "materials",
+    "element_models": "symbolic",
+    "build_system": "model",
+    "MotorLinkageSystem": "model",
+    "ModalSystem": "model",
+    "check_resonances": "perturbation",
+    "frequency_factors": "perturbation",
+    "interference_diagram": "perturbation",
+    "WeaklyNonlinearSystem": "perturbation",
+    "solvability_conditions": "perturbation",
+    "paper_resonance_analysis": "perturbation",
+    "PeriodicProblem": "numeric",
+    "frequency_response": "numeric",
+    "backbone": "numeric",
+    "solve_orbit": "numeric",
+    "simulate": "numeric",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'motorlink' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
 __all__ = [
     "__version__",
     "AssemblyError",
@@ -34,4 +75,5 @@ __all__ = [
     "MotorlinkError",
     "UnitError",
     "UnsupportedTermError",
+    *_LAZY,
 ]
