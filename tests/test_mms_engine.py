@@ -288,3 +288,117 @@ def test_from_modal_validates(kw, word):
     with pytest.raises(DesignError) as exc:
         WeaklyNonlinearSystem.from_modal(**kw)
     assert word in str(exc.value)
+
+
+# ------------------------------------------------- regression: float coefficients, symbolic phases
+def _nm_forced_residual(a, sigma, mu, alpha, F, w0):
+    """N&M (1979) Sec. 4.1 steady state of u'' + w0^2 u + eps(2 mu u' + alpha u^3 - F cos Omega t) = 0,
+    Omega = w0 + eps sigma: [mu^2 + (sigma - 3 alpha a^2/(8 w0))^2] a^2 = F^2/(4 w0^2), i.e.
+    sigma = 3 alpha a^2/(8 w0) ± sqrt(F^2/(4 w0^2 a^2) - mu^2)."""
+    return (mu ** 2 + (sigma - 3 * alpha * a ** 2 / (8 * w0)) ** 2) * a ** 2 - F ** 2 / (4 * w0 ** 2)
+
+
+def _float_built(kind):
+    u = sp.Function("u")(TIME)
+    eps, Om, w0 = sp.symbols("eps Omega w0")
+    uu, ud = u.diff(TIME, 2), u.diff(TIME)
+    if kind == "modal":  # damping c = 2 mu = 0.2, soft forcing 0.5 cos(Omega t)
+        return (WeaklyNonlinearSystem.from_modal([1.0], [0.2], soft_forcing=[([0.5], "Omega", 0.0)]),
+                "Omega = 1.0 + eps*sigma", dict(mu=0.1, alpha=0.0, F=0.5, w0=1.0))
+    if kind == "equations":
+        return (WeaklyNonlinearSystem.from_equations(
+            [uu + 1.0 * u + eps * (0.2 * ud - 0.5 * sp.cos(Om * TIME))], [u], eps=eps),
+            "Omega = 1 + eps*sigma", dict(mu=0.1, alpha=0.0, F=0.5, w0=1.0))
+    if kind == "float_times_symbol":  # 1.0*w0**2: omega = 1.0*w0 against the relation's w0
+        return (WeaklyNonlinearSystem.from_equations(
+            [uu + 1.0 * w0 ** 2 * u + eps * (0.2 * ud - 0.5 * sp.cos(Om * TIME))], [u], eps=eps,
+            parameters={"w0": 1.0}), "Omega = w0 + eps*sigma", dict(mu=0.1, alpha=0.0, F=0.5, w0=1.0))
+    if kind == "duffing_file":  # float literals in an oscillator file, w0 = 1.3
+        return (one("u'' + 1.69*u + eps*(0.2*u' + 0.4*u**3 - 0.5*cos(Omega*t)) = 0", "Omega = 1.3\neps = 0.1"),
+                "Omega = 1.3 + eps*sigma", dict(mu=0.1, alpha=0.4, F=0.5, w0=1.3))
+    raise AssertionError(kind)
+
+
+@pytest.mark.parametrize("kind", ["modal", "equations", "float_times_symbol", "duffing_file"])
+def test_float_coefficients_keep_the_soft_forcing(kind):
+    """Regression (bug 1): with float coefficients the resonant soft forcing was silently dropped.
+
+    Reference: Nayfeh & Mook (1979) Sec. 4.1, forced damped (Duffing) oscillator: every steady
+    state solves [mu^2 + (sigma - 3 alpha a^2/(8 w0))^2] a^2 = F^2/(4 w0^2); linear: peak
+    a = F/(2 mu w0). Tolerance 1e-9 (relative to F^2/(4 w0^2)), peak 1e-9 relative.
+    """
+    s, case, p = _float_built(kind)
+    res = solvability_conditions(s, case, order=1)
+    assert res.autonomous and res.gamma
+    rel = FrequencyResponseRelation.from_solvability(res)
+    sig = np.linspace(-0.6, 0.9, 31)
+    d = rel.amplitudes(sig, parameters={"eps": 0.1})
+    assert d["a"].size >= sig.size  # a forced response at every detuning (no trivial-only answer)
+    resid = _nm_forced_residual(d["a"], d["sigma"], p["mu"], p["alpha"], p["F"], p["w0"])
+    assert np.max(np.abs(resid)) < 1e-9 * p["F"] ** 2 / (4 * p["w0"] ** 2)
+    if p["alpha"] == 0.0:
+        assert rel.peak(parameters={"eps": 0.1})["a"] == pytest.approx(p["F"] / (2 * p["mu"] * p["w0"]), rel=1e-9)
+
+
+def test_frequency_equal_to_omega_only_in_value_is_an_error():
+    """Guard (bug 1): a forcing whose frequency equals omega in value but not in form (omega**2 = 2.0
+    gives omega = sqrt(2); the relation has the float 1.4142135623730951) raises UnsupportedTermError
+    naming the term, at O(eps) (soft) and at O(1) (hard); written exactly, it is resonant."""
+    case = "Omega = 1.4142135623730951 + eps*sigma"
+    soft = one("u'' + 2.0*u + eps*(0.2*u' - 0.5*cos(Omega*t)) = 0", "Omega = 1.4\neps = 0.1")
+    for order in (1, None):
+        with pytest.raises(UnsupportedTermError) as exc:
+            solvability_conditions(soft, case, order=order)
+        msg = str(exc.value)
+        assert "'u'" in msg and "O(eps) term 0.25*E0" in msg and "sqrt(2)" in msg and "in value but not in form" in msg
+    hard = one("u'' + 2.0*u + eps*0.2*u' = 0.5*cos(Omega*t)", "Omega = 1.4\neps = 0.1")
+    with pytest.raises(UnsupportedTermError, match="hard forcing term .* in value but not in form"):
+        solvability_conditions(hard, case, order=1)
+    res = solvability_conditions(soft, "Omega = sqrt(2) + eps*sigma", order=1)
+    E = list(res.slow)[0]  # N&M Sec. 4.1: D1 A = -mu A - i F E/(4 w0), mu = 0.1, F = 0.5
+    assert sp.simplify(res.conditions[0] - (-sp.Rational(1, 10) * res.A[0] - sp.I * sp.Rational(1, 2) * E / (4 * sp.sqrt(2)))) == 0
+
+
+def test_phase_inside_a_symbolic_denominator_is_autonomous():
+    """Regression (bug 2): symbolic omegas put exp(i beta) inside the denominator
+    1/(8 w0 (w0^2 - Omega1^2)); the polar form was reported non-autonomous.
+
+    u'' + w0^2 u + eps(2 mu u' - K u cos(Omega0 t)) = F cos(Omega1 t), Omega0 = Omega1 + w0 + eps sigma:
+    the O(1) response F/(w0^2 - Omega1^2) cos(Omega1 t) times K cos(Omega0 t) is (hand calculation)
+    a resonant soft forcing of amplitude Fe = K F/(2 (w0^2 - Omega1^2)). Reference: Nayfeh & Mook (1979)
+    Sec. 4.1 forced damped linear oscillator, sigma = ± sqrt(Fe^2/(4 w0^2 a^2) - mu^2), peak
+    a = Fe/(2 mu w0). Tolerance 1e-9.
+    """
+    u = sp.Function("u")(TIME)
+    eps, mu, K, F, w0, O0, O1 = sp.symbols("eps mu K F w0 Omega0 Omega1")
+    s = WeaklyNonlinearSystem.from_equations(
+        [u.diff(TIME, 2) + w0 ** 2 * u + eps * (2 * mu * u.diff(TIME) - K * u * sp.cos(O0 * TIME)) - F * sp.cos(O1 * TIME)],
+        [u], eps=eps, parameters={"w0": 1.0, "mu": 0.1, "K": 0.5, "F": 1.0, "Omega1": 0.3, "eps": 0.1})
+    res = solvability_conditions(s, "Omega0 = Omega1 + w0 + eps*sigma", order=1)
+    assert res.autonomous and len(res.gamma) == 1
+    assert not any(e.has(R("beta"), TIME) or e.has(sp.Symbol("T1", real=True)) for e in res.polar)
+    Fe = 0.5 * 1.0 / (2 * (1.0 - 0.3 ** 2))
+    rel = res.frequency_response()
+    assert rel.peak()["a"] == pytest.approx(Fe / (2 * 0.1 * 1.0), rel=1e-9)
+    d = rel.amplitudes(np.linspace(-0.5, 0.5, 21))
+    resid = _nm_forced_residual(d["a"], d["sigma"], 0.1, 0.0, Fe, 1.0)
+    assert d["a"].size == 21 and np.max(np.abs(resid)) < 1e-9 * Fe ** 2 / 4
+
+
+def test_exp_split_sees_phases_in_numerator_and_denominator():
+    """Unit check of the phase splitter (bug 2): exp(i beta) pushed by expand() into an Add
+    denominator, a constant phase (0.3) kept in the coefficient, and a phase in an Add that
+    cannot be factored raises."""
+    from motorlink.errors import DerivationError as DE
+    from motorlink.perturbation.mms import T1, _exp_split
+
+    b, w, s = R("beta"), R("w"), R("sigma")
+    term = sp.expand(2 * sp.exp(sp.I * s * T1) / (4 * w + 4 * s) * sp.exp(-sp.I * b))
+    assert isinstance(term, sp.Mul) and any(isinstance(f, sp.Pow) and f.base.has(b) for f in term.args)
+    c, ph = _exp_split(term, {b, T1})
+    assert sp.expand(ph - (s * T1 - b)) == 0 and not c.has(b, T1)
+    assert sp.simplify(c - 1 / (2 * (w + s))) == 0
+    c2, ph2 = _exp_split(sp.exp(sp.I * (b + sp.Rational(3, 10))) * w, {b, T1})
+    assert sp.expand(ph2 - b) == 0 and sp.simplify(c2 - w * sp.exp(sp.I * sp.Rational(3, 10))) == 0
+    with pytest.raises(DE, match="phase"):
+        _exp_split(w / (1 + sp.exp(sp.I * b)), {b, T1})

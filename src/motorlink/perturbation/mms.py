@@ -18,7 +18,10 @@ Jacobians, and hands a :class:`SolvabilityResult` to :mod:`motorlink.perturbatio
 
 Time-harmonic terms are carried as exponentials: a fast one ``exp(i nu T0)`` is a key of a
 dictionary ("exponential polynomial"), a slow one ``exp(i s T1)`` a symbol ``E`` with
-``D1 E = i s E``.
+``D1 E = i s E``. Nothing is dropped silently: a term of ``f_r`` whose frequency equals
+``omega_r`` in value but not in form (neither secular nor a valid non-resonant term) raises
+:class:`~motorlink.errors.UnsupportedTermError` naming it; the polar form finds the phases
+``exp(i beta)`` in numerators and (symbolic) denominators alike (:func:`_exp_split`).
 """
 from __future__ import annotations
 
@@ -28,7 +31,7 @@ from typing import Any
 import sympy as sp
 
 from ..errors import DerivationError, UnsupportedTermError
-from .oscillators import OrderedSystem, WeaklyNonlinearSystem
+from .oscillators import OrderedSystem, WeaklyNonlinearSystem, equal_in_value
 
 __all__ = ["SolvabilityResult", "solvability_conditions", "T1"]
 
@@ -51,12 +54,15 @@ def _ep_add(*polys: ExpPoly) -> ExpPoly:
     return out
 
 
-def _ep_mul(a: ExpPoly, b: ExpPoly, keep: sp.Expr | None = None) -> ExpPoly:
+def _ep_mul(a: ExpPoly, b: ExpPoly, keep: sp.Expr | None = None, dropped: set | None = None) -> ExpPoly:
+    """Product; with ``keep`` only that frequency (the others are recorded in ``dropped``)."""
     out: ExpPoly = {}
     for ka, ca in a.items():
         for kb, cb in b.items():
             k = _key(ka + kb)
             if keep is not None and k != keep:
+                if dropped is not None:
+                    dropped.add(k)
                 continue
             out[k] = out.get(k, 0) + ca * cb
     return {k: sp.expand(c) for k, c in out.items()}
@@ -137,13 +143,13 @@ class _Series:
     def __init__(self, terms: list[ExpPoly]):
         self.terms = terms
 
-    def mul(self, other: "_Series", order: int, keep=None) -> "_Series":
+    def mul(self, other: "_Series", order: int, keep=None, dropped: set | None = None) -> "_Series":
         out = [dict() for _ in range(order + 1)]
         for i, a in enumerate(self.terms[: order + 1]):
             for j, b in enumerate(other.terms[: order + 1 - i]):
                 if not a or not b:
                     continue
-                out[i + j] = _ep_add(out[i + j], _ep_mul(a, b, keep if (keep is not None) else None))
+                out[i + j] = _ep_add(out[i + j], _ep_mul(a, b, keep, dropped))
         return _Series(out)
 
 
@@ -157,19 +163,23 @@ def _prefix(factors: tuple, series: list[_Series], order: int, cache: dict) -> _
     return cache[key]
 
 
-def _evaluate(monos: dict, series: list[_Series], order: int, keep=None, cache=None) -> list[ExpPoly]:
+def _evaluate(monos: dict, series: list[_Series], order: int, keep=None, cache=None,
+              dropped: set | None = None) -> list[ExpPoly]:
     """Evaluate ``sum_m coef_m * prod states**m`` as an eps-series up to ``order``.
 
-    ``keep``: only this fast frequency is kept (the secular one).
+    ``keep``: only this fast frequency is kept (the secular one); the frequencies left out
+    are added to ``dropped`` (for :func:`_guard_frequencies`).
     """
     total = [dict() for _ in range(order + 1)]
     cache = {} if cache is None else cache
     for monom, coef in monos.items():
         factors = tuple(i for i, e in enumerate(monom) for _ in range(e))
         if factors:
-            res = _Series([coef]).mul(_prefix(factors, series, order, cache), order, keep=keep)
+            res = _Series([coef]).mul(_prefix(factors, series, order, cache), order, keep=keep, dropped=dropped)
         else:
             c0 = {k: c for k, c in coef.items() if keep is None or k == keep}
+            if dropped is not None and keep is not None:
+                dropped.update(k for k in coef if k != keep)
             res = _Series([c0])
         for j in range(min(order + 1, len(res.terms))):
             total[j] = _ep_add(total[j], res.terms[j])
@@ -368,6 +378,31 @@ class SolvabilityResult:
 
 
 # ---------------------------------------------------------------- derivation
+def _guard_frequencies(o: OrderedSystem, r: int, keys, term_at, what: str) -> None:
+    """Refuse a term of ``f_r`` whose frequency equals ``+-omega_r`` in value but not in form.
+
+    The secular part is picked by frequency (dictionary key); a term at ``1.0*w0`` or at
+    ``Abs(w0)`` against ``omega_r = w0`` would be neither secular nor a valid non-resonant term
+    (its particular solution has a zero divisor): it would be lost silently. ``term_at(k)``
+    gives the coefficient of ``exp(i k T0)`` for the message.
+    """
+    w = _key(o.omegas[r])
+    keys = sorted((k for k in keys if k != w and k != _key(-w)), key=sp.default_sort_key)
+    for target in (w, _key(-w)):  # deterministic: report the term at +omega first
+        for k in keys:
+            if equal_in_value(k, target):
+                _refuse_frequency(o, r, k, w, term_at, what)
+
+
+def _refuse_frequency(o: OrderedSystem, r: int, k, w, term_at, what: str) -> None:
+    """Raise the guard's :class:`UnsupportedTermError`, naming the term."""
+    raise UnsupportedTermError(
+        f"equation of {o.coordinates[r]!r}: the {what} term {sp.sstr(term_at(k))}*exp(I*({sp.sstr(k)})*T0) "
+        f"has frequency {sp.sstr(k)} equal to omega = {sp.sstr(w)} in value but not in form; it is "
+        "neither resonant (secular) nor accounted for as non-resonant. Write the frequencies in one "
+        "form (e.g. the same symbol, exact numbers) or state the resonance as a detuning relation")
+
+
 def _first_order(o: OrderedSystem, D: _Derivation, full: bool):
     n = o.n
     states = list(o.x) + list(o.v)
@@ -398,9 +433,12 @@ def _first_order(o: OrderedSystem, D: _Derivation, full: bool):
             d1p = {k: D(c, with_amplitudes=False) for k, c in up[r].items()}
             rhs = _ep_clean(_ep_add(rhs, {k: -2 * c for k, c in _ep_d0(d1p).items()}))
             R1.append(rhs)
+            _guard_frequencies(o, r, list(rhs), lambda k, rhs=rhs: rhs[k], "O(eps)")
             sec = rhs.get(w, 0)
         else:
-            sec = _evaluate(monos, series, 0, keep=w, cache=cache)[0].get(w, 0)
+            dropped: set = set()
+            sec = _evaluate(monos, series, 0, keep=w, cache=cache, dropped=dropped)[0].get(w, 0)
+            _guard_frequencies(o, r, dropped, lambda k, m=monos: _evaluate(m, series, 0, keep=k)[0].get(k, 0), "O(eps)")
         G.append(sp.expand(sec / (2 * sp.I * o.omegas[r])))
     return G, R1, u0, v0, up
 
@@ -432,26 +470,71 @@ def _second_order(o: OrderedSystem, D: _Derivation, R1, u0, v0, up):
         w = _key(o.omegas[r])
         m1 = _monomials(o.f1[r], states, o.fast)
         m2 = _monomials(o.f2[r], states, o.fast)
-        part1 = _evaluate(m1, series, 1, keep=w, cache=cache)[1].get(w, 0)
+        dropped: set = set()
+        part1 = _evaluate(m1, series, 1, keep=w, cache=cache, dropped=dropped)[1].get(w, 0)
         ser0 = [_Series([s.terms[0]]) for s in series]
-        part2 = _evaluate(m2, ser0, 0, keep=w)[0].get(w, 0)
+        part2 = _evaluate(m2, ser0, 0, keep=w, dropped=dropped)[0].get(w, 0)
+        _guard_frequencies(o, r, dropped, lambda k: sp.Add(_evaluate(m1, series, 1, keep=k)[1].get(k, 0),
+                                                         _evaluate(m2, ser0, 0, keep=k)[0].get(k, 0)), "O(eps**2)")
         sec = sp.expand(-D(D.G[r]) + part1 + part2)
         H.append(sp.expand(sec / (2 * sp.I * o.omegas[r])))
     return H
 
 
+def _has_phase(expr: sp.Expr, phase_syms: set) -> bool:
+    return any(e.args[0].free_symbols & phase_syms for e in expr.atoms(sp.exp))
+
+
 def _exp_split(term: sp.Expr, phase_syms: set) -> tuple[sp.Expr, sp.Expr]:
-    """term = coef * exp(I*phase) with the phase in ``phase_syms``; returns (coef, phase)."""
-    coef, phase = sp.Integer(1), sp.Integer(0)
-    for f in sp.Mul.make_args(term):
-        base, ex = f.as_base_exp()
-        if isinstance(f, sp.exp) or (isinstance(base, sp.exp)):
-            arg = (f.args[0] if isinstance(f, sp.exp) else base.args[0] * ex)
-            if arg.free_symbols & phase_syms:
-                phase += sp.expand(arg / sp.I)
-                continue
-        coef *= f
-    return coef, sp.expand(phase)
+    """term = coef * exp(I*phase) with the phase linear in ``phase_syms``; returns (coef, phase).
+
+    The exponentials are found in the numerator AND the denominator: ``expand`` pushes a
+    factor ``exp(-I*beta)`` into a symbolic denominator, ``1/(8*w0**3*exp(I*beta) -
+    8*w0*Omega1**2*exp(I*beta))``; such an Add is factored (``factor_terms``) and its phase
+    subtracted. The part of an exponent free of ``phase_syms`` (a constant forcing phase)
+    stays in the coefficient. A phase that cannot be factored out raises
+    :class:`DerivationError` (never reported as non-autonomous by mistake).
+    """
+    coef: list[sp.Expr] = []
+    phase: list[sp.Expr] = []
+
+    def walk(f: sp.Expr, ex: sp.Expr) -> None:
+        if not _has_phase(f, phase_syms):
+            coef.append(f ** ex)
+            return
+        if isinstance(f, sp.exp):
+            arg = sp.expand(f.args[0] * ex / sp.I)
+            ph = sp.Add(*[t for t in sp.Add.make_args(arg) if t.free_symbols & phase_syms])
+            rest = sp.expand(arg - ph)
+            phase.append(ph)
+            if rest != 0:
+                coef.append(sp.exp(sp.I * rest))
+            return
+        if isinstance(f, sp.Pow) and f.exp.is_Rational:
+            walk(f.base, f.exp * ex)
+            return
+        if isinstance(f, sp.Mul):
+            if ex.is_integer:
+                for g in f.args:
+                    walk(g, ex)
+                return
+            if all(isinstance(g, sp.exp) or not _has_phase(g, phase_syms) for g in f.args):
+                for g in f.args:
+                    if isinstance(g, sp.exp):
+                        walk(g, ex)
+                coef.append(sp.Mul(*[g for g in f.args if not isinstance(g, sp.exp)]) ** ex)
+                return
+        if isinstance(f, sp.Add):
+            g = sp.factor_terms(f)
+            if isinstance(g, sp.Mul) and not any(isinstance(h, sp.Add) and _has_phase(h, phase_syms) for h in g.args):
+                walk(g, ex)
+                return
+        raise DerivationError(
+            f"internal: cannot separate the phase exp(I*(...)) in {sp.sstr(f)} (term {sp.sstr(term)}) of the "
+            "polar/Cartesian modulation equations")
+
+    walk(sp.sympify(term), sp.Integer(1))
+    return sp.Mul(*coef), sp.expand(sp.Add(*phase))
 
 
 def _re_im(e: sp.Expr) -> tuple[sp.Expr, sp.Expr]:

@@ -19,6 +19,11 @@ Ordering rules (automatic): the O(1) part must be ``eta_r'' + omega_r**2 eta_r``
 forcing that depends on time only; a forcing harmonic whose fast frequency equals
 ``omega_r`` once the detuning relations are substituted is ordered soft (moved to
 O(eps) as ``eps*(F/eps)``), the others stay hard and give a particular solution.
+Frequencies, stiffnesses and relations are first made exact (:func:`exact_numbers`: float
+literals such as ``1.0*omega**2`` or ``Omega = 1.3 + eps*sigma`` become ``omega**2`` and
+``13/10``), because resonance is decided by the form of the frequency; a hard forcing term
+whose frequency equals ``omega_r`` in value but not in form (:func:`equal_in_value`) raises
+:class:`~motorlink.errors.UnsupportedTermError` instead of being lost.
 """
 from __future__ import annotations
 
@@ -32,7 +37,7 @@ import sympy as sp
 from ..equations import TIME, OscillatorFile, load_oscillator_file, parse_relation
 from ..errors import DesignError, UnsupportedTermError
 
-__all__ = ["WeaklyNonlinearSystem", "OrderedSystem", "to_exact"]
+__all__ = ["WeaklyNonlinearSystem", "OrderedSystem", "to_exact", "exact_numbers", "equal_in_value"]
 
 
 def to_exact(x: Any) -> sp.Expr:
@@ -49,6 +54,75 @@ def to_exact(x: Any) -> sp.Expr:
     if not np.isfinite(xf):
         raise DesignError(f"value {x!r} must be finite")
     return sp.nsimplify(repr(xf), rational=True)
+
+
+def exact_numbers(expr: Any) -> sp.Expr:
+    """``expr`` with every Float replaced by its short exact rational (:func:`to_exact`).
+
+    Applied to frequencies, stiffnesses and resonance relations: ``1.0*omega**2`` becomes
+    ``omega**2`` and ``1.3`` becomes ``13/10``, so that a frequency written with float literals
+    is the same SymPy object as the natural frequency it resonates with (``Float(1.0)`` and
+    ``Integer(1)`` are different dictionary keys in SymPy >= 1.13).
+    """
+    expr = sp.sympify(expr)
+    floats = expr.atoms(sp.Float)
+    if not floats:
+        return expr
+    return expr.xreplace({f: to_exact(float(f)) for f in floats})
+
+
+def _canonical(nu: sp.Expr) -> sp.Expr:
+    """Canonical form of a frequency: exact numbers, powers denested, expanded."""
+    nu = exact_numbers(nu)
+    if any(not p.exp.is_Integer for p in nu.atoms(sp.Pow)) or nu.has(sp.Abs):
+        nu = sp.powdenest(nu, force=True)
+    return sp.expand(nu)
+
+
+def _is_monomial(m: sp.Expr) -> bool:
+    """A product of integer powers of symbols (or 1)."""
+    return all(f.is_Symbol or (f.is_Pow and f.base.is_Symbol and f.exp.is_Integer) or f == 1
+               for f in sp.Mul.make_args(m))
+
+
+_PROBE = ((0.7316, 1.2741, 0.9137, 1.6623, 0.5519, 1.1093, 1.4471, 0.8358),
+          (1.3871, 0.6129, 1.7302, 0.8817, 1.2269, 0.6633, 0.9911, 1.5207))
+
+
+def equal_in_value(nu: sp.Expr, w: sp.Expr, rtol: float = 1e-9) -> bool:
+    """Whether two frequencies are equal in value (to ``rtol``), whatever their form.
+
+    Pure numbers are compared numerically; symbolic ones at two sets of positive probe values
+    of their symbols (frequencies and parameters are positive). Used by the guards that refuse
+    a term whose frequency equals ``omega_r`` in value but not in form: such a term would be
+    neither secular (dictionary lookup by form) nor a valid particular solution (small divisor).
+    """
+    w = sp.sympify(w)
+    d = sp.expand(sp.sympify(nu) - w)
+    if d == 0:
+        return True
+    if d.is_number:  # fast path: pure numbers
+        try:
+            dv, wv = complex(d), complex(w) if w.is_number else 1.0
+        except (TypeError, ValueError):
+            return False
+        return abs(dv) <= rtol * (1.0 + abs(wv))
+    cd = d.as_coefficients_dict()
+    if all(_is_monomial(m) for m in cd):  # fast path: distinct monomials, numeric coefficients
+        scale = 1.0 + max((abs(complex(c)) for c in w.as_coefficients_dict().values()), default=0.0)
+        return all(abs(complex(c)) <= rtol * scale for c in cd.values())
+    syms = sorted(d.free_symbols | w.free_symbols, key=lambda z: z.name)
+    probes = [{}] if not syms else [
+        {z: p[i % len(p)] * (1 + 0.013 * (i // len(p))) for i, z in enumerate(syms)} for p in _PROBE]
+    for vals in probes:
+        try:
+            dv = complex(sp.N(d.xreplace(vals)))
+            wv = complex(sp.N(w.xreplace(vals)))
+        except (TypeError, ValueError):
+            return False
+        if not abs(dv) <= rtol * (1.0 + abs(wv)):
+            return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -392,7 +466,8 @@ class WeaklyNonlinearSystem:
 
     def ordered(self, case: Any = None) -> OrderedSystem:
         """Apply the resonance case and order the terms (see the module docstring)."""
-        rels = self.relations(case)
+        # exact numbers in the relations: "Omega = 1.0 + eps*sigma" resonates with omega = 1
+        rels = [(s_, sp.expand(exact_numbers(e_))) for s_, e_ in self.relations(case)]
         eps = self.eps
         rep = {s: e for s, e in rels}
         detunings = []
@@ -442,7 +517,7 @@ class WeaklyNonlinearSystem:
                 if pa.degree() > 1 or any(c.has(*states) for c in pa.all_coeffs()):
                     raise UnsupportedTermError(
                         f"equation of {self.coordinates[k]!r}: {f} has an argument not linear in t")
-                a = pa.coeff_monomial(TIME)
+                a = _canonical(pa.coeff_monomial(TIME))  # exact frequency (floats -> rationals)
                 b = pa.coeff_monomial(1)
                 a0 = sp.expand(a.subs(eps, 0))
                 s = sp.expand(sp.cancel((a - a0) / eps))
@@ -510,10 +585,10 @@ class WeaklyNonlinearSystem:
                 raise UnsupportedTermError(
                     f"equation of {name!r}: O(1) term {-term} (the engine needs {name}'' + omega**2*{name} at O(1), "
                     f"in modal form; mark weak terms with {eps})")
-            w2 = sp.expand(-stiff)
+            w2 = _canonical(-stiff)  # 1.0*w0**2 -> w0**2, 1.69 -> 169/100
             if w2 == 0 or (w2.is_number and not (w2 > 0)):
                 raise UnsupportedTermError(f"equation of {name!r}: O(1) stiffness omega**2 = {w2} must be positive")
-            w = sp.powdenest(sp.sqrt(w2), force=True)
+            w = _canonical(sp.powdenest(sp.sqrt(w2), force=True))
             omegas.append(w)
             # reorder resonant hard forcing to O(eps)
             Hkeep, Hmove = sp.Integer(0), sp.Integer(0)
@@ -521,6 +596,12 @@ class WeaklyNonlinearSystem:
                 nu = sum((wfreq[s] * p for s, p in term.as_powers_dict().items() if s in wfreq), sp.Integer(0))
                 if sp.expand(nu - w) == 0 or sp.expand(nu + w) == 0:
                     Hmove += term
+                elif equal_in_value(nu, w) or equal_in_value(nu, -w):
+                    raise UnsupportedTermError(
+                        f"equation of {name!r}: hard forcing term {sp.sstr(self._trig_back(term, fast, slow))} has "
+                        f"frequency {sp.sstr(nu)} equal to omega = {sp.sstr(w)} in value but not in form; it is "
+                        "neither resonant (soft) nor a valid particular solution (zero divisor). Write the "
+                        "frequency in the same form as omega (or through a detuning relation)")
                 else:
                     Hkeep += term
             if Hmove != 0:

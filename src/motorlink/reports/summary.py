@@ -1,9 +1,8 @@
 """Text summaries that tie the pipeline together for the command line.
 
-``analysis_summary`` is the main job's terminal output (``motorlink analyze``): the
-design, its effective composite properties (Section 2.2), the element models
-(Section 2.1-2.2, Appendix), the natural frequencies over the crank cycle (Eq. 35)
-and the resonance conditions (Eq. 37). ``check_design_command`` is ``motorlink check``.
+``element_summary`` is ``motorlink elements`` (the element models of Section 2.1-2.2 and
+the Appendix evaluated for a design); ``check_design_command`` is ``motorlink check``
+(the resonance conditions of Eq. 37 over the crank cycle, from the model's ω_r(φ1)).
 It only reads results; nothing upstream imports it.
 """
 from __future__ import annotations
@@ -16,7 +15,7 @@ import numpy as np
 
 from ..design.specs import Design
 
-__all__ = ["element_summary", "analysis_summary", "check_design_command", "design_frequency_bands"]
+__all__ = ["element_summary", "check_design_command", "design_frequency_bands"]
 
 
 def _fmt_matrix(a: np.ndarray, scale: float = 1.0) -> list[str]:
@@ -122,36 +121,3 @@ def check_design_command(
     if as_json:
         return json.dumps(report.to_dict(), indent=2)
     return report.table()
-
-
-def analysis_summary(design: Design, *, quick: bool = False) -> str:
-    """The main job's terminal output: design, composite, elements, modes, resonances."""
-    from ..materials import effective_material
-
-    parts = [design.summary(), "", "Effective braided composite (Section 2.2):"]
-    for name, link in design.links.items():
-        eff = effective_material(link.material)
-        parts.append(
-            f"  {name:<8} E_x = {eff.axial_modulus / 1e9:7.3f} GPa, G_xz = {eff.shear_modulus / 1e9:6.3f} GPa, "
-            f"rho = {eff.density:6.1f} kg/m^3"
-        )
-    parts += ["", element_summary(design)]
-    angles = np.arange(0.0, 360.0, 30.0 if quick else 10.0)
-    try:
-        with_motor = design_frequency_bands(design, angles_deg=angles, count=3, include_motor=True)
-        without = design_frequency_bands(design, angles_deg=angles, count=3, include_motor=False)
-    except ImportError:  # the system model is not available in this build
-        return "\n".join(parts)
-    parts += ["", "Natural frequencies over the crank cycle [Hz] (min .. max over the cycle):"]
-    for r in range(with_motor.shape[1]):
-        parts.append(
-            f"  mode {r + 1}: with motor {with_motor[:, r].min():8.2f} .. {with_motor[:, r].max():8.2f}"
-            f"   without motor {without[:, r].min():8.2f} .. {without[:, r].max():8.2f}"
-        )
-    from ..perturbation.resonance import check_resonances
-
-    report = check_resonances(with_motor, design.magnetic_frequency / (2 * math.pi),
-                              design.operating.crank_speed / (2 * math.pi), kmax=design.options.fourier_terms,
-                              tolerance=0.05, crank_angles_deg=angles)
-    parts += ["", "Resonance conditions over the crank cycle (Eq. 37, tolerance 5%):", report.table()]
-    return "\n".join(parts)
