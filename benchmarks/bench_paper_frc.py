@@ -151,7 +151,7 @@ def main():
     t2 = time.perf_counter()
     modal = system.modal(count=3)
     t3 = time.perf_counter()
-    problem = modal_problem(modal, frequency="Omega1")
+    problem = modal_problem(modal, frequency="Omega1", forcing="fixed")  # as the numpy baseline
     t4 = time.perf_counter()
     c = modal_coefficients(modal)
     t_build = t4 - t0

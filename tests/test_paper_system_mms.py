@@ -204,3 +204,25 @@ def test_bad_input_problem_and_analysis(modal1):
     with pytest.raises(DesignError, match="tolerance"):
         paper_resonance_analysis("paper-1links", tolerance=2.0)
     assert set(EPSILON_TERMS) >= {"damping", "rotor_stiffness"}
+
+
+def test_self_excitation_force_scales_with_crank_speed_squared():
+    """Eq. (29)-(30) at constant speed: Q = -M U_ω Ω1², so the modal force at 1.5 Ω1 is 2.25
+    times the force at Ω1 (same phase Ω1 t); 'fixed' keeps it unchanged."""
+    import casadi as ca
+
+    from motorlink.design import paper_design
+    from motorlink.model import build_system
+
+    ms = build_system(paper_design("1-links")).modal(count=3)
+    w1, w0 = ms.crank_speed, ms.magnetic_frequency
+    zero = np.zeros(3)
+    sq = modal_rhs(ms, epsilon_terms=("damping",))
+    fx = modal_rhs(ms, epsilon_terms=("damping",), forcing="fixed")
+    for t in (0.013, 0.077):
+        at_nominal = np.array(sq(t, zero, zero, ca.DM([w1, w0]))).ravel()
+        np.testing.assert_allclose(at_nominal, np.array(fx(t, zero, zero, ca.DM([w1, w0]))).ravel(), rtol=1e-13)
+        tau = t / 1.5  # same crank angle Ω1 t at 1.5 Ω1
+        fast = np.array(sq(tau, zero, zero, ca.DM([1.5 * w1, w0]))).ravel()
+        np.testing.assert_allclose(fast, 2.25 * at_nominal, rtol=1e-12)
+        np.testing.assert_allclose(np.array(fx(tau, zero, zero, ca.DM([1.5 * w1, w0]))).ravel(), at_nominal, rtol=1e-12)

@@ -665,7 +665,8 @@ def paper_frequency_response(
     mode = next(m for m in range(1, len(v) - 1) if v[1 + m] * np.sign(v[1]) < 0)
     j = co.modes.index(mode)
     cs = co.scaled(an.force_scale)
-    pr = modal_problem(cs, frequency="Omega1", epsilon_terms=terms)
+    # the forcing held at its value at the case's resonant speed on both sides (first order)
+    pr = modal_problem(cs, frequency="Omega1", epsilon_terms=terms, forcing="fixed")
     wj = float(co.omega[j])
     pk = an.relation.peak()
     lo, hi = (wj + pk["sigma"] - span * wj) / k, (wj + pk["sigma"] + span * wj) / k

@@ -300,12 +300,18 @@ def modal_rhs(
     modes: Sequence[int] | None = None,
     eps: float = 1.0,
     include_mean_force: bool = False,
+    forcing: str = "speed_squared",
 ) -> Any:
     """Eq. (36) as a CasADi Function ``(t, eta, deta, p) -> ddeta`` with ``p = [Omega1, Omega0]``.
 
     The same terms, signs and ε-groups as :func:`modal_oscillators` (ε = ``eps``);
     ``include_mean_force`` adds the k = 0 term φᵀF̄_D of the self-excitation (a static load
     the paper's Σ_{k≥1} leaves out; the configuration-dependent Eq. (34) contains it).
+    ``forcing``: ``"speed_squared"`` (default) scales the self-excitation force with the crank
+    speed in ``p`` as the inertia force of Eq. (29)-(30) at constant speed does,
+    F_D ∝ Ω1² (equal to the computed F0Dk at the speed they were computed for);
+    ``"fixed"`` keeps the F0Dk as they are whatever Ω1 is (for comparisons with a
+    first-order multiple-scales relation that holds the forcing at its resonant value).
     """
     import casadi as ca
 
@@ -319,9 +325,13 @@ def modal_rhs(
     v = ca.SX.sym("deta", r)
     p = ca.SX.sym("p", 2)
     W1, W0 = p[0], p[1]
+    if forcing not in ("speed_squared", "fixed"):
+        raise DesignError(f"forcing = {forcing!r}: must be 'speed_squared' or 'fixed'")
     N = c.F0D.shape[0]
     k = ca.DM(np.arange(1, N + 1))
     F = ca.mtimes(ca.DM(c.F0D.real.T), ca.cos(k * W1 * t)) - ca.mtimes(ca.DM(c.F0D.imag.T), ca.sin(k * W1 * t))
+    if forcing == "speed_squared":  # the F0D hold force_scale * F_D(crank_speed)
+        F = F * ((W1 / float(c.crank_speed)) ** 2 / float(c.force_scale))
     weak = ca.mtimes(ca.DM(c.linear(terms)), x)
     cw, sw = ca.cos(W0 * t), ca.sin(W0 * t)
     if "magnetic_parametric" in terms:
@@ -348,9 +358,11 @@ def modal_problem(
     epsilon_terms: Sequence[str] = EPSILON_TERMS,
     modes: Sequence[int] | None = None,
     eps: float = 1.0,
+    forcing: str = "speed_squared",
 ) -> Any:
     """Eq. (36) as a :class:`~motorlink.numeric.problem.PeriodicProblem` (states η, η̇;
     parameters ``Omega1``, ``Omega0``; ``frequency`` names the one that sets the period).
+    ``forcing`` as in :func:`modal_rhs` (default: F_D ∝ Ω1², the physical inertia force).
 
     Raises DesignError when the retained equations are not periodic in that frequency's
     period (Ω0 terms present while continuing in Ω1, or Ω1 forcing while continuing in Ω0).
@@ -372,7 +384,7 @@ def modal_problem(
     if frequency == "Omega0" and np.any(c.F0D != 0):
         raise DesignError("modal_problem: continuing in Omega0 needs Ω1-free equations (the F0Dk forcing makes the "
                           "response quasi-periodic); integrate in time instead")
-    f = modal_rhs(c, epsilon_terms=terms, eps=eps)
+    f = modal_rhs(c, epsilon_terms=terms, eps=eps, forcing=forcing)
     r = c.count
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", 2 * r)
