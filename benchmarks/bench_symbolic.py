@@ -160,8 +160,6 @@ def design_bundle(em, loop_calls: int) -> None:
     """
     from motorlink.symbolic.beam_element import beam_symbols
     from motorlink.symbolic.motor_element import motor_symbols
-    from motorlink.symbolic.to_casadi import NumpyEvaluator
-
     B, M = beam_symbols(), motor_symbols()
     # design numbers: motor shaft/rotor (7), stiffness (2), magnetic (7), three links (length, rhoA, EA, EI)
     names = ["l11", "l12", "l13", "m1", "J1", "m10", "J10", "EI1", "GJ1",
@@ -177,12 +175,34 @@ def design_bundle(em, loop_calls: int) -> None:
         for _ in range(n):  # one evaluation per element, as an assembly would do
             outs += [em.beam.mass(le, rho_a), em.beam.stiffness(le, ea, ei)]
     # one dense output vector (all matrices column-major, concatenated): a single buffer to read
-    bundle = ca.Function("design_elements", [x[n] for n in names], [ca.vertcat(*[ca.vec(ca.densify(o)) for o in outs])])
+    # one input vector (the design numbers) and one dense output vector: one buffer each way
+    xv = ca.vertcat(*[x[n] for n in names])
+    flat_inputs = ca.SX.sym("design", len(names))
+    body = ca.substitute(ca.vertcat(*[ca.vec(ca.densify(o)) for o in outs]), xv, flat_inputs)
+    bundle = ca.Function("design_elements", [flat_inputs], [body])
     shapes = [o.shape for o in outs]
+
+    def unpack(vec):
+        res, k = [], 0
+        for r, c in shapes:
+            res.append(vec[k:k + r * c].reshape((r, c), order="F"))
+            k += r * c
+        return res
+
+    buf, trigger = bundle.buffer()
+    arg = np.zeros(len(names))
+    out = np.zeros(bundle.numel_out(0))
+    buf.set_arg(0, memoryview(arg))
+    buf.set_res(0, memoryview(out))
+    views = unpack(out)  # the matrices as views into the output buffer, made once
+
+    def evaluate(vals):
+        arg[:] = vals
+        trigger()
+        return views  # refreshed in place by each call (copy them to keep a result)
     values = [0.07, 0.07, 0.045, 2.47, 1.2e-4, 2.93, 0.021, 1649.0, 1.27e3,
               0.0375, 0.08, 4.19e-3, 3e-4, 997.0, 897.0, 3.0]
     values += [0.21, 0.16, 5.3e6, 11.0, 0.2925, 0.16, 5.3e6, 11.0, 0.215, 0.16, 5.3e6, 11.0]
-    ev = NumpyEvaluator(bundle)
     # lambdify baseline: one function per derived matrix, called per element
     lm1 = sp.lambdify([M.l11, M.l12, M.l13, M.m1, M.J1, M.m10, M.J10], em.sympy["m1"], "numpy")
     lk1 = sp.lambdify([M.l11, M.l12, M.l13, M.EI1, M.GJ1], em.sympy["k1"], "numpy")
@@ -202,21 +222,16 @@ def design_bundle(em, loop_calls: int) -> None:
                         lk2(v[f"le_{link}"], v[f"EA_{link}"], v[f"EI_{link}"])]
         return out
 
-    def unpack(vec):
-        res, k = [], 0
-        for r, c in shapes:
-            res.append(vec[k:k + r * c].reshape(c, r).T)
-            k += r * c
-        return res
-
     ref = run_lambdify()
-    got = unpack(ev(*values)[0].ravel())
+    got = [m.copy() for m in evaluate(values)]
     ok = all(np.allclose(np.asarray(a, dtype=float), b, rtol=1e-12, atol=1e-9) for a, b in zip(ref, got))
     reps = max(50, loop_calls // 10)
     t_la = median_time(lambda: [run_lambdify() for _ in range(reps)], 5) / reps
-    t_ca = median_time(lambda: [unpack(ev(*values, copy=False)[0].ravel()) for _ in range(reps)], 5) / reps
+    vals = np.asarray(values, dtype=float)
+    t_ca = median_time(lambda: [evaluate(vals) for _ in range(reps)], 5) / reps
     print(f"\nall element matrices of a design (motor m1, k1, K11-K13 + 5 beam elements m2, k2: {len(outs)} matrices), "
-          f"median of 5 x {reps} evaluations:")
+          f"median of 5 x {reps} evaluations (CasADi: one input vector, one output buffer, the matrices as "
+          f"views into it, refreshed by each call):")
     print(f"  lambdify, one call per matrix {t_la * 1e6:8.1f} us   CasADi, one composed Function {t_ca * 1e6:8.1f} us   "
           f"ratio {t_la / t_ca:5.1f}x (target >= 10x){'' if ok else '  (VALUES DIFFER)'}")
 
