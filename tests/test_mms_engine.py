@@ -402,3 +402,105 @@ def test_exp_split_sees_phases_in_numerator_and_denominator():
     assert sp.expand(ph2 - b) == 0 and sp.simplify(c2 - w * sp.exp(sp.I * sp.Rational(3, 10))) == 0
     with pytest.raises(DE, match="phase"):
         _exp_split(w / (1 + sp.exp(sp.I * b)), {b, T1})
+
+
+# ------------------------------------------- regression: folds are saddle-nodes, not junctions
+def _subharmonic_fold_by_hand(w0, mu, alpha, F):
+    """N&M (1979) Sec. 4.1.3, u'' + w0^2 u + eps(2 mu u' + alpha u^3) = F cos Omega t,
+    Omega = 3 w0 + eps sigma, u0 = a cos(w0 t + beta) + 2 Lambda cos(Omega t) with
+    Lambda = F/(2 (w0^2 - Omega^2)) taken at Omega = 3 w0 (first order).  Steady states (a != 0):
+    mu^2 + (sigma/3 - 3 alpha Lambda^2/w0 - 3 alpha a^2/(8 w0))^2 = 9 alpha^2 Lambda^2 a^2/(16 w0^2),
+    i.e. sigma = 9 alpha Lambda^2/w0 + 9 alpha a^2/(8 w0) -+ 3 sqrt(k a^2 - mu^2),
+    k = 9 alpha^2 Lambda^2/(16 w0^2).  Derived here with SymPy, independently of the engine:
+    the fold is d sigma_-/da = 0; the branches meet (square root zero) at a_j = mu/sqrt(k),
+    sigma_j = 9 alpha Lambda^2/w0 + 9 alpha a_j^2/(8 w0).  Returns (a_f, sigma_f, a_j, sigma_j)."""
+    a, k, m, al, w, L = sp.symbols("a k m al w L", positive=True)
+    s_minus = 9 * al * L ** 2 / w + 9 * al * a ** 2 / (8 * w) - 3 * sp.sqrt(k * a ** 2 - m ** 2)
+    sub = {k: 9 * al ** 2 * L ** 2 / (16 * w ** 2)}
+    roots = sp.solve(sp.diff(s_minus, a).subs(sub), a)
+    assert len(roots) == 1  # one fold on the lower branch, none on the upper one (d sigma_+/da > 0)
+    Lam = F / (2 * (w0 ** 2 - 9 * w0 ** 2))
+    num = {m: mu, al: alpha, w: w0, L: abs(Lam)}
+    a_f = float(roots[0].subs(num))
+    s_f = float(s_minus.subs(sub).subs(num).subs(a, a_f))
+    a_j = float((m / sp.sqrt(k)).subs(sub).subs(num))
+    s_j = float((9 * al * L ** 2 / w + 9 * al * a ** 2 / (8 * w)).subs(num).subs(a, a_j))
+    return a_f, s_f, a_j, s_j
+
+
+@pytest.mark.parametrize("over", [{}, {"mu": 0.05}, {"F": 6.0, "alpha": 0.5}])
+def test_subharmonic_folds_are_saddle_nodes_not_the_branch_junction(over):
+    """Bug (cross-check against the numeric continuation): folds() reported the junction of the two
+    sub-harmonic branches a = 64 mu w0^3/(3 F alpha) (sigma = 0.5753 for the example file), where
+    d sigma/da is infinite and the square root vanishes, as a second fold (Jacobian eigenvalues
+    0.02, -0.06).  Reference: the hand derivation above (N&M 1979 Sec. 4.1.3).  Tolerance: fold
+    amplitude 1e-9 relative, detuning 1e-9 absolute; a zero Jacobian eigenvalue below 1e-8."""
+    s = WeaklyNonlinearSystem.from_file(EX / "duffing_subharmonic.toml")
+    rel = FrequencyResponseRelation.from_solvability(solvability_conditions(s))
+    p = {k.name: v for k, v in s.parameters.items()} | over
+    a_f, s_f, a_j, s_j = _subharmonic_fold_by_hand(p["w0"], p["mu"], p["alpha"], p["F"])
+    assert a_j == pytest.approx(64 * p["mu"] * p["w0"] ** 3 / (3 * p["F"] * p["alpha"]), rel=1e-12)
+    for a_max in (None, 3 * a_f, 10 * a_f):
+        folds = rel.folds(over, a_max=a_max)
+        assert len(folds) == 1, (a_max, folds)
+        f = folds[0]
+        assert abs(f["a"] - a_f) < 1e-9 * a_f and abs(f["sigma"] - s_f) < 1e-9
+        _, ev = rel.stability([f["a"]], [f["sigma"]], over)
+        assert np.min(np.abs(ev)) < 1e-8
+    # the junction is a steady state of the relation but not a saddle-node
+    assert np.min(np.abs(rel.stability([a_j], [s_j], over)[1])) > 1e-3
+
+
+def _primary_folds_by_hand(w0, mu, alpha, F):
+    """N&M (1979) Sec. 4.1.1 (Eq. 4.1.22): G = rho [mu^2 + (sigma - kappa rho)^2] - f^2 = 0 with
+    rho = a^2, kappa = 3 alpha/(8 w0), f = F/(2 w0).  A fold (d sigma/drho = 0) has dG/drho = 0:
+    mu^2 + y^2 - 2 kappa rho y = 0, y = sigma - kappa rho; eliminating rho with G = 0 gives the
+    quartic (mu^2 + y^2)^2 - 2 kappa f^2 y = 0; each real root y > 0 gives
+    rho = (mu^2 + y^2)/(2 kappa y), sigma = y + kappa rho."""
+    kappa, f = 3 * alpha / (8 * w0), F / (2 * w0)
+    y = np.roots([1.0, 0.0, 2 * mu ** 2, -2 * kappa * f ** 2, mu ** 4])
+    y = np.sort(y[(np.abs(y.imag) < 1e-10) & (y.real > 0)].real)
+    rho = (mu ** 2 + y ** 2) / (2 * kappa * y)
+    return np.sqrt(rho), y + kappa * rho
+
+
+def test_primary_folds_still_two_also_past_the_peak():
+    """The damped Duffing primary resonance keeps its two folds (reference: the quartic above,
+    N&M 1979 Sec. 4.1.1), also when the search runs past the peak, where the branches meet and
+    turn complex (before the fix a third, false fold was reported at the peak a = F/(2 mu w0)).
+    Tolerance: 1e-9 relative in a, 1e-9 absolute in sigma."""
+    rel = _duffing_rel()
+    p = {k.name: v for k, v in rel.solvability.system.parameters.items()}
+    a_ref, s_ref = _primary_folds_by_hand(p["w0"], p["mu"], p["alpha"], p["F"])
+    assert a_ref.size == 2
+    apk = p["F"] / (2 * p["w0"] * p["mu"])
+    for a_max in (None, 3 * apk):
+        folds = sorted(rel.folds(a_max=a_max), key=lambda z: z["a"])
+        assert len(folds) == 2, (a_max, folds)
+        np.testing.assert_allclose([z["a"] for z in folds], np.sort(a_ref), rtol=1e-9)
+        np.testing.assert_allclose([z["sigma"] for z in folds], s_ref[np.argsort(a_ref)], atol=1e-9)
+
+
+def test_parametric_and_superharmonic_folds():
+    """Cubic parametric resonance u'' + w0^2 u + eps(2 mu u' + alpha u^3 + 2 f u cos Omega t) = 0,
+    Omega = 2 w0 + eps sigma (N&M 1979 Sec. 5.7): branches sigma = 3 alpha a^2/(4 w0) +- const are
+    monotonic in a, so no fold (the branches leave a = 0 at pitchforks); the linear Mathieu file
+    (amplitude-independent relation) has none either and no peak (DerivationError, not a crash).
+    Super-harmonic (N&M Sec. 4.1.2): two folds, each with a zero Jacobian eigenvalue (< 1e-8)."""
+    rel = FrequencyResponseRelation.from_solvability(solvability_conditions(one(
+        "u'' + w0**2*u + eps*(2*mu*u' + alpha*u**3 + 2*f*u*cos(Omega*t)) = 0",
+        "w0 = 1.0\nmu = 0.1\nalpha = 1.0\nf = 0.5\neps = 0.1", "Omega = 2*w0 + eps*sigma")))
+    assert len(rel.branches) == 2
+    assert rel.folds() == [] and rel.folds(a_max=5.0) == []
+    m = FrequencyResponseRelation.from_solvability(solvability_conditions(
+        WeaklyNonlinearSystem.from_file(EX / "mathieu.toml")))
+    assert m.folds() == []
+    with pytest.raises(DerivationError, match="no peak"):
+        m.peak()
+    sup = FrequencyResponseRelation.from_solvability(solvability_conditions(
+        WeaklyNonlinearSystem.from_file(EX / "duffing_superharmonic.toml")))
+    for a_max in (None, 3 * sup.peak()["a"]):
+        folds = sup.folds(a_max=a_max)
+        assert len(folds) == 2
+        for z in folds:
+            assert np.min(np.abs(sup.stability([z["a"]], [z["sigma"]])[1])) < 1e-8

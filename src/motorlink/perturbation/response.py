@@ -155,8 +155,9 @@ class FrequencyResponseRelation:
         if e1.has(g) or e2.has(g):
             raise DerivationError("steady-state equations are not linear in cos(gamma), sin(gamma)")
         sol = sp.solve([e1, e2], [X, Y], dict=True)
-        if len(sol) != 1:
-            raise DerivationError("cannot solve the steady-state equations for cos(gamma), sin(gamma)")
+        if len(sol) != 1 or X not in sol[0] or Y not in sol[0]:
+            raise DerivationError("cannot solve the steady-state equations for cos(gamma), sin(gamma)"
+                                  " (not determined by the amplitude and detuning of one mode): use steady_states()")
         cg, sg = sp.simplify(sol[0][X]), sp.simplify(sol[0][Y])
         rel = sp.numer(sp.together(sp.expand(cg ** 2 + sg ** 2 - 1)))
         rel = sp.expand(rel)
@@ -195,13 +196,13 @@ class FrequencyResponseRelation:
         pv = [vals[p] for p in params]
         return lambda *x: f(*x, *pv)
 
-    def stability(self, a, sigma, parameters: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Eigenvalues of the polar Jacobian at steady states ``(a, sigma)``.
+    def _jacobians(self, a, sigma, vals: dict) -> np.ndarray:
+        """Polar slow-flow Jacobians ``d(a', gamma')/d(a, gamma)`` at steady states ``(a, sigma)``.
 
-        Returns ``(stable, eigenvalues)``; ``stable`` is True where all real parts are < 0.
+        ``gamma`` on the steady state comes from ``cos_gamma``, ``sin_gamma``; the other modes
+        are at zero amplitude. Returns an array of shape ``(n, 2, 2)``.
         """
         res = self.solvability
-        vals = _values(res, parameters)
         a = np.atleast_1d(np.asarray(a, float))
         s = np.broadcast_to(np.asarray(sigma, float), a.shape)
         cg = self._lamb("cos_gamma", self.cos_gamma, (self.amplitude, self.detuning), vals)(a, s)
@@ -216,6 +217,14 @@ class FrequencyResponseRelation:
             for j in range(2):
                 fij = self._lamb(f"jac{i}{j}", Jm[i, j], (self.amplitude, self.gamma, self.detuning), vals)
                 M[:, i, j] = np.broadcast_to(np.asarray(fij(a, gam, s), float), a.shape)
+        return M
+
+    def stability(self, a, sigma, parameters: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Eigenvalues of the polar Jacobian at steady states ``(a, sigma)``.
+
+        Returns ``(stable, eigenvalues)``; ``stable`` is True where all real parts are < 0.
+        """
+        M = self._jacobians(a, sigma, _values(self.solvability, parameters))
         ev = np.linalg.eigvals(M)
         return ev.real.max(axis=1) < 0, ev
 
@@ -299,8 +308,7 @@ class FrequencyResponseRelation:
         left = disc.free_symbols - {self.amplitude}
         if left:
             raise DesignError(f"peak: no value for {sorted(s.name for s in left)}")
-        roots = np.roots([float(c) for c in sp.Poly(disc, self.amplitude).all_coeffs()])
-        real = roots[(np.abs(roots.imag) < 1e-9 * (np.abs(roots).max() + 1e-300)) & (roots.real > 0)].real
+        real = self._junctions(vals)
         if real.size == 0:
             raise DerivationError("the frequency response has no peak (the branches never meet)")
         ap = float(real.max())
@@ -342,6 +350,38 @@ class FrequencyResponseRelation:
         return {"a": A, "sigma": S, "branch": Bn, "stable": stable,
                 "excitation": exc(S) * np.ones_like(S) if exc else np.full_like(S, np.nan)}
 
+    def _discriminant(self, vals: dict):
+        """Discriminant ``c1**2 - 4 c2 c0`` of ``R`` as a quadratic in the detuning, at ``vals``.
+
+        It vanishes where the two branches ``sigma(a)`` meet (their square-root argument is
+        zero): the peak of a primary or super-harmonic response, the minimum amplitude of a
+        sub-harmonic one. ``None`` when ``R`` is not quadratic in the detuning.
+        """
+        poly = sp.Poly(self.relation, self.detuning)
+        if poly.degree() != 2:
+            return None
+        c2, c1, c0 = (sp.expand(c) for c in poly.all_coeffs())
+        disc = sp.expand((c1 ** 2 - 4 * c2 * c0).subs({k: v for k, v in vals.items() if k != self.amplitude}))
+        left = disc.free_symbols - {self.amplitude}
+        if left:
+            raise DesignError(f"no value for parameter(s) {sorted(s.name for s in left)}; "
+                              "give them in [parameters] or as overrides")
+        return disc
+
+    def _junctions(self, vals: dict) -> np.ndarray:
+        """Positive amplitudes (ascending) where the two branches ``sigma(a)`` meet."""
+        disc = self._discriminant(vals)
+        if disc is None or not disc.has(self.amplitude):
+            return np.zeros(0)
+        c = np.array([float(x) for x in sp.Poly(disc, self.amplitude).all_coeffs()])
+        if c.size < 2 or not np.all(np.isfinite(c)):
+            return np.zeros(0)
+        r = np.roots(c)
+        if r.size == 0:
+            return np.zeros(0)
+        r = r[(np.abs(r.imag) < 1e-9 * (np.abs(r).max() + 1e-300)) & (r.real > 0)].real
+        return np.unique(r)
+
     def _a_max(self, a_max: float | None, parameters: dict | None) -> float:
         """Amplitude range of the curve: given, else the peak, else 3x where the branches meet."""
         if a_max is not None:
@@ -352,41 +392,70 @@ class FrequencyResponseRelation:
             try:
                 return self.peak(parameters)["a"]
             except DerivationError:
-                vals = _values(self.solvability, parameters)
-                c2, c1, c0 = sp.Poly(self.relation, self.detuning).all_coeffs()
-                disc = sp.expand((c1 ** 2 - 4 * c2 * c0).subs(vals))
-                if disc.free_symbols == {self.amplitude}:
-                    r = np.roots([float(c) for c in sp.Poly(disc, self.amplitude).all_coeffs()])
-                    r = r[(abs(r.imag) < 1e-9) & (r.real > 0)].real
-                    if r.size:
-                        return float(3 * r.max())
+                r = self._junctions(_values(self.solvability, parameters))
+                if r.size:
+                    return float(3 * r.max())
         return 1.0
 
     def folds(self, parameters: dict | None = None, points: int = 2000,
               a_max: float | None = None) -> list[dict[str, float]]:
-        """Fold (jump, saddle-node) points: where a branch sigma(a) has d sigma/da = 0.
+        """Fold (jump, saddle-node) points of the frequency response.
 
-        Searched on ``0 < a < a_max`` (default: the peak amplitude, else three times the
-        amplitude where the branches meet).
+        A fold is a steady state with ``a > 0`` where a real branch ``sigma(a)`` turns
+        (``d sigma/da = 0``) and the polar slow-flow Jacobian is singular (``det J = 0``, one
+        zero eigenvalue). Searched on ``0 < a < a_max`` (default: the peak amplitude, else
+        three times the amplitude where the branches meet), on each interval between the
+        junctions of the two branches (where their square-root argument vanishes, e.g. the
+        minimum amplitude of a sub-harmonic response: ``d sigma/da`` is infinite there and
+        changes sign through the complex values beyond, which is not a fold). Candidates
+        whose Jacobian is not singular (``|det J| > 1e-7 |J|_F**2``) are dropped.
         """
         from scipy.optimize import brentq
 
-        vals = _values(self.solvability, parameters)
         if not self.branches:
             raise DerivationError("no closed-form branches sigma(a) to locate folds on")
+        if int(points) < 2:
+            raise DesignError(f"folds: points = {points!r} must be at least 2")
+        vals = _values(self.solvability, parameters)
         a_max = self._a_max(a_max, parameters)
+        lo, hi = a_max * 1e-3, a_max * (1 - 1e-9)
+        cuts = [lo] + [float(r) for r in self._junctions(vals) if lo < r < hi] + [hi]
+        shrink = 1e-9
+        segments = []
+        for k in range(len(cuts) - 1):
+            a0 = cuts[k] * (1 + shrink) if k > 0 else cuts[k]
+            a1 = cuts[k + 1] * (1 - shrink) if k + 1 < len(cuts) - 1 else cuts[k + 1]
+            if a1 > a0:
+                n = max(50, int(np.ceil(points * (a1 - a0) / (hi - lo))))
+                segments.append(np.linspace(a0, a1, n))
+        exc_sym, exc = _excitation(self.solvability, self.detuning, vals)
         out = []
         for b, expr in enumerate(self.branches):
             d = self._lamb(f"dbranch{b}", sp.diff(expr, self.amplitude), (self.amplitude,), vals)
             f = self._lamb(f"branch{b}", expr, (self.amplitude,), vals)
-            aa = np.linspace(a_max * 1e-3, a_max * (1 - 1e-9), points)
-            with np.errstate(invalid="ignore"):
-                dv = np.real(np.asarray(d(aa.astype(complex)), complex) * np.ones_like(aa))
-            for i in np.nonzero(np.sign(dv[:-1]) * np.sign(dv[1:]) < 0)[0]:
-                ar = brentq(lambda z: float(np.real(d(complex(z)))), aa[i], aa[i + 1], xtol=1e-14)
-                sr = float(np.real(f(complex(ar))))
-                exc_sym, exc = _excitation(self.solvability, self.detuning, vals)
-                out.append({"a": ar, "sigma": sr, "excitation": float(exc(sr)) if exc else float("nan"), "branch": b})
+
+            def real_at(z):
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    sv = np.asarray(f(z.astype(complex)), complex) * np.ones_like(z)
+                    dv = np.asarray(d(z.astype(complex)), complex) * np.ones_like(z)
+                ok = (np.isfinite(sv) & np.isfinite(dv) & (np.abs(sv.imag) <= 1e-9 * (1 + np.abs(sv.real)))
+                      & (np.abs(dv.imag) <= 1e-9 * (1 + np.abs(dv.real))))
+                return ok, dv.real
+
+            for aa in segments:
+                ok, dv = real_at(aa)
+                brackets = np.nonzero(ok[:-1] & ok[1:] & (np.sign(dv[:-1]) * np.sign(dv[1:]) < 0))[0]
+                for i in brackets:
+                    ar = brentq(lambda z: float(np.real(d(complex(z)))), aa[i], aa[i + 1], xtol=1e-14)
+                    sr = float(np.real(f(complex(ar))))
+                    if not (ar > 0) or not real_at(np.array([ar]))[0][0]:
+                        continue
+                    J = self._jacobians([ar], [sr], vals)[0]
+                    scale = float(np.sum(J ** 2))
+                    if not (np.all(np.isfinite(J)) and abs(np.linalg.det(J)) <= 1e-7 * scale):
+                        continue  # not a saddle-node (e.g. a pole of d sigma/da)
+                    out.append({"a": ar, "sigma": sr, "excitation": float(exc(sr)) if exc else float("nan"),
+                                "branch": b})
         return sorted(out, key=lambda p: p["sigma"])
 
     def backbone_sigma(self, a, parameters: dict | None = None) -> np.ndarray:
