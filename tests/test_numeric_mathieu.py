@@ -135,3 +135,135 @@ def test_branch_point_switching_on_doubled_trivial_branch(parametric_branch):
         a_hb1 = np.sqrt(4 / (3 * alpha) * (w**2 - 1 + sign * np.sqrt(h**2 / 4 - (c * w) ** 2)))
         np.testing.assert_allclose(a[sel], a_hb1, rtol=0.01)
         assert (sub.stable[sel] == stable).all()
+
+
+# ------------------------------------------------------------------ the Mathieu oscillator FILE
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples" / "oscillators"
+
+
+def test_mathieu_file_with_numeric_frequency_loads_and_gives_first_tongue():
+    """examples/oscillators/mathieu.toml writes its excitation cos(2*t) with a NUMERIC frequency:
+    the loader makes it the frequency parameter Omega = 2 (period pi, fixed by default).
+    Reference: first-tongue transition curves delta = 1 +- eps - eps^2/8 -+ eps^3/64 - eps^4/1536
+    (Nayfeh & Mook 1979 §5.2, Eqs. 5.2.14-5.2.24), mu = 0.  Tolerance: against the second-order
+    curves 1 +- eps - eps^2/8 within 1.2 eps^3/64 (their first neglected term); against the
+    third-order curves within 2 eps^4/1536 + 1e-8.  Measured: eps 0.05 errors +1.949e-6 / -1.957e-6
+    (eps^3/64 = 1.953e-6); eps 0.1 +1.5557e-5 / -1.5687e-5 (1.5625e-5)."""
+    pr = mn.problem_from_oscillator_file(EXAMPLES / "mathieu.toml")
+    assert pr.frequency == "Omega" and pr.params["Omega"] == 2.0 and not pr.autonomous
+    assert pr.period() == pytest.approx(np.pi, rel=1e-15)
+    # the equation is unchanged: u'' = -(delta + 2 eps cos 2t) u at t = 0.3
+    xdot = np.asarray(pr.rhs(0.3, [1.0, 0.0], pr.param_vector({"eps": 0.1, "delta": 1.0}))).ravel()
+    assert xdot[1] == pytest.approx(-(1 + 0.2 * np.cos(0.6)), rel=1e-14)
+    for eps in (0.05, 0.1):
+        frc = mn.frequency_response(pr, "delta", (1 - 2 * eps, 1 + 2 * eps), params={"eps": eps, "mu": 0.0},
+                                    options=mn.ContinuationOptions(step=0.02, max_step=0.05))
+        pds = np.array(sorted(s.parameter for s in frc.points_of("period_doubling")))
+        assert frc.status == "success" and len(pds) == 2
+        second = np.array([1 - eps - eps**2 / 8, 1 + eps - eps**2 / 8])
+        third = second + np.array([1, -1]) * eps**3 / 64 - eps**4 / 1536
+        assert np.all(np.abs(pds - second) < 1.2 * eps**3 / 64), pds - second
+        assert np.all(np.abs(pds - third) < 2 * eps**4 / 1536 + 1e-8), pds - third
+
+
+def test_numeric_frequencies_are_reduced_to_their_fundamental(tmp_path):
+    """cos(2 t) and sin(3 t) together: fundamental 1 (period 2 pi); incommensurate numbers are refused."""
+    from motorlink.errors import DesignError
+
+    body = ('[system]\ncoordinates = ["u"]\n'
+            'equations = ["u\'\' + u + eps*cos(2*t)*u = eps*sin({k}*t)"]\n[parameters]\neps = 0.1\n')
+    path = tmp_path / "two.toml"
+    path.write_text(body.format(k=3))
+    pr = mn.problem_from_oscillator_file(path)
+    assert pr.params["Omega"] == 1.0 and pr.period() == pytest.approx(2 * np.pi)
+    xdot = np.asarray(pr.rhs(0.7, [0.5, 0.0], pr.param_vector())).ravel()
+    assert xdot[1] == pytest.approx(-0.5 - 0.1 * np.cos(1.4) * 0.5 + 0.1 * np.sin(2.1), rel=1e-14)
+    path.write_text(body.format(k="sqrt(2)"))
+    with pytest.raises(DesignError, match="commensurate"):
+        mn.problem_from_oscillator_file(path)
+    path.write_text(body.format(k="Omega").replace("eps = 0.1", "eps = 0.1\nOmega = 1.3"))
+    with pytest.raises(DesignError, match="not a rational multiple of Omega"):  # cos(2 t) with sin(Omega t)
+        mn.problem_from_oscillator_file(path)
+    path.write_text(body.format(k=3).replace("cos(2*t)*u", "t*u"))
+    with pytest.raises(DesignError, match="outside cos/sin"):
+        mn.problem_from_oscillator_file(path)
+
+
+# ---------------------------------- stability edges of a combination resonance (Krein collision)
+W1, W2, F = 1.0, 2.3, np.array([[0.5, 1.0], [0.8, 0.3]])
+
+
+def _combination(eps, mu):
+    """u_n'' + 2 eps mu u_n' + w_n^2 u_n + 2 eps cos(Omega t) sum_m f_nm u_m = 0 (N&M §5.7)."""
+    return mn.PeriodicProblem.from_second_order(
+        np.eye(2), 2 * eps * mu * np.eye(2), np.diag([W1**2, W2**2]),
+        parametric=[("Omega", 2 * eps * F, np.zeros((2, 2)))], params={"Omega": W1 + W2}, name="combination")
+
+
+def _mms_edges(eps, mu):
+    """Multiple scales, Omega = w1 + w2 + eps sigma, equal damping: A_n = B_n exp((lambda + i sigma/2) T1)
+    gives (lambda + mu)^2 = (Lambda - sigma^2)/4, Lambda = f12 f21/(w1 w2): edges sigma = +-sqrt(Lambda - 4 mu^2)."""
+    s = np.sqrt(F[0, 1] * F[1, 0] / (W1 * W2) - 4 * mu**2)
+    return W1 + W2 - eps * s, W1 + W2 + eps * s
+
+
+@pytest.mark.parametrize("mu, mechanism", [(0.0, "krein_collision"), (0.1, "crossing")])
+def test_combination_resonance_edges_undamped_and_damped(mu, mechanism):
+    """Undamped: the stable multipliers sit ON the unit circle; at each edge two of them collide and
+    split into a complex quadruple (Krein collision).  Damped: a complex pair crosses the circle.
+    References: the multiple-scales edges sigma = +-sqrt(f12 f21/(w1 w2) - 4 mu^2) (N&M 1979 §5.7),
+    first order, tolerance 0.1 eps |sigma| (measured 4e-4, 2e-4 in sigma at mu = 0, eps = 0.05);
+    the collocation, harmonic-balance (Hill) and shooting (CVODES sensitivities) branches must put
+    the edges at the same Omega within 1e-8 (measured 5e-11 undamped, 3e-10 damped: shooting vs
+    collocation); Liouville log|det M| = -tr(C) T (1e-8; measured 3e-9 shooting, 1e-12 others)."""
+    eps = 0.05
+    pr = _combination(eps, mu)
+    ref = _mms_edges(eps, mu)
+    found = {}
+    for method in ("collocation", "harmonic_balance", "shooting"):
+        frc = mn.frequency_response(pr, "Omega", (3.2, 3.4), method=method,
+                                    options=mn.ContinuationOptions(step=0.02, max_step=0.05))
+        ns = sorted(frc.points_of("neimark_sacker"), key=lambda s: s.parameter)
+        assert frc.status == "success" and len(ns) == 2, (method, [str(s) for s in frc.special_points])
+        assert [s.mechanism for s in ns] == [mechanism] * 2
+        found[method] = np.array([s.parameter for s in ns])
+        for s, r in zip(ns, ref):
+            assert abs(s.parameter - r) / eps < 0.1 * abs(r - (W1 + W2)) / eps
+            T = 2 * np.pi / s.parameter
+            assert s.log_det == pytest.approx(-4 * eps * mu * T, abs=1e-8)
+            m = s.multipliers
+            # at a collision |mu| - 1 ~ sqrt(distance to the edge) and the eigenvalues of the nearly
+            # defective M carry sqrt(noise): measured 1e-8 (collocation, HB), 4.6e-6 (shooting)
+            assert np.max(np.abs(m)) == pytest.approx(1.0, abs=1e-5)
+            gap = np.sort(np.abs(m[:, None] - m[None, :])[np.triu_indices(4, 1)])
+            if mechanism == "krein_collision":  # all four on the circle, two pairs coincide
+                assert np.all(np.abs(np.abs(m) - 1) < 1e-5) and gap[1] < 5e-5, (np.abs(m) - 1, gap)
+            else:  # the other pair stays well inside: exp(-2 eps mu T)-ish
+                assert np.min(np.abs(m)) < 0.99 and gap[0] > 1e-3
+        inside = (frc.parameter > found[method][0] + 1e-6) & (frc.parameter < found[method][1] - 1e-6)
+        outside = (frc.parameter < found[method][0] - 1e-6) | (frc.parameter > found[method][1] + 1e-6)
+        assert inside.any() and not frc.stable[inside].any() and frc.stable[outside].all()
+    for method in ("harmonic_balance", "shooting"):
+        np.testing.assert_allclose(found[method], found["collocation"], atol=1e-8)
+
+
+def test_stability_edge_test_functions_on_synthetic_multipliers():
+    """A symplectic 4 x 4 family (two rotations coupled so that the eigenvalues collide at k = 0):
+    the Krein test changes sign exactly at the collision, the modulus test only after it."""
+    from motorlink.numeric.continuation import is_conservative, krein_collision_test, neimark_sacker_test
+
+    th = 1.85
+
+    def mult(k):  # quadruple r e^{+-i th}, e^{+-i th}/r with log r = sqrt(k); on the circle for k < 0
+        if k >= 0:
+            r = np.exp(np.sqrt(k))
+            return np.array([r * np.exp(1j * th), r * np.exp(-1j * th), np.exp(1j * th) / r, np.exp(-1j * th) / r])
+        d = np.sqrt(-k)
+        return np.exp(1j * np.array([th + d, -th - d, th - d, -th + d]))
+
+    for k in (-1e-2, -1e-6, 1e-6, 1e-2):
+        m = mult(k)
+        assert is_conservative(m)
+        assert krein_collision_test(m) == pytest.approx(4 * k, rel=1e-6)  # linear in k: a simple zero
+        assert (neimark_sacker_test(m) > 0) == (k > 0)
+    assert not is_conservative(0.99 * mult(-1e-2))

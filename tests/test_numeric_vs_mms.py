@@ -325,7 +325,7 @@ def subharmonic_errors(eps):
     upper, lower = segment(frc, 0, i + 1), segment(frc, i, len(frc))
     # Floquet: the upper branch is stable, the lower one unstable (a saddle), as in the slow flow
     assert frc.stable[:i].all() and not frc.stable[i + 1:].any()
-    true_fold = min(rel.folds(), key=lambda f: f["sigma"])  # the saddle-node (see the xfail below)
+    true_fold = min(rel.folds(), key=lambda f: f["sigma"])  # the saddle-node
     out = {"fold_sigma": rel_err((fold.parameter - 3) / eps, true_fold["sigma"]),
            "fold_a": rel_err(fold.first_harmonic[0], true_fold["a"])}
     for s0 in (1.0, 2.0, 3.0):
@@ -349,11 +349,6 @@ def test_duffing_subharmonic_period3_branch_first_order():
         assert 1.6 < e1[key] / e2[key] < 2.5, (key, e1[key], e2[key])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "MMS bug: FrequencyResponseRelation.folds() reports the junction a = 64 mu w0^3/(3 F alpha) of the "
-    "two branches sigma(a) (where the square root vanishes, sin gamma = 1) as a second fold; the "
-    "slow-flow Jacobian there has eigenvalues (0.02, -0.06), no zero eigenvalue, and the numeric "
-    "branch has a single fold"))
 def test_duffing_subharmonic_mms_reports_only_true_folds():
     _, _, rel = mms("duffing_subharmonic")
     assert len(subharmonic(0.05).folds) == 1
@@ -505,11 +500,6 @@ def test_combination_parametric_resonance_boundaries():
     assert 3 < out[0.05][1] / out[0.025][1] < 5
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "numeric bug: in an undamped (Hamiltonian) system the Neimark-Sacker test |mu| - 1 is ~0 on the "
-    "whole stable side (multipliers on the unit circle, Krein collision), so the Illinois location "
-    "stops at the last step point: the NS points are returned at a continuation step (sigma = -1.0 "
-    "and 0.9 at eps 0.05 with the default steps) instead of at the boundaries -0.5894 / 0.5900"))
 def test_combination_parametric_neimark_sacker_points_are_located():
     eps = 0.05
     frc = mn.frequency_response(problem("combination_parametric"), "Omega", (3.3 - 2 * eps, 3.3 + 2 * eps),

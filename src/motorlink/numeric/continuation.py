@@ -9,10 +9,28 @@ angle), and on every accepted step the test functions
 * peak: the slope of the first-harmonic amplitude of a chosen coordinate changes from + to -;
 * branch point: a real multiplier crosses +1 without a fold, ``prod(mu - 1)``;
 * period doubling: a real multiplier crosses -1, ``prod(mu + 1)``;
-* Neimark-Sacker: a complex pair crosses the unit circle, ``|mu| - 1``.
+* Neimark-Sacker (kind ``"neimark_sacker"``): a complex pair leaves (or re-enters) the unit
+  circle; returned as :class:`StabilityEdge` (a :class:`SpecialPoint` with ``mechanism``):
 
-Each crossing is located by an Illinois (safeguarded secant) iteration on the arclength, every
-trial point being a converged corrector, so a fold parameter is accurate to ~1e-10.  Branch
+  - ``mechanism = "crossing"`` (damped system, ``|det M| < 1``): the pair crosses the circle
+    transversally, the classical Neimark-Sacker (secondary Hopf, torus) bifurcation.  Test
+    :func:`neimark_sacker_test`, ``|mu_(k+1)| - 1 - NS_BAND`` (k pairs outside on both sides).
+  - ``mechanism = "krein_collision"`` (no damping, ``|det M| = 1``: conservative, volume-preserving
+    or reversible systems).  The multipliers of the stable side sit ON the circle, so ``|mu| - 1``
+    is ~0 (roundoff) all along it and useless as a test function.  A pair can leave the circle
+    only by colliding with another multiplier and splitting into a complex quadruple
+    ``mu, conj(mu), 1/mu, 1/conj(mu)``: the edge of a (combination) parametric resonance band,
+    Nayfeh & Mook 1979 §5.7 (a Krein collision of multipliers of opposite signature in a
+    Hamiltonian system).  No torus is born: it is NOT a classical Neimark-Sacker bifurcation.
+    Test :func:`krein_collision_test`, the discriminant ``Re (log mu_a - log mu_b)^2`` of the two
+    colliding multipliers: ``-(theta_a - theta_b)^2`` while both are on the circle, ``(2 log r)^2``
+    after the split, with a simple zero at the collision (symmetric functions of an eigenvalue
+    pair are smooth), so the edge is located as accurately as a fold even where the multipliers
+    themselves carry noise (~1e-9 with shooting).
+
+Each crossing is located by an Illinois (safeguarded secant, bracketing) iteration on the
+arclength, every trial point being a converged corrector with exact multipliers, so a fold
+parameter or a stability edge is accurate to ~1e-9.  Branch
 switching: at period doubling onto the period-2T branch (doubled mesh, tangent = the Floquet
 eigenfunction with ``v(t + T) = -v(t)``), at branch points along the second kernel direction.
 Backbone curves (nonlinear normal modes) continue the unforced, undamped orbits in the period,
@@ -22,6 +40,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -29,13 +48,149 @@ import numpy as np
 from motorlink.errors import ConvergenceError, DesignError
 from motorlink.numeric.floquet import classify_multipliers, drop_trivial
 from motorlink.numeric.options import CollocationOptions, ContinuationOptions
+from motorlink.numeric.results import SpecialPoint
 
 __all__ = [
     "continue_branch",
     "frequency_response",
     "backbone",
     "switch_branch",
+    "StabilityEdge",
+    "neimark_sacker_test",
+    "krein_collision_test",
+    "is_conservative",
+    "NS_BAND",
+    "CONSERVATIVE_TOLERANCE",
 ]
+
+#: Tolerance band of the Neimark-Sacker test: a complex multiplier counts as outside the unit
+#: circle when ``|mu| > 1 + NS_BAND`` (roundoff of |mu| on the circle is ~1e-13 with collocation).
+NS_BAND = 1e-9
+
+#: ``|log |det M|| <`` this at a stability edge: no damping (Liouville), the multipliers are on
+#: the unit circle there and the edge is a collision of multipliers (``mechanism = "krein_collision"``).
+CONSERVATIVE_TOLERANCE = 1e-7
+
+
+@dataclass(frozen=True, eq=False)
+class StabilityEdge(SpecialPoint):
+    """A located Neimark-Sacker test zero (``kind = "neimark_sacker"``) with its mechanism.
+
+    Attributes
+    ----------
+    mechanism : {"crossing", "krein_collision"}
+        ``"crossing"``: a complex pair crosses the unit circle transversally (damped system:
+        classical Neimark-Sacker / torus bifurcation).  ``"krein_collision"``: no damping
+        (``|det M| = 1``), all multipliers on the unit circle at the edge; two of them collide and
+        leave the circle as a complex quadruple (edge of a parametric / combination resonance
+        instability band, Nayfeh & Mook 1979 §5.7), not a classical Neimark-Sacker bifurcation.
+    log_det : float
+        ``log |det M| = sum log |mu|`` at the point (0 without damping; ``-int tr(C M^-1) dt`` else).
+    """
+
+    mechanism: str = "crossing"
+    log_det: float = float("nan")
+
+    def __str__(self) -> str:
+        what = ("Krein collision on the unit circle (conservative system: parametric instability edge)"
+                if self.mechanism == "krein_collision" else "complex pair crosses the unit circle")
+        return f"{self.kind} [{what}] at {self.parameter:.10g} (amplitude {self.first_harmonic[0]:.8g})"
+
+
+def is_conservative(mult: np.ndarray | None, tol: float | None = None) -> bool:
+    """``|log |det M|| = |sum log |mu|| < tol`` (default :data:`CONSERVATIVE_TOLERANCE`): no damping.
+
+    By Liouville ``det M = exp(int_0^T tr J dt)``; it is 1 for undamped mechanical systems
+    ``q'' + K(t) q + f(q) = F(t)``, where the multipliers come in pairs ``mu, 1/mu``.
+    """
+    if mult is None or len(mult) == 0:
+        return False
+    tol = CONSERVATIVE_TOLERANCE if tol is None else tol
+    return bool(abs(float(np.sum(np.log(np.abs(np.asarray(mult, dtype=complex)))))) < tol)
+
+
+def _pair_discriminants(mult) -> np.ndarray:
+    m = np.asarray(mult, dtype=complex)
+    up = m[m.imag > 1e-7 * np.maximum(1.0, np.abs(m))]
+    L = np.log(up)
+    return np.sort(((L[:, None] - L[None, :]) ** 2)[np.triu_indices(up.size, 1)].real)[::-1]
+
+
+def krein_collision_test(mult: np.ndarray | None, rank: int = 0) -> float:
+    """Collision test of multipliers on the unit circle: ``Re (log mu_a - log mu_b)^2``.
+
+    Over all pairs (a, b) of the multipliers in the upper half plane the (rank+1)-th largest value
+    (``rank`` pairs already split off on both sides of the step).  Two multipliers on the circle,
+    ``e^{i theta_a}, e^{i theta_b}``, give ``-(theta_a - theta_b)^2 < 0``; after the collision the
+    pair is ``r e^{i theta}, e^{i theta}/r`` (members of the quadruple with equal argument) and gives
+    ``(2 log r)^2 > 0``.  The value is the discriminant of the pair, a smooth function of the
+    monodromy matrix with a simple zero at the collision.  NaN without two such multipliers.
+
+    Examples
+    --------
+    >>> krein_collision_test(np.exp(1j * np.array([1.9, -1.9, 1.8, -1.8]))) < 0       # on the circle
+    True
+    >>> q = 1.01 * np.exp(1.85j)                                                     # split off
+    >>> krein_collision_test(np.array([q, q.conjugate(), 1 / q.conjugate(), 1 / q])) > 0
+    True
+    """
+    if mult is None:
+        return float("nan")
+    vals = _pair_discriminants(mult)
+    return float(vals[rank]) if vals.size > rank else float("nan")
+
+
+def _stability_edge_test(ma, mb, ca_, cb_):
+    """``(test(mult), ga, gb, mechanism)`` if a complex pair leaves / re-enters the circle between
+    the step ends with multipliers ``ma``, ``mb`` (unstable-multiplier counts ``ca_``, ``cb_``), else None."""
+    if ma is None or mb is None or ca_ is None or cb_ is None:
+        return None
+    if is_conservative(ma) and is_conservative(mb):
+        rank = min(int(np.sum(_pair_discriminants(ma) > 0)), int(np.sum(_pair_discriminants(mb) > 0)))
+
+        def fn(m, rank=rank):
+            return krein_collision_test(m, rank)
+        mech = "krein_collision"
+    else:
+        if ca_[2] == cb_[2]:
+            return None
+        rank = min(ca_[2], cb_[2])
+
+        def fn(m, rank=rank):
+            return neimark_sacker_test(m, rank)
+        mech = "crossing"
+    ga, gb = fn(ma), fn(mb)
+    if not (np.isfinite(ga) and np.isfinite(gb)) or np.sign(ga) == np.sign(gb):
+        return None  # e.g. a complex pair outside the circle merely turned real: no stability change
+    return fn, ga, gb, mech
+
+
+def neimark_sacker_test(mult: np.ndarray | None, rank: int = 0, band: float = NS_BAND) -> float:
+    """Test function of a complex pair leaving the unit circle: ``|mu_(rank+1)| - 1 - band``.
+
+    ``mu_(rank+1)`` is the (rank+1)-th largest in modulus of the complex multipliers with positive
+    imaginary part (one per conjugate pair); ``rank`` pairs are outside the circle on both sides of
+    the step.  Negative while that pair is inside the circle or ON it (conservative systems, where
+    ``|mu| - 1`` alone is ~0 all along the stable side), positive once it is outside.  NaN when
+    there are not ``rank + 1`` complex pairs.
+
+    Examples
+    --------
+    >>> mu = np.exp(1j * np.array([0.3, -0.3, 1.1, -1.1]))          # stable, on the circle
+    >>> neimark_sacker_test(mu) < 0
+    True
+    >>> q = 1.01 * np.exp(0.7j)                                      # after a Krein collision
+    >>> neimark_sacker_test(np.array([q, q.conjugate(), 1 / q, 1 / q.conjugate()])) > 0
+    True
+    """
+    if mult is None:
+        return float("nan")
+    m = np.asarray(mult, dtype=complex)
+    up = m[m.imag > 1e-7 * np.maximum(1.0, np.abs(m))]
+    if up.size <= rank:
+        return float("nan")
+    r = np.sort(np.abs(up))[::-1]
+    return float(r[rank] - 1.0 - band)
 
 
 class _Progress:
@@ -112,17 +267,12 @@ class _Tracer:
         out = {"fold": float(t[-1]), "peak": self.d.amplitude_slope(w, t, self.coord)}
         if mult is not None and len(mult):
             pd = bp = 1.0 + 0j
-            ns = np.nan
             for m in mult.tolist():
                 pd *= m + 1.0
                 bp *= m - 1.0
-                if abs(m.imag) > 1e-7 * max(1.0, abs(m)):
-                    v = abs(m) - 1.0
-                    if ns != ns or abs(v) < abs(ns):
-                        ns = v
             out["period_doubling"] = pd.real
             out["branch_point"] = bp.real
-            out["neimark_sacker"] = ns
+            out["neimark_sacker"] = neimark_sacker_test(mult)
         return out
 
     def locate(self, wa, ta, h, fn, ga, gb, tol):
@@ -197,7 +347,7 @@ def continue_branch(
     -------
     FrequencyResponse
     """
-    from motorlink.numeric.results import FrequencyResponse, SpecialPoint
+    from motorlink.numeric.results import FrequencyResponse
 
     o = options or ContinuationOptions()
     tr = _Tracer(disc, o, coordinate)
@@ -224,7 +374,7 @@ def continue_branch(
     mult = tr.multipliers(w) if o.stability else None
     record(w, t, mult)
     tests = tr.tests(w, t, mult)
-    counts = classify_multipliers(mult) if mult is not None else None
+    counts = classify_multipliers(mult, NS_BAND) if mult is not None else None
     h = o.step
     status, message = "success", "reached the end of the parameter range"
     prog = _Progress(o.progress, label)
@@ -254,7 +404,7 @@ def continue_branch(
         first = False
         multn = tr.multipliers(wn, reuse=not o.exact_multipliers) if o.stability else None
         testn = tr.tests(wn, tn, multn)
-        countn = classify_multipliers(multn) if multn is not None else None
+        countn = classify_multipliers(multn, NS_BAND) if multn is not None else None
         found = []
         if o.detect and not (switching and first_step):
             if np.sign(testn["fold"]) != np.sign(tests["fold"]) and tests["fold"] != 0:
@@ -264,7 +414,8 @@ def continue_branch(
             if counts is not None and countn is not None:
                 if countn[1] != counts[1]:
                     found.append("period_doubling")
-                if countn[2] != counts[2]:
+                edge = _stability_edge_test(pts[-1]["mult"], multn, counts, countn)
+                if edge is not None:
                     found.append("neimark_sacker")
                 if countn[0] != counts[0] and "fold" not in found:
                     found.append("branch_point")
@@ -278,10 +429,18 @@ def continue_branch(
                    pts[-1]["a1"][coordinate] - amplitude_max, disc.amplitudes(wn)[0][coordinate] - amplitude_max)
         located = []
         for kind in found:
-            def fn(wv, tv, kind=kind):
-                m = tr.multipliers(wv) if kind not in ("fold", "peak") else None
-                return tr.tests(wv, tv, m)[kind]
-            res = tr.locate(wa, ta, h, fn, tests[kind], testn[kind], o.locate_tolerance)
+            if kind == "neimark_sacker":
+                edge_fn, ga, gb, mechanism = edge
+
+                def fn(wv, tv, edge_fn=edge_fn):
+                    return edge_fn(tr.multipliers(wv))
+            else:
+                ga, gb = tests[kind], testn[kind]
+
+                def fn(wv, tv, kind=kind):
+                    m = tr.multipliers(wv) if kind not in ("fold", "peak") else None
+                    return tr.tests(wv, tv, m)[kind]
+            res = tr.locate(wa, ta, h, fn, ga, gb, o.locate_tolerance)
             if res is not None:
                 located.append((res[2], kind, res[0], res[1]))
         if end is not None:
@@ -296,9 +455,13 @@ def continue_branch(
                 continue
             mv = tr.multipliers(wv) if o.stability else None
             record(wv, tv, mv)
-            specials.append(SpecialPoint(kind=kind, parameter=float(wv[-1]), index=len(pts) - 1,
-                                         first_harmonic=pts[-1]["a1"], multipliers=mv,
-                                         solution=wv, tangent=tv))
+            common = dict(kind=kind, parameter=float(wv[-1]), index=len(pts) - 1, first_harmonic=pts[-1]["a1"],
+                          multipliers=mv, solution=wv, tangent=tv)
+            if kind == "neimark_sacker":
+                log_det = float(np.sum(np.log(np.abs(mv))))
+                specials.append(StabilityEdge(**common, mechanism=mechanism, log_det=log_det))
+            else:
+                specials.append(SpecialPoint(**common))
         if endpt is not None:
             mv = tr.multipliers(endpt[2]) if o.stability else None
             record(endpt[2], endpt[3], mv)

@@ -424,15 +424,110 @@ def chain_example(
     )
 
 
+def _time_arguments(rhs, t) -> list:
+    """Arguments of the trigonometric functions of ``rhs`` that depend on t."""
+    import sympy as sp
+
+    args = []
+    for e in rhs:
+        for fn in e.atoms(sp.cos, sp.sin):
+            if fn.args[0].has(t):
+                args.append(fn.args[0])
+    return args
+
+
+def _excitation(path, rhs, t, names: list[str], frequency: str | None):
+    """``(frequency name or None, numeric fundamental frequency or None)`` of an oscillator file.
+
+    Autonomous (no t at all): ``(None, None)``.  A parameter frequency: the parameter ``frequency``,
+    else ``Omega`` or the single parameter in ``d(arg)/dt`` of the trigonometric arguments.  Numeric
+    frequencies only (e.g. ``cos(2*t)``): their fundamental (rational gcd) ``w0``.
+    """
+    import sympy as sp
+
+    args = _time_arguments(rhs, t)
+    dummy = sp.Dummy("phase")
+    for e in rhs:
+        rest = e.replace(lambda a: isinstance(a, (sp.cos, sp.sin)) and a.args[0].has(t),
+                         lambda a: a.func(dummy))
+        if rest.has(t):
+            raise DesignError(f"{path}: the equations depend on t outside cos/sin ({sp.sstr(e)}); "
+                              "only periodic excitation cos(k t), sin(k t) is supported")
+    if frequency is not None and frequency in names:
+        return frequency, None  # named by the caller (also on an autonomous file: backbone() drops it)
+    if not args:
+        if frequency is not None:
+            raise DesignError(f"{path}: frequency {frequency!r} is not a parameter, and the equations do not "
+                              f"depend on t (autonomous system); parameters are {names}; pass frequency=None")
+        return None, None
+    rates = []
+    for a in args:
+        r = sp.simplify(sp.diff(a, t))
+        if r.has(t):
+            raise DesignError(f"{path}: trigonometric argument {a} is not linear in t")
+        rates.append(r)
+    cands = sorted({str(s) for r in rates for s in r.free_symbols if str(s) in names})
+    if not cands:
+        try:
+            rat = [sp.nsimplify(r, rational=True) for r in rates]
+        except (TypeError, ValueError):
+            rat = []
+        if not rat or not all(r.is_Rational and r != 0 for r in rat):
+            raise DesignError(f"{path}: excitation frequencies {sorted(set(map(str, rates)))} are not commensurate "
+                              "rational numbers; name a frequency parameter in the file (e.g. cos(Omega*t))")
+        w0 = rat[0]
+        for r in rat[1:]:
+            w0 = sp.gcd(w0, r)
+        return frequency, float(abs(w0))
+    if frequency is not None:
+        raise DesignError(f"{path}: frequency {frequency!r} is not a parameter; parameters are {names}")
+    if "Omega" in cands:
+        name = "Omega"
+    elif len(cands) != 1:
+        raise DesignError(f"{path}: cannot tell the excitation frequency (candidates {cands}); pass frequency=NAME")
+    else:
+        name = cands[0]
+    sym = next(s for r in rates for s in r.free_symbols if str(s) == name)
+    for r in rates:  # every excitation a harmonic k Omega (k rational) of the one frequency
+        q = sp.nsimplify(sp.simplify(r / sym), rational=True)
+        if not (q.is_Rational and q != 0):
+            raise DesignError(f"{path}: excitation frequency {r} is not a rational multiple of {name}: the "
+                              "response is not periodic in 2 pi/" + name)
+        if q.q != 1:
+            raise DesignError(f"{path}: excitation frequency {r} is a fraction of {name}; write the file with "
+                              f"the fundamental frequency as {name}")
+    return name, None
+
+
 def problem_from_oscillator_file(path, *, frequency: str | None = None, params: Mapping[str, float] | None = None,
                                  ) -> PeriodicProblem:
     """A PeriodicProblem from an oscillator TOML file (:func:`motorlink.equations.load_oscillator_file`).
 
     The first-order form ``x' = f(t, x, p)`` is exported to CasADi through
-    :func:`motorlink.symbolic.to_casadi.sympy_to_casadi`.  ``frequency`` names the excitation
-    frequency; by default ``Omega`` if it is a parameter, else the single parameter multiplying
-    ``t`` inside a trigonometric function.  Parameters without a value (e.g. ``Omega`` defined
-    only by a resonance relation) get ``params`` values or 1.0.
+    :func:`motorlink.symbolic.to_casadi.sympy_to_casadi`.  Three kinds of files:
+
+    * forced with a frequency PARAMETER (``cos(Omega*t)``): ``frequency`` names it; by default
+      ``Omega`` if it multiplies t, else the single parameter multiplying t inside cos/sin;
+    * forced with a NUMERIC frequency (``cos(2*t)``, Mathieu): the fundamental ``w0`` (rational gcd
+      of the numbers multiplying t) becomes the excitation-frequency parameter ``frequency``
+      (default ``Omega``, or ``Omega_t`` if ``Omega`` is taken) with the fixed default value ``w0``,
+      each argument ``k t`` being written ``(k/w0) Omega t``: the equation is unchanged at the
+      default, the period is ``2 pi / w0``;
+    * AUTONOMOUS (no t in the equations, ``frequency=None``: free oscillators such as the Duffing
+      backbone): an autonomous problem (free period and phase condition in collocation;
+      :func:`backbone` for conservative systems, a limit-cycle branch with
+      ``CollocationDiscretization(problem, name)`` otherwise).  A ``frequency`` that names a
+      parameter is still honoured (a "forced" problem whose rhs ignores it; :func:`backbone` makes
+      it autonomous again), as before.
+
+    Parameters without a value (e.g. ``Omega`` defined only by a resonance relation) get ``params``
+    values or 1.0.
+
+    Raises
+    ------
+    DesignError
+        Unknown parameter names, t outside cos/sin, incommensurate numeric frequencies, or an
+        ambiguous frequency parameter.
     """
     import sympy as sp
 
@@ -442,29 +537,29 @@ def problem_from_oscillator_file(path, *, frequency: str | None = None, params: 
     osc = load_oscillator_file(path)
     t, states, rhs, psyms = osc.first_order()
     names = [str(s) for s in psyms]
-    if frequency is None:
-        if "Omega" in names:
-            frequency = "Omega"
-        else:
-            cands = set()
-            for e in rhs:
-                for fn in e.atoms(sp.cos, sp.sin):
-                    arg = fn.args[0]
-                    for s in arg.free_symbols:
-                        if s != t and str(s) in names and sp.diff(arg, t).has(s):
-                            cands.add(str(s))
-            if len(cands) != 1:
-                raise DesignError(f"{path}: cannot tell the excitation frequency (candidates {sorted(cands)}); "
-                                  "pass frequency=NAME")
-            frequency = cands.pop()
-    if frequency not in names:
-        raise DesignError(f"{path}: frequency {frequency!r} is not a parameter; parameters are {names}")
+    rhs = list(rhs)
+    psyms = list(psyms)
+    frequency, w0 = _excitation(path, rhs, t, names, frequency)
     vals = {n: float(osc.parameters.get(n, 1.0)) for n in names}
+    if w0 is not None:  # numeric excitation frequency: a parameter with the fixed value w0
+        frequency = frequency or ("Omega" if "Omega" not in names else "Omega_t")
+        if frequency in names:
+            raise DesignError(f"{path}: frequency = {frequency!r} is already a parameter that does not multiply t; "
+                              f"choose another name for the numeric excitation frequency {w0:g}")
+        om = sp.Symbol(frequency, positive=True)
+        w0r = sp.nsimplify(w0, rational=True)
+
+        def scaled(a):  # k t -> (k / w0) Omega t
+            return a.func(a.args[0].subs(t, om * t / w0r))
+        rhs = [e.replace(lambda a: isinstance(a, (sp.cos, sp.sin)) and a.args[0].has(t), scaled) for e in rhs]
+        psyms.append(om)
+        names.append(frequency)
+        vals[frequency] = w0
     for k, v in (params or {}).items():
         if k not in vals:
             raise DesignError(f"parameter {k!r} is not in {path}; parameters are {names}")
         vals[k] = float(v)
-    f = sympy_to_casadi("rhs", [sp.Matrix(rhs)], [t, states, psyms], ["t", "x", "p"], ["xdot"])
+    f = sympy_to_casadi("rhs", [sp.Matrix(rhs)], [t, list(states), psyms], ["t", "x", "p"], ["xdot"])
     n = len(states) // 2
     x = ca.SX.sym("x", len(states))
     unf = ca.Function("unfolding", [x], [ca.vertcat(ca.SX.zeros(n), x[n:])], ["x"], ["g"])
