@@ -33,14 +33,7 @@ from motorlink.perturbation import (  # noqa: E402
 EX = Path(__file__).resolve().parents[1] / "examples" / "oscillators"
 
 
-def median_time(fn, repeats):
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
-
+from _timing import median_time  # noqa: E402
 
 def hand_duffing():
     """What a user would write by hand in SymPy: expand u0**3 with exponentials."""

@@ -30,14 +30,7 @@ from motorlink.design import paper_design  # noqa: E402
 from motorlink.model import MotorLinkageSystem  # noqa: E402
 
 
-def median_time(fn, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
-
+from _timing import median_time  # noqa: E402
 
 class Baseline:
     """Straightforward per-angle numpy assembly + scipy.linalg.eigh."""

@@ -45,14 +45,7 @@ MIN_POINTS = 500
 TARGET_S = 30.0
 
 
-def median_time(fn, repeats):
-    ts, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts)), out
-
+from _timing import median_time_and_result as median_time  # noqa: E402
 
 def section(title):
     print(f"\n--- {title} ---", flush=True)

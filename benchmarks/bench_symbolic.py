@@ -24,14 +24,7 @@ import numpy as np  # noqa: E402
 import sympy as sp  # noqa: E402
 
 
-def median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
+from _timing import median_time  # noqa: E402
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
