@@ -87,9 +87,18 @@ def _cmd_elements(args: argparse.Namespace) -> str:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> str:
-    from .reports.analyze import analyze_command
+    from .errors import MotorlinkError
+    from .reports.analyze import run_analysis
 
-    return analyze_command(args.design, out=args.out, pdf=args.pdf, quick=args.quick)
+    result = run_analysis(args.design, args.out, quick=args.quick, pdf=args.pdf, progress=None)
+    failed = [s for s in result.stages if not s.ok]
+    if failed:  # the report is written either way; the exit status says it is incomplete
+        print(result.summary())
+        raise MotorlinkError(
+            f"{len(failed)} of {len(result.stages)} stages were not computed (first: {failed[0].name}: "
+            f"{failed[0].reason})\nhint: the report marks them; run with --debug for the traceback"
+        )
+    return result.summary()
 
 
 def _cmd_simulate(args: argparse.Namespace) -> str:
