@@ -251,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     design_help = "a preset name (see `motorlink presets`) or a TOML design file"
 
-    sp = add("analyze", _cmd_analyze, "the main job: analyse a design and summarise the results",
+    sp = add("analyze", _cmd_analyze, "the main job: analyse a design and write a LaTeX derivation report, figures, CSV tables and summary.json",
              "motorlink analyze paper-1links")
     sp.add_argument("design", help=design_help)
     sp.add_argument("--out", help="output folder (default: reports/<design>/)")
