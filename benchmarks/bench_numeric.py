@@ -1,6 +1,6 @@
 """Benchmarks of motorlink.numeric: periodic orbits, FRCs with stability, against brute force.
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_numeric.py [--quick]``.
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_numeric.py [--quick] [--only duffing]``.
 Prints medians of repeats and RATIOS against the baseline a user would otherwise use
 (scipy solve_ivp to steady state, LSODA, warm-started sweeps), all measured in this one run.
 Brute-force sweeps are run on a subset of frequencies and extrapolated (said in the output).
@@ -19,6 +19,9 @@ from scipy.integrate import solve_ivp
 import motorlink.numeric as mn
 
 QUICK = "--quick" in sys.argv
+ONLY = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv[:-1] else None
+if ONLY not in (None, "duffing"):
+    sys.exit(f"--only {ONLY!r}: the only section that can be run alone is 'duffing'")
 
 
 def median_time(fn, repeats=5):
@@ -68,21 +71,55 @@ def section(title):
     print(f"\n--- {title} ---", flush=True)
 
 
+#: The speed target of the Duffing FRC benchmark (issue 6): points, fold accuracy, warm time.
+TARGET_POINTS, TARGET_FOLD_ERROR, TARGET_MS = 200, 1e-8, 50.0
+
+
 def duffing():
     section("Duffing FRC, Omega 0.5 -> 1.6 (NLvib benchmark), stability at every point, folds located")
     pr = mn.duffing_example()
-    o = mn.ContinuationOptions(step=0.02, max_step=0.05)
+    o = mn.ContinuationOptions(step=0.02, max_step=0.05, predictor="tangent")
+    oh = mn.ContinuationOptions(step=0.02, max_step=0.05, predictor="hermite")
+    # converged reference folds: a much finer collocation (N=40, d=6; order 12 at the mesh points)
+    fine = mn.frequency_response(pr, "Omega", (0.5, 1.6), options=o,
+                                 collocation=mn.CollocationOptions(intervals=40, degree=6))
+    ref_folds = sorted(s.parameter for s in fine.folds)
+    print(f"reference folds (collocation N=40 d=6): {ref_folds[0]:.12f} {ref_folds[1]:.12f}")
     res = {}
-    for name, kw in [("collocation N=20 d=4", dict(method="collocation")),
-                     ("collocation N=10 d=4", dict(method="collocation", collocation=mn.CollocationOptions(intervals=10))),
-                     ("harmonic balance H=7", dict(method="harmonic_balance")),
-                     ("harmonic balance H=5", dict(method="harmonic_balance", harmonic_balance=mn.HarmonicBalanceOptions(harmonics=5)))]:
-        t_cold, frc = median_time(lambda: mn.frequency_response(pr, "Omega", (0.5, 1.6), options=o, **kw), 1)
-        t, frc = median_time(lambda: mn.frequency_response(pr, "Omega", (0.5, 1.6), options=o, **kw), 3 if QUICK else 7)
+    configs = [("collocation N=20 d=4", dict(method="collocation"), o),
+               ("collocation N=10 d=4", dict(method="collocation", collocation=mn.CollocationOptions(intervals=10)), o),
+               ("collocation N=7 d=6", dict(method="collocation", collocation=mn.CollocationOptions(intervals=7, degree=6)), o),
+               ("harmonic balance H=7", dict(method="harmonic_balance"), o),
+               ("harmonic balance H=5", dict(method="harmonic_balance", harmonic_balance=mn.HarmonicBalanceOptions(harmonics=5)), o),
+               ("collocation N=20 d=4 hermite", dict(method="collocation"), oh),
+               ("collocation N=7 d=6 hermite", dict(method="collocation", collocation=mn.CollocationOptions(intervals=7, degree=6)), oh),
+               ("harmonic balance H=5 hermite", dict(method="harmonic_balance", harmonic_balance=mn.HarmonicBalanceOptions(harmonics=5)), oh)]
+    meets = []
+    built = set()
+    for name, kw, opts in configs:
+        t_cold, frc = median_time(lambda: mn.frequency_response(pr, "Omega", (0.5, 1.6), options=opts, **kw), 1)
+        t, frc = median_time(lambda: mn.frequency_response(pr, "Omega", (0.5, 1.6), options=opts, **kw), 3 if QUICK else 9)
         folds = sorted(s.parameter for s in frc.folds)
+        ferr = max(abs(a - b) for a, b in zip(folds, ref_folds)) if len(folds) == 2 else np.inf
+        every = frc.multipliers is not None and bool(np.all(np.isfinite(frc.multipliers[:, 0])))
+        ok = len(frc) >= TARGET_POINTS and every and ferr < TARGET_FOLD_ERROR and t * 1e3 < TARGET_MS
         res[name] = (t, frc)
-        print(f"{name:24s}: {len(frc)} points, warm {t * 1e3:7.1f} ms (cold incl. build {t_cold * 1e3:6.1f} ms), "
-              f"folds {folds[0]:.10f} {folds[1]:.10f}, peak {frc.peak()[1]:.8f} at {frc.peak()[0]:.8f}")
+        key = repr(sorted(kw.items()))
+        first = "first call, discretisation already built" if key in built else "cold incl. build"
+        built.add(key)
+        if ok:
+            meets.append((t, name, ferr, len(frc)))
+        print(f"{name:29s}: {len(frc)} points, warm {t * 1e3:6.1f} ms ({first} {t_cold * 1e3:6.1f} ms), "
+              f"folds {folds[0]:.10f} {folds[1]:.10f} (max error {ferr:.1e}), stability at every point: {every}, "
+              f"peak {frc.peak()[1]:.8f} at {frc.peak()[0]:.8f}{'  <- meets the target' if ok else ''}")
+    print(f"target: >= {TARGET_POINTS} points, multipliers at every point, both folds within {TARGET_FOLD_ERROR:.0e} "
+          f"of the reference, warm < {TARGET_MS:.0f} ms (median, OPENBLAS_NUM_THREADS=1)")
+    if meets:
+        t, name, ferr, npts = min(meets)
+        print(f"TARGET MET by {len(meets)} configuration(s); fastest: {name}, {t * 1e3:.1f} ms, {npts} points, "
+              f"fold error {ferr:.1e}")
+    else:
+        print("TARGET NOT MET by any configuration on this machine")
     ref = res["collocation N=20 d=4"][1]
     # brute force: warm-started LSODA sweep up and down; per-frequency cost measured on a subset
     n_sub = 8 if QUICK else 20
@@ -219,6 +256,8 @@ def cost_table():
 if __name__ == "__main__":
     print(f"motorlink.numeric benchmarks (OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}, quick={QUICK})")
     duffing()
+    if ONLY == "duffing":
+        sys.exit(0)
     chain_orbit()
     chain_frc()
     cost_table()

@@ -84,7 +84,8 @@ def test_orbit_results(frc, tmp_path):
 
 def test_failed_continuation_keeps_partial_branch():
     pr = mn.duffing_example()
-    o = mn.ContinuationOptions(step=0.05, max_step=0.3, min_step=0.04, max_iterations=2)
+    o = mn.ContinuationOptions(step=0.05, max_step=0.3, min_step=0.04, max_iterations=2,
+                                predictor="tangent")  # too few iterations for the Euler predictor
     res = mn.frequency_response(pr, "Omega", (0.5, 1.6), options=o)
     assert res.status == "failed" and "step below minimum" in res.message and len(res) >= 1
     with pytest.raises(ConvergenceError) as ei:
@@ -155,3 +156,17 @@ def test_continuation_in_forcing_amplitude():
     assert br.parameter_name == "F" and br.parameter[-1] == pytest.approx(0.18, abs=1e-10)
     direct = mn.solve_orbit(pr)
     assert br.first_harmonic[-1, 0] == pytest.approx(direct.first_harmonic[0], abs=1e-9)
+
+
+def test_hermite_and_tangent_predictors_give_the_same_branch():
+    """The predictor only changes where each corrector starts: the converged folds must agree to
+    the corrector tolerance, and the branch ends exactly on the range bound."""
+    pr = mn.duffing_example()
+    folds = {}
+    for predictor in ("tangent", "hermite"):
+        res = mn.frequency_response(pr, "Omega", (0.5, 1.6), options=mn.ContinuationOptions(predictor=predictor))
+        assert res.status == "success"
+        folds[predictor] = sorted(s.parameter for s in res.special_points if s.kind == "fold")
+        assert res.parameter[-1] == 1.6 and res.parameter[0] == 0.5
+    assert len(folds["hermite"]) == 2
+    np.testing.assert_allclose(folds["hermite"], folds["tangent"], rtol=0, atol=1e-9)

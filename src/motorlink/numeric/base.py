@@ -125,6 +125,8 @@ class Discretization:
         sp = self.jac_res.sparsity_out(0)
         self._jrow, self._jcol = (np.asarray(v) for v in sp.get_triplet())
         self.fast_newton = FastFunction(self.newton_step)
+        self.fast_residual_norm = FastFunction(
+            ca.Function("residual_norm", [wm, pm, am], [ca.norm_inf(self.residual(wm, pm, am))]))
         self._build_extra()
         self._built = True
         return self
@@ -158,6 +160,10 @@ class Discretization:
         """One bordered Newton iteration: ``(dw, tangent, residual_norm)`` (see :meth:`build`)."""
         dw, tn, rn = self.fast_step(w, wp, tw, self.p_base, aux)
         return dw.copy(), tn.copy(), float(rn[0])
+
+    def residual_norm(self, w, aux) -> float:
+        """``max |R(w)|`` (one cheap CasADi call: verification of a one-iteration corrector)."""
+        return float(self.fast_residual_norm(w, self.p_base, aux)[0][0])
 
     def point_multipliers(self, w):
         """Multipliers at an accepted continuation point (may reuse the last Newton factorisation)."""
@@ -208,6 +214,19 @@ class Discretization:
         a1 = np.hypot(Cc @ u, Cs @ u)
         _, X = self.samples(w, fine=True)
         return a1, _peak_to_peak(X)
+
+    def first_harmonic(self, w: np.ndarray) -> np.ndarray:
+        """First-harmonic amplitude of each state (the first output of :meth:`amplitudes`)."""
+        Cc, Cs = self.harmonic_maps()
+        u = w[: self.n]
+        return np.hypot(Cc @ u, Cs @ u)
+
+    def amplitudes_many(self, ws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`amplitudes` of many solutions (rows of ws): arrays (points, nx) of the first-harmonic
+        amplitude and the peak-to-peak (subclasses vectorise it over the points)."""
+        out = [self.amplitudes(w) for w in ws]
+        nx = self.nx
+        return (np.array([o[0] for o in out]).reshape(-1, nx), np.array([o[1] for o in out]).reshape(-1, nx))
 
     def amplitude_slope(self, w: np.ndarray, t: np.ndarray, coordinate: int) -> float:
         """Derivative of the first-harmonic amplitude of ``coordinate`` along tangent t."""
@@ -265,7 +284,22 @@ _EMPTY = np.zeros(0)
 
 
 def _peak_to_peak(X: np.ndarray) -> np.ndarray:
-    """Peak-to-peak of periodic samples (last row repeats the first), refined by parabolas."""
+    """Peak-to-peak of periodic samples (last row repeats the first), refined by parabolas.
+
+    X is (samples + 1, nx), or (points, samples + 1, nx) for many orbits at once.
+    """
+    if X.ndim == 3:
+        Y = X[:, :-1]
+        m = Y.shape[1]
+        ext = []
+        for k in (np.argmax(Y, axis=1), np.argmin(Y, axis=1)):
+            y0 = np.take_along_axis(Y, ((k - 1) % m)[:, None, :], axis=1)[:, 0]
+            y1 = np.take_along_axis(Y, k[:, None, :], axis=1)[:, 0]
+            y2 = np.take_along_axis(Y, ((k + 1) % m)[:, None, :], axis=1)[:, 0]
+            den = y0 - 2 * y1 + y2
+            safe = np.where(den != 0, den, 1.0)
+            ext.append(np.where(den != 0, y1 - 0.125 * (y2 - y0) ** 2 / safe, y1))
+        return ext[0] - ext[1]
     Y = X[:-1]
     m, nx = Y.shape
     cols = np.arange(nx)

@@ -389,6 +389,19 @@ class CollocationDiscretization(Discretization):
         t = np.arange(N * self.fine + 1) / (N * self.fine) * T
         return t, np.vstack([Xf, U[:, 0]])
 
+    def amplitudes_many(self, ws):
+        """First-harmonic amplitudes and peak-to-peak of many solutions (rows of ws), vectorised."""
+        from motorlink.numeric.base import _peak_to_peak
+
+        ws = np.atleast_2d(np.asarray(ws, dtype=float))
+        u = ws[:, : self.n]
+        a1 = np.hypot(u @ self._Cc.T, u @ self._Cs.T)
+        P = len(ws)
+        U = ws[:, : self.n_states].reshape(P, self.N, self.d + 1, self.nx)
+        Xf = np.matmul(self.L_fine, U).reshape(P, self.N * self.fine, self.nx)  # block-diagonal L_big
+        X = np.concatenate([Xf, U[:, 0, :1]], axis=1)
+        return a1, _peak_to_peak(X)
+
     def error_estimate(self, w) -> float:
         """Relative size of the jump of the derivative between intervals (mesh adequacy)."""
         U = self._U(w)

@@ -1,9 +1,16 @@
 """Pseudo-arclength continuation of periodic orbits with bifurcation detection.
 
-Works on any :class:`~motorlink.numeric.base.Discretization`.  Predictor along the tangent,
-corrector on ``[R(w); t^T W (w - w_pred)] = 0`` (one CasADi call per Newton iteration solves the
-bordered system for the correction AND the new tangent), adaptive steps (Newton count, tangent
-angle), and on every accepted step the test functions
+Works on any :class:`~motorlink.numeric.base.Discretization`.  Predictor along the tangent
+(``ContinuationOptions.predictor = "tangent"``) or the cubic Hermite extrapolation through the last
+two points and their tangents, moved along itself onto the corrector plane (``"hermite"``, error
+O(h^4)), corrector on ``[R(w); t^T W (w - w_pred)] = 0`` (one CasADi call per Newton iteration
+solves the bordered system for the correction AND the new tangent).  A first correction is final
+when two independent estimates of the next one are below the tolerance: the quadratic rate
+``2 K e^2`` with the largest Newton constant K measured on the branch, and the residual
+contraction ``e |R(w_1)| / |R(w_0)|`` (one residual evaluation, margin 10); with the Hermite
+predictor most points then cost one factorisation.  Adaptive steps (Newton count, tangent
+angle), and on every accepted step the Floquet multipliers at the converged point and the test
+functions
 
 * fold (saddle-node): the parameter component of the tangent changes sign;
 * peak: the slope of the first-harmonic amplitude of a chosen coordinate changes from + to -;
@@ -29,8 +36,10 @@ angle), and on every accepted step the test functions
     themselves carry noise (~1e-9 with shooting).
 
 Each crossing is located by an Illinois (safeguarded secant, bracketing) iteration on the
-arclength, every trial point being a converged corrector with exact multipliers, so a fold
-parameter or a stability edge is accurate to ~1e-9.  Branch
+arclength, every trial point being a strictly converged corrector (started from the cubic Hermite
+interpolant of the step ends) with exact multipliers, so a fold parameter or a stability edge is
+accurate to ~1e-9; an end point on the parameter bound is put exactly on it by Newton at fixed
+parameter.  Amplitudes of all points are computed at the end in one vectorised call.  Branch
 switching: at period doubling onto the period-2T branch (doubled mesh, tangent = the Floquet
 eigenfunction with ``v(t + T) = -v(t)``), at branch points along the second kernel direction.
 Backbone curves (nonlinear normal modes) continue the unforced, undamped orbits in the period,
@@ -106,7 +115,10 @@ def is_conservative(mult: np.ndarray | None, tol: float | None = None) -> bool:
     if mult is None or len(mult) == 0:
         return False
     tol = CONSERVATIVE_TOLERANCE if tol is None else tol
-    return bool(abs(float(np.sum(np.log(np.abs(np.asarray(mult, dtype=complex)))))) < tol)
+    m = np.asarray(mult, dtype=complex).tolist()
+    if 0 in m:
+        return False
+    return abs(math.fsum(math.log(abs(z)) for z in m)) < tol
 
 
 def _pair_discriminants(mult) -> np.ndarray:
@@ -185,11 +197,10 @@ def neimark_sacker_test(mult: np.ndarray | None, rank: int = 0, band: float = NS
     """
     if mult is None:
         return float("nan")
-    m = np.asarray(mult, dtype=complex)
-    up = m[m.imag > 1e-7 * np.maximum(1.0, np.abs(m))]
-    if up.size <= rank:
+    r = sorted((abs(z) for z in np.asarray(mult, dtype=complex).tolist() if z.imag > 1e-7 * max(1.0, abs(z))),
+               reverse=True)
+    if len(r) <= rank:
         return float("nan")
-    r = np.sort(np.abs(up))[::-1]
     return float(r[rank] - 1.0 - band)
 
 
@@ -220,31 +231,43 @@ class _Tracer:
         self.n_trivial = 0
         if disc.problem.autonomous:
             self.n_trivial = 2 if getattr(disc, "mode", "") == "backbone" else 1
+        #: Largest Newton constant ``e_{k+1} / e_k^2`` seen on this branch (None: none measured yet,
+        #: so the first correctors always take a second iteration).
+        self.newton_constant: float | None = None
 
     def norm(self, v: np.ndarray) -> float:
         return math.sqrt(float(np.dot(self.W * v, v)))
 
-    def correct(self, wp: np.ndarray, t: np.ndarray, wa: np.ndarray | None = None):
-        """Corrector from predictor wp with arclength row t (through wp).
+    def correct(self, wp: np.ndarray, t: np.ndarray, start: np.ndarray | None = None, strict: bool = False):
+        """Corrector on the hyperplane through wp orthogonal to the arclength row t.
 
+        Newton starts from ``start`` (default wp: a higher-order predictor on or near that plane).
         Returns ``(w, t_new, iterations, residual, why)``; w is None on failure.  A correction
-        whose successor is predicted below the tolerance by the quadratic rate
-        ``e_{k+1} ~ e_k^3 / e_{k-1}^2`` is accepted without one more iteration.
+        whose successor is predicted below the tolerance by the quadratic rate is accepted without
+        one more iteration: ``e_{k+1} ~ e_k^3 / e_{k-1}^2`` from the last two corrections, or
+        (``strict=False``, after the first one) when :meth:`_one_step_converged` says so (quadratic
+        rate with the Newton constant measured on this branch AND residual contraction).  Special
+        points are located with ``strict=True``.
         """
         d, o = self.d, self.o
         aux = d.aux(wp)
         tw = self.W * t
-        w = wp.copy()
+        w = (wp if start is None else start).copy()
         rn = np.inf
         prev = None
+        wn = 1.0 + self.norm(w)
         for it in range(1, o.max_iterations + 1):
             dw, tn, rn = d.step(w, wp, tw, aux)
             if not np.all(np.isfinite(dw)):
                 return None, None, it, rn, "singular Jacobian"
-            w = w + dw
+            w += dw
             e = self.norm(dw)
-            lim = o.tolerance * (1.0 + self.norm(w))
-            if e < lim or (prev is not None and e < 1e-3 and e < prev and e**3 < lim * prev**2):
+            lim = o.tolerance * wn
+            if prev is not None and 1e-12 * wn < e and prev < 1e-3:
+                k_new = e / prev**2
+                self.newton_constant = k_new if self.newton_constant is None else max(self.newton_constant, k_new)
+            if (e < lim or (prev is not None and e < 1e-3 and e < prev and e**3 < lim * prev**2)
+                    or (prev is None and not strict and self._one_step_converged(w, aux, e, rn, lim))):
                 tn = tn / self.norm(tn)
                 if np.dot(tw, tn) < 0:
                     tn = -tn
@@ -253,6 +276,19 @@ class _Tracer:
                 return None, None, it, rn, "diverging Newton iteration"
             prev = e
         return None, None, o.max_iterations, rn, "no convergence"
+
+    def _one_step_converged(self, w, aux, e, rn0, lim) -> bool:
+        """Accept the first correction (size e, residual rn0 before it) without a second iteration?
+
+        Two independent estimates of the next correction must both be below the tolerance: the
+        quadratic rate ``2 K e^2`` (K: :attr:`newton_constant`, measured on this branch) and the
+        residual contraction ``e |R(w)| / rn0`` (one residual evaluation at the new iterate), the
+        latter with a margin of 10.
+        """
+        K = self.newton_constant
+        if K is None or not (2.0 * K * e * e < lim) or not rn0 > 0:
+            return False
+        return e * self.d.residual_norm(w, aux) / rn0 < 0.1 * lim
 
     def tangent_at(self, w: np.ndarray, direction_row: np.ndarray) -> np.ndarray:
         _, tn, _ = self.d.step(w, w, self.W * direction_row, self.d.aux(w))
@@ -275,20 +311,30 @@ class _Tracer:
             out["neimark_sacker"] = neimark_sacker_test(mult)
         return out
 
-    def locate(self, wa, ta, h, fn, ga, gb, tol):
-        """Illinois iteration on s in (0, h) for fn(w, t) = 0; returns (w, t, s)."""
+    def locate(self, wa, ta, h, fn, ga, gb, tol, wb=None, tb=None):
+        """Illinois iteration on s in (0, h) for fn(w, t) = 0; returns (w, t, s).
+
+        Every trial is a strict corrector on the plane ``ta . W (w - wa) = s``, started from the
+        cubic Hermite interpolant of the step ends ``(wa, ta)``, ``(wb, tb)`` when these are given.
+        """
         lo, hi, glo, ghi = 0.0, h, ga, gb
         side = 0
         best = None
         s_prev = None
+        sig = self.norm(wb - wa) if wb is not None else 0.0
+
+        def trial(s):
+            start = _hermite_on_plane(self, wa, ta, wb, tb, sig, s / h, ta, s) if sig > 0 else None
+            return self.correct(wa + s * ta, ta, start, strict=True)
+
         for _ in range(80):
             s = (lo * ghi - hi * glo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
             if not (lo < s < hi):
                 s = 0.5 * (lo + hi)
-            w, t, _, _, _ = self.correct(wa + s * ta, ta)
+            w, t, _, _, _ = trial(s)
             if w is None:
                 s = 0.5 * (lo + hi)
-                w, t, _, _, _ = self.correct(wa + s * ta, ta)
+                w, t, _, _, _ = trial(s)
                 if w is None:
                     break
             g = fn(w, t)
@@ -307,6 +353,56 @@ class _Tracer:
                     ghi *= 0.5
                 side = -1
         return best
+
+
+def _hermite_on_plane(tr, w0, t0, w1, t1, sig, x, ta, s):
+    """Point of the cubic Hermite curve through ``w0`` (slope t0) at x = 0 and ``w1`` (slope t1)
+    at x = 1 (chord ``sig``) that lies on the corrector plane ``ta . W (w - w_ref) = s`` with
+    ``w_ref = w1`` for ``x > 1`` (extrapolation) and ``w_ref = w0`` else (interpolation); x is the
+    first guess of its curve parameter (two scalar Newton steps on the plane equation move it
+    along the curve)."""
+    tw = tr.W * ta
+    q0, q1, r0, r1 = float(np.dot(tw, w0)), float(np.dot(tw, w1)), sig * float(np.dot(tw, t0)), sig * float(np.dot(tw, t1))
+    target = s + (q1 if x > 1 else q0)
+    for _ in range(2):
+        x2 = x * x
+        x3 = x2 * x
+        val = (2 * x3 - 3 * x2 + 1) * q0 + (x3 - 2 * x2 + x) * r0 + (3 * x2 - 2 * x3) * q1 + (x3 - x2) * r1 - target
+        der = (6 * x2 - 6 * x) * (q0 - q1) + (3 * x2 - 4 * x + 1) * r0 + (3 * x2 - 2 * x) * r1
+        if der == 0:
+            break
+        x -= val / der
+    x2 = x * x
+    x3 = x2 * x
+    return (2 * x3 - 3 * x2 + 1) * w0 + ((x3 - 2 * x2 + x) * sig) * t0 + (3 * x2 - 2 * x3) * w1 + ((x3 - x2) * sig) * t1
+
+
+def _predictor(tr, pts, h):
+    """Start of the corrector for a step h from the last point: the cubic Hermite extrapolation
+    through the last two points and their tangents, moved along it onto the corrector plane (error
+    O(h^4) instead of the tangent predictor's O(h^2), so most correctors converge in one Newton
+    iteration), or None (the tangent predictor) when there is no previous point or the step is
+    much longer than the last one."""
+    if len(pts) < 2:
+        return None
+    w0, t0, w1, t1 = pts[-2]["w"], pts[-2]["t"], pts[-1]["w"], pts[-1]["t"]
+    sig = tr.norm(w1 - w0)
+    if not (sig > 0 and h <= 1.6 * sig):
+        return None
+    return _hermite_on_plane(tr, w0, t0, w1, t1, sig, 1.0 + h / sig, t1, h)
+
+
+def _on_boundary(disc, w, bound, tolerance):
+    """The located end point w moved exactly onto the parameter bound (Newton at fixed parameter;
+    the located point itself where that fails)."""
+    wb = np.array(w, dtype=float)
+    wb[-1] = bound
+    try:
+        wb, _ = disc.solve_fixed(wb, tolerance=tolerance)
+    except ConvergenceError:
+        return w
+    wb[-1] = bound
+    return wb
 
 
 def continue_branch(
@@ -367,9 +463,13 @@ def continue_branch(
     pts: list[dict[str, Any]] = []
     specials: list = []
 
-    def record(wv, tv, mult):
-        a1, ptp = disc.amplitudes(wv)
-        pts.append({"w": wv, "t": tv, "mult": mult, "a1": a1, "ptp": ptp})
+    track_amplitude = bool(np.isfinite(amplitude_max))
+
+    def record(wv, tv, mult, special=False):
+        # amplitudes of all points are computed at the end in one vectorised call; only the end
+        # test on amplitude_max and the special points need the first harmonic now
+        a1 = disc.first_harmonic(wv) if (track_amplitude or special) else None
+        pts.append({"w": wv, "t": tv, "mult": mult, "a1": a1, "ptp": None})
 
     mult = tr.multipliers(w) if o.stability else None
     record(w, t, mult)
@@ -385,7 +485,10 @@ def continue_branch(
             status, message = "max_points", f"stopped at max_points = {o.max_points}"
             break
         wa, ta = pts[-1]["w"], pts[-1]["t"]
-        wn, tn, it, rn, why = tr.correct(wa + h * ta, ta)
+        start = _predictor(tr, pts, h) if (o.predictor == "hermite" and not first) else None
+        wn, tn, it, rn, why = tr.correct(wa + h * ta, ta, start)
+        if wn is None and start is not None:  # a poor extrapolation must not cost more than the tangent
+            wn, tn, it, rn, why = tr.correct(wa + h * ta, ta)
         if wn is not None and not first:
             cosang = float(np.dot(tr.W * ta, tn))
             if cosang < 0.97 and h > o.min_step * 4:
@@ -421,12 +524,13 @@ def continue_branch(
                     found.append("branch_point")
         # boundary / amplitude end
         end = None
+        bound = None
         if not (lo <= wn[-1] <= hi):
             bound = hi if wn[-1] > hi else lo
             end = ("end", lambda wv, tv, b=bound: wv[-1] - b, wa[-1] - bound, wn[-1] - bound)
-        elif np.isfinite(amplitude_max) and pts[-1]["a1"][coordinate] <= amplitude_max < disc.amplitudes(wn)[0][coordinate]:
-            end = ("end", lambda wv, tv: disc.amplitudes(wv)[0][coordinate] - amplitude_max,
-                   pts[-1]["a1"][coordinate] - amplitude_max, disc.amplitudes(wn)[0][coordinate] - amplitude_max)
+        elif track_amplitude and pts[-1]["a1"][coordinate] <= amplitude_max < disc.first_harmonic(wn)[coordinate]:
+            end = ("end", lambda wv, tv: disc.first_harmonic(wv)[coordinate] - amplitude_max,
+                   pts[-1]["a1"][coordinate] - amplitude_max, disc.first_harmonic(wn)[coordinate] - amplitude_max)
         located = []
         for kind in found:
             if kind == "neimark_sacker":
@@ -440,12 +544,14 @@ def continue_branch(
                 def fn(wv, tv, kind=kind):
                     m = tr.multipliers(wv) if kind not in ("fold", "peak") else None
                     return tr.tests(wv, tv, m)[kind]
-            res = tr.locate(wa, ta, h, fn, ga, gb, o.locate_tolerance)
+            res = tr.locate(wa, ta, h, fn, ga, gb, o.locate_tolerance, wn, tn)
             if res is not None:
                 located.append((res[2], kind, res[0], res[1]))
         if end is not None:
-            res = tr.locate(wa, ta, h, end[1], end[2], end[3], o.locate_tolerance)
+            res = tr.locate(wa, ta, h, end[1], end[2], end[3], o.locate_tolerance, wn, tn)
             endpt = (res[2], "end", res[0], res[1]) if res is not None else None
+            if endpt is not None and bound is not None and not disc.problem.autonomous:
+                endpt = (endpt[0], "end", _on_boundary(disc, endpt[2], bound, o.tolerance), endpt[3])
         else:
             endpt = None
         located.sort(key=lambda r: r[0])
@@ -454,7 +560,7 @@ def continue_branch(
             if s > stop_s:
                 continue
             mv = tr.multipliers(wv) if o.stability else None
-            record(wv, tv, mv)
+            record(wv, tv, mv, special=True)
             common = dict(kind=kind, parameter=float(wv[-1]), index=len(pts) - 1, first_harmonic=pts[-1]["a1"],
                           multipliers=mv, solution=wv, tangent=tv)
             if kind == "neimark_sacker":
@@ -474,6 +580,9 @@ def continue_branch(
         elif it >= 6:
             h = max(h * 0.6, o.min_step)
     prog.close()
+    a1s, ptps = disc.amplitudes_many(np.array([q["w"] for q in pts]))
+    for q, a1, ptp in zip(pts, a1s, ptps):
+        q["a1"], q["ptp"] = a1, ptp
     frc = FrequencyResponse.from_points(disc, pts, specials, status, message, o)
     if status == "failed" and raise_on_failure:
         raise ConvergenceError(message, reason=message.split(": ")[-1], parameter=float(pts[-1]["w"][-1]),

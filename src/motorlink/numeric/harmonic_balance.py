@@ -187,6 +187,20 @@ class HarmonicBalanceDiscretization(Discretization):
         t = np.arange(m + 1) / m * T
         return t, np.vstack([X, X[:1]])
 
+    def amplitudes_many(self, ws):
+        """First-harmonic amplitudes and peak-to-peak of many solutions (rows of ws), vectorised."""
+        from motorlink.numeric.base import _peak_to_peak
+
+        ws = np.atleast_2d(np.asarray(ws, dtype=float))
+        nx = self.nx
+        Cf = ws[:, : self.n].reshape(len(ws), 2 * self.H + 1, nx)
+        a1 = np.hypot(Cf[:, 1], Cf[:, 2])
+        m = max(8 * self.H, 64)
+        if m not in self._synth:
+            self._synth[m] = fourier_matrices(self.H, m)[0]
+        X = np.matmul(self._synth[m], Cf)
+        return a1, _peak_to_peak(np.concatenate([X, X[:, :1]], axis=1))
+
     def error_estimates(self, w) -> dict[str, float]:
         """Time-domain residual at 4x oversampling (relative to max |x'|) and highest-harmonic decay."""
         self.build()

@@ -33,7 +33,7 @@ class CollocationOptions:
     intervals : int
         Number of mesh intervals N (>= 2).
     degree : int
-        Collocation degree d (1..10): number of collocation points per interval.
+        Collocation degree d (1..9, CasADi's collocation points): number of collocation points per interval.
     scheme : {"legendre", "radau"}
         Gauss-Legendre points (superconvergent, order 2d at mesh points) or Radau IIA.
     linear_solver : {"auto", "sparse", "condensed"}
@@ -54,8 +54,8 @@ class CollocationOptions:
                f"CollocationOptions.linear_solver = {self.linear_solver!r}: must be 'auto', 'sparse' or 'condensed'")
         _check(p, isinstance(self.intervals, int) and self.intervals >= 2,
                f"CollocationOptions.intervals = {self.intervals!r}: must be an integer >= 2")
-        _check(p, isinstance(self.degree, int) and 1 <= self.degree <= 10,
-               f"CollocationOptions.degree = {self.degree!r}: must be an integer in 1..10")
+        _check(p, isinstance(self.degree, int) and 1 <= self.degree <= 9,
+               f"CollocationOptions.degree = {self.degree!r}: must be an integer in 1..9")
         _check(p, self.scheme in ("legendre", "radau"),
                f"CollocationOptions.scheme = {self.scheme!r}: must be 'legendre' or 'radau'")
         if p:
@@ -154,6 +154,11 @@ class ContinuationOptions:
         Recompute the monodromy at every converged point.  By default a condensed collocation
         reuses the monodromy of its last Newton iterate (error of the order of the last correction,
         ~1e-5; special points are always located with exact multipliers).
+    predictor : {"tangent", "hermite"}
+        Start of each corrector (default ``"hermite"``): the tangent (Euler) predictor ``w + h t`` (error O(h^2), about two
+        Newton iterations per point), or the cubic Hermite extrapolation through the last two points
+        and their tangents, moved onto the corrector plane (error O(h^4): most points converge in
+        one verified Newton iteration, see :mod:`motorlink.numeric.continuation`).
     """
 
     step: float = 0.05
@@ -168,6 +173,7 @@ class ContinuationOptions:
     direction: int = 1
     progress: bool | None = None
     exact_multipliers: bool = False
+    predictor: str = "hermite"
 
     def __post_init__(self) -> None:
         p: list[str] = []
@@ -182,6 +188,8 @@ class ContinuationOptions:
                f"ContinuationOptions.max_iterations = {self.max_iterations!r}: must be in 1..100")
         _check(p, self.locate_tolerance > 0,
                f"ContinuationOptions.locate_tolerance = {self.locate_tolerance!r}: must be > 0")
+        _check(p, self.predictor in ("tangent", "hermite"),
+               f"ContinuationOptions.predictor = {self.predictor!r}: must be 'tangent' or 'hermite'")
         _check(p, self.direction in (1, -1),
                f"ContinuationOptions.direction = {self.direction!r}: must be +1 or -1")
         if p:

@@ -203,7 +203,7 @@ class FrequencyResponse:
             mult = np.full((len(pts), nm), np.nan + 0j)
             for i, p in enumerate(pts):
                 mult[i, : len(p["mult"])] = p["mult"]
-            stable = np.array([is_stable(p["mult"]) for p in pts])
+            stable = np.all(~(np.abs(mult) > 1 + 1e-6), axis=1)  # is_stable of each point (NaN = padding)
         else:
             mult, stable = None, np.ones(len(pts), dtype=bool)
         lo = min(lam) if len(lam) else -np.inf

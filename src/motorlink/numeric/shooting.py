@@ -72,6 +72,9 @@ class ShootingDiscretization(Discretization):
         F = np.fft.rfft(X[:m], axis=0) / m
         return 2 * np.abs(F[1]), _peak_to_peak(X)
 
+    def first_harmonic(self, w):
+        return self.amplitudes(w)[0]
+
     def amplitude_slope(self, w, t, coordinate):
         eps = 1e-6
         a0 = self.amplitudes(w)[0][coordinate]
