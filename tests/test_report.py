@@ -256,7 +256,7 @@ def test_super_harmonic_response_matches_the_linear_oscillator_textbook_result()
 
     w, xi, F, k = 2 * math.pi * 28.0, 0.02, 50.0, 6
     modal = _one_mode_modal(w, xi, F, 0.3, k)
-    system, symbols = A.modal_oscillators(modal, (1,), (k,))
+    system, symbols = A.symbolic_modal_oscillators(modal, (1,), (k,))
     rel, _, _ = A.case_relation((0, k, -1), 1)
     sol = solvability_conditions(system, rel)
     values = {n: v for n, _, v, _ in symbols}
@@ -271,10 +271,10 @@ def test_super_harmonic_response_matches_the_linear_oscillator_textbook_result()
     np.testing.assert_allclose(resp["amplitude"][:, 0], exact, rtol=0.03)  # first-order accuracy near resonance
 
 
-def test_modal_oscillators_rejects_modes_out_of_range():
+def test_symbolic_modal_oscillators_rejects_modes_out_of_range():
     modal = _one_mode_modal(100.0, 0.02, 1.0, 0.0, 3)
     with pytest.raises(DesignError, match="modes"):
-        A.modal_oscillators(modal, (2,), (3,))
+        A.symbolic_modal_oscillators(modal, (2,), (3,))
 
 
 # ------------------------------------------------------------------------------ degradation and input

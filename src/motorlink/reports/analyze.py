@@ -44,7 +44,7 @@ __all__ = [
     "AnalysisResult",
     "run_analysis",
     "analyze_command",
-    "modal_oscillators",
+    "symbolic_modal_oscillators",
     "case_relation",
     "slow_flow_response",
     "default_output_dir",
@@ -683,9 +683,12 @@ def case_relation(coefficients: Sequence[int], n_modes: int) -> tuple[str, str, 
     return f"{names[j]} = {sp.sstr(rhs)}", names[j], int(c[j])
 
 
-def modal_oscillators(modal: Any, modes: Sequence[int], harmonics: Sequence[int], *,
+def symbolic_modal_oscillators(modal: Any, modes: Sequence[int], harmonics: Sequence[int], *,
                       relative_cutoff: float = 1e-9) -> tuple[Any, list]:
-    """The modal equations (Eq. 36) of ``modes`` as a weakly nonlinear system.
+    """The modal equations (Eq. 36) of ``modes`` as a weakly nonlinear system with SYMBOLIC
+    coefficients, for the closed-form solvability conditions the report prints (the numeric
+    analysis uses :func:`motorlink.perturbation.paper_system.modal_oscillators`, which maps
+    the same terms with the design's numbers).
 
     Every coefficient becomes a symbol with its value from the :class:`ModalSystem`
     (so that the solvability conditions come out in closed form and are evaluated
@@ -916,7 +919,7 @@ def _stage_mms(result: AnalysisResult, st: _Settings) -> str:
         c.harmonics = (k,) if 1 <= k <= modal.F0D.shape[0] else ()
         try:
             c.relation, _, _ = case_relation(coeffs, modal.count)
-            system, c.symbols = modal_oscillators(modal, c.modes, c.harmonics)
+            system, c.symbols = symbolic_modal_oscillators(modal, c.modes, c.harmonics)
             c.system = system
             c.solvability = solvability_conditions(system, c.relation)
             done += 1
