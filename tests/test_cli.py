@@ -105,3 +105,11 @@ def test_design_and_oscillator_sources_are_told_apart(tmp_path):
 def test_frc_of_a_design_needs_a_case():
     rc, out, err = run_cli("frc", "paper-1links")
     assert rc == 1 and "--case" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("args", [["backbone", "duffing", "--amplitude", "-1"],
+                                  ["backbone", "duffing", "--amplitude", "nan"],
+                                  ["backbone", "duffing", "--mode", "-1"]])
+def test_backbone_bad_input_is_refused(args):
+    rc, out, err = run_cli(*args)
+    assert rc == 1 and "backbone:" in err and "Traceback" not in err

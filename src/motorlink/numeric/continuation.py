@@ -669,6 +669,12 @@ def backbone(
 
     if problem.unfolding is None:
         raise DesignError("backbone needs problem.unfolding (from_second_order and the examples provide it)")
+    if not (isinstance(amplitude_max, (int, float)) and np.isfinite(amplitude_max) and amplitude_max > 0):
+        raise DesignError(f"backbone: amplitude_max = {amplitude_max!r}: must be a finite number > 0")
+    if not (0 <= coordinate < problem.nx):
+        raise DesignError(f"backbone: coordinate = {coordinate!r}: must be in [0, {problem.nx - 1}]")
+    if not (isinstance(mode, int) and mode >= 0):
+        raise DesignError(f"backbone: mode = {mode!r}: must be an integer >= 0")
     pv = problem.param_vector(params)
     pr = problem
     if not problem.autonomous:
