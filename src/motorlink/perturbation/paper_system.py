@@ -725,9 +725,10 @@ def _with_numbers(system: WeaklyNonlinearSystem, relations: Sequence[tuple], kee
                   ) -> tuple[WeaklyNonlinearSystem, list[tuple]]:
     """Replace ``omega<m>`` and the excitation frequency other than ``keep`` by exact rationals.
 
-    The particular solutions of the hard forcing then have numeric denominators, so the
-    slow flow's phases factor out (the engine's polar form needs ``exp(i beta)`` outside of
-    any symbolic denominator).
+    The particular solutions of the hard forcing then have numeric denominators: the
+    solvability conditions stay short (a design has dozens of modal coefficients) and
+    which frequencies are resonant is decided on exact numbers. (The engine itself now
+    handles phases inside symbolic denominators as well; this is for size and speed.)
     """
     rep = {}
     for sym, val in system.parameters.items():

@@ -625,12 +625,11 @@ def _sec_assembly(result: Any) -> str:
         v = np.asarray(getattr(cp, nm, []))
         for i in np.nonzero(np.abs(v) > 0)[0]:
             rows.append((r"$(\mathbf U_{\varepsilon1})_{" + str(i + 1) + "}$", _fmt(v[i])))
-    for j, nm in enumerate(("K_eps",)):
-        for q, A in enumerate(getattr(cp, nm, [])):
-            A = np.asarray(A)
-            for a, b in zip(*np.nonzero(np.abs(A) > 0)):
-                if a <= b:
-                    rows.append((rf"$(\mathbf K_{{\varepsilon{q + 1}}})_{{{a + 1},{b + 1}}}$", _fmt(A[a, b])))
+    for q, A in enumerate(getattr(cp, "K_eps", [])):
+        A = np.asarray(A)
+        for a, b in zip(*np.nonzero(np.abs(A) > 0)):
+            if a <= b:
+                rows.append((rf"$(\mathbf K_{{\varepsilon{q + 1}}})_{{{a + 1},{b + 1}}}$", _fmt(A[a, b])))
     if rows:
         text += _longtable("lr", ["coefficient of Eq. (28)", "value (SI)"], rows,
                            caption="Nonzero coefficients of the rotor equation, Eq.~(28), for this design.")
