@@ -36,7 +36,7 @@ from scipy.integrate import solve_ivp
 import motorlink.numeric as mn
 from motorlink.design import paper_design
 from motorlink.model import build_system
-from motorlink.perturbation.paper_system import effective_frequencies, modal_coefficients, modal_problem
+from motorlink.analysis.design_modal import effective_frequencies, modal_coefficients, modal_problem
 
 QUICK = "--quick" in sys.argv
 HZ = 2 * math.pi

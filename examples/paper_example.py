@@ -87,7 +87,7 @@ def main(name: str = "paper-1links", quick: bool = False) -> None:
 
     print("\n== 8. time response of the coupler midpoint (Figs. 8-13)")
     try:
-        from motorlink.numeric.design_response import simulate_design
+        from motorlink.analysis.design_response import simulate_design
     except ImportError as exc:
         print(f"  not computed: {exc}")
     else:

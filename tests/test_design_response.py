@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from motorlink.errors import DesignError
-from motorlink.numeric.design_response import (
+from motorlink.analysis.design_response import (
     amplitude_spectrum,
     label_frequency,
     simulate_command,

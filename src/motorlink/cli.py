@@ -102,7 +102,7 @@ def _cmd_analyze(args: argparse.Namespace) -> str:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> str:
-    from .numeric.design_response import simulate_command
+    from .analysis.design_response import simulate_command
 
     return simulate_command(args.design, duration=args.duration, no_motor=args.no_motor, plot=args.plot,
                             as_json=args.json)
@@ -164,7 +164,7 @@ def _cmd_mms(args: argparse.Namespace) -> str:
     if _is_design(args.file):
         from pathlib import Path
 
-        from .perturbation.paper_system import paper_resonance_analysis
+        from .analysis.design_modal import paper_resonance_analysis
 
         if args.order not in (None, 1):
             from .errors import DesignError
@@ -182,7 +182,7 @@ def _cmd_mms(args: argparse.Namespace) -> str:
 
 def _cmd_frc(args: argparse.Namespace) -> str:
     if _is_design(args.source):
-        from .numeric.design_response import paper_frequency_response
+        from .analysis.design_response import paper_frequency_response
 
         if not args.case:
             from .errors import DesignError

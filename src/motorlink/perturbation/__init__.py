@@ -9,7 +9,6 @@ from .frequency_factors import FrequencyFactor, frequency_factors
 from .interference import InterferenceDiagram, interference_diagram
 from .mms import SolvabilityResult, solvability_conditions
 from .oscillators import OrderedSystem, WeaklyNonlinearSystem
-from .paper_system import PaperResonanceAnalysis, modal_oscillators, paper_resonance_analysis
 from .resonance import ResonanceCondition, ResonanceReport, check_resonances
 from .response import (
     FrequencyResponseRelation,
@@ -42,7 +41,4 @@ __all__ = [
     "stability_boundaries",
     "evaluate_request",
     "mms_command",
-    "modal_oscillators",
-    "paper_resonance_analysis",
-    "PaperResonanceAnalysis",
 ]

@@ -687,7 +687,7 @@ def symbolic_modal_oscillators(modal: Any, modes: Sequence[int], harmonics: Sequ
                       relative_cutoff: float = 1e-9) -> tuple[Any, list]:
     """The modal equations (Eq. 36) of ``modes`` as a weakly nonlinear system with SYMBOLIC
     coefficients, for the closed-form solvability conditions the report prints (the numeric
-    analysis uses :func:`motorlink.perturbation.paper_system.modal_oscillators`, which maps
+    analysis uses :func:`motorlink.analysis.design_modal.modal_oscillators`, which maps
     the same terms with the design's numbers).
 
     Every coefficient becomes a symbol with its value from the :class:`ModalSystem`
@@ -935,11 +935,11 @@ def _stage_mms(result: AnalysisResult, st: _Settings) -> str:
 
 
 def _attach_paper_analysis(result: AnalysisResult, st: _Settings, cases: list[ResonanceCaseResult]) -> int:
-    """Run :func:`motorlink.perturbation.paper_system.paper_resonance_analysis` (the design's own
+    """Run :func:`motorlink.analysis.design_modal.paper_resonance_analysis` (the design's own
     Eq. 36 with numbers, force scaled to the case's crank speed) and attach each of its cases
     to ours by relation; cases only it has are added. Returns how many it analysed."""
     try:
-        from ..perturbation.paper_system import paper_resonance_analysis
+        from ..analysis.design_modal import paper_resonance_analysis
     except ImportError as exc:
         result.data["paper_analysis_source"] = f"paper_system not available ({_short_reason(exc)})"
         return 0
@@ -956,7 +956,7 @@ def _attach_paper_analysis(result: AnalysisResult, st: _Settings, cases: list[Re
             c.notes.append(f"numeric multiple-scales curve of paper_system not computed: {_short_reason(exc)}")
         return 0
     result.data["paper_analysis"] = an
-    result.data["paper_analysis_source"] = "numbers: motorlink.perturbation.paper_system"
+    result.data["paper_analysis_source"] = "numbers: motorlink.analysis.design_modal"
     try:
         _write_csv(result, "mms_cases", an.to_frame())
     except Exception:  # noqa: BLE001
@@ -1051,13 +1051,13 @@ def _stage_response(result: AnalysisResult, st: _Settings) -> str:
             done_hb = False
             if pc is not None and pc.excited:
                 try:
-                    from ..numeric.design_response import paper_frequency_response
+                    from ..analysis.design_response import paper_frequency_response
 
                     pfr = paper_frequency_response(result.design, pc.case, modes=tuple(range(1, result.data["modal"].count + 1)))
                     c.numeric = pfr.numeric
                     c.numeric_pfr = pfr
                     c.agreement = dict(pfr.agreement)
-                    c.numeric_source = "harmonic balance (numeric.design_response.paper_frequency_response)"
+                    c.numeric_source = "harmonic balance (analysis.design_response.paper_frequency_response)"
                     done_hb = True
                 except Exception as exc:  # noqa: BLE001
                     c.notes.append(f"harmonic-balance continuation not computed: {_short_reason(exc)}")
@@ -1243,7 +1243,7 @@ def _stage_time_response(result: AnalysisResult, st: _Settings) -> str:
     npts = int(st.time_periods * st.time_samples_per_period)
     spectrum_peaks: list = []
     try:
-        from ..numeric.design_response import simulate_design
+        from ..analysis.design_response import simulate_design
     except ImportError:
         simulate_design = None
     if simulate_design is not None:
@@ -1251,7 +1251,7 @@ def _stage_time_response(result: AnalysisResult, st: _Settings) -> str:
         result.data["design_time_response"] = tr
         tgrid = np.asarray(tr.t, float)
         w = np.asarray(tr.response, float)
-        source = "numeric.design_response.simulate_design (CVODES, full Eq. 34, frozen matrices)"
+        source = "analysis.design_response.simulate_design (CVODES, full Eq. 34, frozen matrices)"
         try:
             dspec = tr.spectrum(settle=0.5 * float(tgrid[-1] - tgrid[0]), max_hz=None)
             spectrum_peaks = list(dspec.peaks)
@@ -1262,7 +1262,7 @@ def _stage_time_response(result: AnalysisResult, st: _Settings) -> str:
         f = s.equations("frozen", angle=theta0)
         n = s.n
         tgrid = np.linspace(0.0, t_end, npts + 1)
-        source = "CVODES (report runner; numeric.design_response not available)"
+        source = "CVODES (report runner; analysis.design_response not available)"
         x = ca.SX.sym("x", 2 * n)
         t = ca.SX.sym("t")
         ode = ca.vertcat(x[n:], f(t, x[:n], x[n:]))

@@ -41,7 +41,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import DesignError
-from .oscillators import WeaklyNonlinearSystem
+from ..perturbation.oscillators import WeaklyNonlinearSystem
 
 __all__ = [
     "EPSILON_TERMS",
@@ -828,8 +828,8 @@ def analyse_case(
 
 def _analyse(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: float, span: float, points: int,
              scale: float, notes: list) -> CaseAnalysis:
-    from .mms import solvability_conditions
-    from .response import FrequencyResponseRelation
+    from ..perturbation.mms import solvability_conditions
+    from ..perturbation.response import FrequencyResponseRelation
 
     n_full = max(c.modes)
     omegas_full = np.zeros(n_full)
@@ -948,7 +948,7 @@ def paper_resonance_analysis(
     PaperResonanceAnalysis
     """
     from ..model import build_system
-    from .resonance import check_resonances
+    from ..perturbation.resonance import check_resonances
 
     if not (0 < tolerance < 1):
         raise DesignError(f"tolerance = {tolerance!r}: must lie in (0, 1)")

@@ -12,7 +12,7 @@ of the paper's system (Section 4).
   that explains them.
 * :func:`simulate_command` is ``motorlink simulate DESIGN``.
 * :func:`paper_frequency_response` compares the multiple-scales frequency-response relation
-  of a resonance case (:mod:`motorlink.perturbation.paper_system`) with the numerical
+  of a resonance case (:mod:`motorlink.analysis.design_modal`) with the numerical
   continuation (harmonic balance) of the same modal equations.
 
 Hands :class:`DesignTimeResponse`, :class:`DesignSpectrum` and
@@ -423,7 +423,7 @@ def simulate_design(
     include_mean_force : frozen matrices only: add the k = 0 term of the self-excitation
         (the paper's Eq. 31 sums from k = 1; the configuration-dependent force contains it).
     epsilon_terms : modal model only: the ε-groups of Eq. (36) kept
-        (:data:`~motorlink.perturbation.paper_system.EPSILON_TERMS`, default all); e.g.
+        (:data:`~motorlink.analysis.design_modal.EPSILON_TERMS`, default all); e.g.
         ``("damping",)`` drives the crank at exactly constant speed (no rotor feedback).
     """
     from ..model import build_system
@@ -459,7 +459,7 @@ def simulate_design(
     nt = int(round(T * sample_rate)) + 1
     tgrid = np.linspace(0.0, T, nt)
     ix, iy, link = _node_dofs(system, node)
-    from ..perturbation.paper_system import effective_frequencies, modal_coefficients, modal_rhs
+    from .design_modal import effective_frequencies, modal_coefficients, modal_rhs
 
     natural = system.natural_frequencies(angle, min(5, system.dofmap.n_independent))
     n_all = system.dofmap.n_independent
@@ -487,7 +487,7 @@ def simulate_design(
     else:
         mods = tuple(range(1, min(5, n_all) + 1)) if modes is None else tuple(modes)
         co = modal_coefficients(ms, mods)
-        from ..perturbation.paper_system import EPSILON_TERMS
+        from .design_modal import EPSILON_TERMS
 
         g = modal_rhs(co, include_mean_force=include_mean_force,
                       epsilon_terms=EPSILON_TERMS if epsilon_terms is None else epsilon_terms)
@@ -544,7 +544,7 @@ class PaperFrequencyResponse:
 
     Attributes
     ----------
-    analysis : the :class:`~motorlink.perturbation.paper_system.CaseAnalysis` (MMS relation).
+    analysis : the :class:`~motorlink.analysis.design_modal.CaseAnalysis` (MMS relation).
     coefficients : the retained modal coefficients (force already scaled for the case).
     numeric : the :class:`~motorlink.numeric.results.FrequencyResponse` (harmonic balance).
     excitation : (m,) the case variable (Ω1) along the numeric branch [rad/s].
@@ -633,7 +633,7 @@ def paper_frequency_response(
     Parameters
     ----------
     design : Design, preset name or path.
-    case : a :class:`~motorlink.perturbation.paper_system.PaperCase` or its relation text
+    case : a :class:`~motorlink.analysis.design_modal.PaperCase` or its relation text
         ``"k*Omega1 - omega<j>"`` (one relation in Ω1 only).
     modes : retained modes (1-based).
     span : the branch covers σ in ±span·ω_j around the case.
@@ -642,11 +642,11 @@ def paper_frequency_response(
     harmonics : HB harmonics of Ω1 (default N + 2).
     """
     from ..model import build_system
-    from ..perturbation.paper_system import (
+    from .design_modal import (
         EPSILON_TERMS, PaperCase, _make_case, analyse_case, modal_coefficients, modal_problem)
     from ..perturbation.resonance import parse_combination
-    from .continuation import frequency_response
-    from .options import ContinuationOptions, HarmonicBalanceOptions
+    from ..numeric.continuation import frequency_response
+    from ..numeric.options import ContinuationOptions, HarmonicBalanceOptions
 
     terms = tuple(EPSILON_TERMS if epsilon_terms is None else epsilon_terms)
     system = build_system(design, include_motor=include_motor)

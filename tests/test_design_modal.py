@@ -16,7 +16,7 @@ import sympy as sp
 
 from motorlink.errors import DesignError
 from motorlink.model import build_system
-from motorlink.perturbation.paper_system import (
+from motorlink.analysis.design_modal import (
     EPSILON_TERMS,
     PaperResonanceAnalysis,
     effective_frequencies,
@@ -111,7 +111,7 @@ def test_effective_frequencies_match_linearised_eq34(sys1, modal1):
 def test_textbook_linear_resonance_damping_only(modal1):
     """Damping as the only ε-term: the MMS peak of kΩ1 ≈ ω1 is the textbook f/(2 ω μ) at σ = 0
     (Nayfeh & Mook 1979, Sec. 4.1.1), μ = ξ ω, f = |F0D_k| (Ω1,case/Ω1)²."""
-    from motorlink.perturbation.paper_system import _make_case, analyse_case
+    from motorlink.analysis.design_modal import _make_case, analyse_case
 
     co = modal_coefficients(modal1, (1, 2, 3))
     case = _make_case("6*Omega1 - omega1", [(0, 6, -1, 0, 0)], "test", "super-harmonic")
@@ -166,7 +166,7 @@ def test_mms_against_harmonic_balance():
     to 3 % against that ratio, and to 1.5 % in frequency.  H = 8 harmonics of Ω1 suffice: the
     linkage-mode equations are linear in η, so harmonic 6 does not mix with the others.
     """
-    from motorlink.numeric.design_response import paper_frequency_response
+    from motorlink.analysis.design_response import paper_frequency_response
 
     a = paper_frequency_response("paper-1links", "6*Omega1 - omega1", epsilon_terms=("damping",), harmonics=8, span=0.06)
     assert abs(a.agreement["peak_frequency_rel_diff"]) < 3e-3
