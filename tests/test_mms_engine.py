@@ -38,7 +38,6 @@ def one(eq: str, params="w0 = 1.0\neps = 0.1", detuning=None):
 @pytest.mark.parametrize("eq, params, word", [
     ("u'' + w0**2*u + eps*Abs(u) = 0", "w0 = 1.0\neps = 0.1", "Abs(u)"),
     ("u'' + w0**2*u + eps*sin(u) = 0", "w0 = 1.0\neps = 0.1", "sin(u)"),
-    ("u'' + w0**2*u + eps*g(u) = 0", "w0 = 1.0\neps = 0.1", "g(u)"),
     ("u'' + w0**2*u + eps*t*u = 0", "w0 = 1.0\neps = 0.1", "t"),
     ("u'' + w0**2*u + alpha*u**3 + eps*u' = 0", "w0 = 1.0\nalpha = 1.0\neps = 0.1", "O(1) term"),
     ("u'' + (w0**2 + cos(t))*u + eps*u' = 0", "w0 = 1.0\neps = 0.1", "O(1) term"),
@@ -49,6 +48,13 @@ def test_unsupported_terms_are_named(eq, params, word):
     with pytest.raises(UnsupportedTermError) as exc:
         solvability_conditions(one(eq, params))
     assert word in str(exc.value)
+
+
+def test_unknown_function_is_refused_when_the_file_is_read():
+    """An undeclared function is refused by the restricted parser (issue 12 §1), naming the call."""
+    with pytest.raises(DesignError) as exc:
+        one("u'' + w0**2*u + eps*g(u) = 0", "w0 = 1.0\neps = 0.1")
+    assert "g(u)" in str(exc.value) and "not an allowed function" in str(exc.value)
 
 
 def test_no_small_parameter_is_an_error():

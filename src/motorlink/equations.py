@@ -56,12 +56,16 @@ from typing import Any
 import sympy as sp
 
 from .errors import DesignError
+from .expression_parser import CONSTANTS, FUNCTIONS, expression_names, parse_equation, parse_expression
 
 __all__ = [
     "OscillatorFile",
     "load_oscillator_file",
     "parse_oscillator_text",
     "parse_relation",
+    "resolve_relations",
+    "check_relation_names",
+    "RESERVED",
     "TIME",
 ]
 
@@ -69,7 +73,10 @@ __all__ = [
 TIME = sp.Symbol("t", real=True)
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_RESERVED = {"t", "I", "E", "S", "N", "O", "Q", "pi", "oo", "cos", "sin", "exp", "sqrt", "Abs", "tan", "log"}
+#: Names a file cannot declare: the time, the functions and constants of the expression grammar.
+#: (Names ``<c>_dot`` and ``<c>_ddot`` of a coordinate ``c`` are reserved too: the state symbols.)
+RESERVED = frozenset({"t"} | set(FUNCTIONS) | set(CONSTANTS))
+_RESERVED = RESERVED
 
 
 def _symbol(name: str) -> sp.Symbol:
@@ -243,53 +250,56 @@ class OscillatorFile:
 # ---------------------------------------------------------------------- parsing
 def _to_expr(text: str, key: str, coordinates: list[str], names: set[str],
              extra_ok: bool = False) -> sp.Expr:
-    """Parse one expression with ``u'``/``u''`` notation."""
-    src = text
-    for c in sorted(coordinates, key=len, reverse=True):
-        src = re.sub(rf"\b{re.escape(c)}'''", "\0", src)
-        if "\0" in src:
-            raise DesignError(f"{key} = {text!r}: third derivative {c}''' is not supported (use at most {c}'')")
-        src = re.sub(rf"\b{re.escape(c)}''", f"__d2_{c}", src)
-        src = re.sub(rf"\b{re.escape(c)}'", f"__d1_{c}", src)
-    if "'" in src or '"' in src:
-        raise DesignError(
-            f"{key} = {text!r}: a prime (') follows something that is not a coordinate "
-            f"{coordinates}; write u' or u'' for the derivatives of coordinate u"
-        )
+    """Parse one expression with ``u'``/``u''`` notation by the restricted parser
+    (:func:`motorlink.expression_parser.parse_expression`: nothing in the text is evaluated).
+
+    ``extra_ok``: names outside ``names`` become real symbols (relations: detunings)."""
     local: dict[str, Any] = {"t": TIME}
+    derivs: dict[str, tuple[sp.Expr, sp.Expr]] = {}
+    for n in names:
+        local[n] = _symbol(n)
+    if extra_ok:
+        for n in expression_names(text):
+            if n not in local and n not in coordinates:
+                _check_name(n, key)
+                local[n] = _symbol(n)
     for c in coordinates:
         f = sp.Function(c, real=True)(TIME)
         local[c] = f
-        local[f"__d1_{c}"] = sp.Derivative(f, TIME)
-        local[f"__d2_{c}"] = sp.Derivative(f, (TIME, 2))
-    for n in names:
-        local[n] = _symbol(n)
-    try:
-        expr = sp.parse_expr(src, local_dict=local, evaluate=True)
-    except Exception as exc:
-        raise DesignError(f"{key} = {text!r} cannot be parsed: {exc}") from exc
-    if not isinstance(expr, sp.Basic):
+        derivs[c] = (sp.Derivative(f, TIME), sp.Derivative(f, (TIME, 2)))
+    expr = parse_expression(text, key=key, names=local, derivatives=derivs)
+    if not isinstance(expr, sp.Expr):  # pragma: no cover - the grammar builds expressions only
         raise DesignError(f"{key} = {text!r} is not an expression")
-    expr = sp.sympify(expr)
-    known = set(names) | {"t"}
-    unknown = sorted(s.name for s in expr.free_symbols if s.name not in known)
-    if unknown and not extra_ok:
-        raise DesignError(
-            f"{key} = {text!r} uses undeclared name(s) {unknown}; give them a value in [parameters] "
-            f"(or make them coordinates)"
-        )
     return expr
 
 
+def _check_name(n: str, key: str) -> None:
+    """Refuse a reserved name (:data:`RESERVED`), naming it."""
+    if n in RESERVED or n.startswith("__"):
+        why = ("the time" if n == "t" else "a function" if n in FUNCTIONS else "a constant" if n in CONSTANTS
+               else "reserved")
+        raise DesignError(f"{key}: {n!r} is {why} and cannot be used as a name; reserved names are "
+                          f"{sorted(RESERVED)} and names starting with '__'")
+
+
 def _equation(text: str, key: str, coordinates: list[str], names: set[str]) -> sp.Expr:
-    if not isinstance(text, str):
-        raise DesignError(f"{key} = {text!r} must be a string like \"u'' + u = 0\"")
-    parts = text.split("=")
-    if len(parts) > 2:
-        raise DesignError(f"{key} = {text!r} has more than one '='")
-    lhs = _to_expr(parts[0], key, coordinates, names)
-    rhs = _to_expr(parts[1], key, coordinates, names) if len(parts) == 2 else sp.Integer(0)
-    return sp.expand(lhs - rhs) if len(parts) == 2 and rhs != 0 else lhs - rhs
+    """``lhs - rhs`` of one equation (restricted parser, nothing evaluated)."""
+    local: dict[str, Any] = {"t": TIME}
+    for n in names:
+        local[n] = _symbol(n)
+    derivs: dict[str, tuple[sp.Expr, sp.Expr]] = {}
+    for c in coordinates:
+        f = sp.Function(c, real=True)(TIME)
+        local[c] = f
+        derivs[c] = (sp.Derivative(f, TIME), sp.Derivative(f, (TIME, 2)))
+    lhs, rhs = parse_equation(text, key=key, names=local, derivatives=derivs)
+    return sp.expand(lhs - rhs) if rhs != 0 else lhs
+
+
+_RELATION_FORM = ("a relation is 'SYMBOL = expression' with one symbol on the left, optionally times a "
+                  "number ('Omega = w0 + eps*sigma', '3*Omega = w0 + eps*sigma', 'delta = 1 + eps*delta1'); "
+                  "a combination resonance is solved for one frequency ('O1 = w0 - O2 + eps*sigma'); "
+                  "names without a value (detunings) appear only multiplied by eps")
 
 
 def parse_relation(text: str, *, key: str = "resonance.detuning",
@@ -298,27 +308,87 @@ def parse_relation(text: str, *, key: str = "resonance.detuning",
 
     The left side may be a multiple of one symbol (``"3*Omega = w0 + eps*sigma"``); the
     relation is solved for that symbol. Names not in ``names`` become real symbols
-    (detuning parameters such as ``sigma``).
+    (detuning parameters such as ``sigma``). Parsed by the restricted parser: nothing in the
+    text is evaluated.
 
     Returns
     -------
     (symbol, expression) with ``symbol = expression``.
     """
     if not isinstance(text, str) or text.count("=") != 1:
-        raise DesignError(f"{key} = {text!r} must be one relation 'symbol = expression', e.g. 'Omega = w0 + eps*sigma'")
+        raise DesignError(f"{key} = {text!r} is not one relation: {_RELATION_FORM}")
     lhs_s, rhs_s = text.split("=")
-    toks = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", text)) - _RESERVED
-    allnames = set(names or ()) | toks
+    allnames = set(names or ())
     lhs = _to_expr(lhs_s, key, [], allnames, extra_ok=True)
     rhs = _to_expr(rhs_s, key, [], allnames, extra_ok=True)
     syms = sorted(lhs.free_symbols, key=lambda s: s.name)
     if len(syms) != 1:
-        raise DesignError(f"{key} = {text!r}: the left side must contain exactly one symbol, found {[s.name for s in syms]}")
+        raise DesignError(f"{key} = {text!r}: the left side has {len(syms)} symbols {[s.name for s in syms]}; "
+                          f"{_RELATION_FORM}")
     s = syms[0]
+    if not sp.expand(lhs).is_polynomial(s) or sp.Poly(lhs, s).degree() != 1 or sp.expand(lhs).subs(s, 0) != 0:
+        raise DesignError(f"{key} = {text!r}: the left side {sp.sstr(lhs)} is not a multiple of {s.name}; "
+                          f"{_RELATION_FORM}")
+    if rhs.has(s):
+        raise DesignError(f"{key} = {text!r}: {s.name} appears on both sides; {_RELATION_FORM}")
     sol = sp.solve(sp.Eq(lhs, rhs), s)
     if len(sol) != 1:
-        raise DesignError(f"{key} = {text!r}: cannot solve uniquely for {s.name}")
+        raise DesignError(f"{key} = {text!r}: cannot solve uniquely for {s.name}; {_RELATION_FORM}")
     return s, sp.expand(sol[0])
+
+
+def resolve_relations(relations: list[tuple[sp.Symbol, sp.Expr]], *, key: str = "resonance") -> list[tuple[sp.Symbol, sp.Expr]]:
+    """Substitute relations into one another until each right side uses no defined symbol.
+
+    ``Omega = w2 + eps*s2`` with ``w2 = 2*w1 + eps*s1`` becomes ``Omega = 2*w1 + eps*(s1 + s2)``.
+    The order of the list is kept.
+
+    Raises
+    ------
+    DesignError
+        A symbol defined twice, or a cycle (``a = b + eps*s``, ``b = a - eps*s``), naming them.
+    """
+    lhs = [s for s, _ in relations]
+    dup = sorted({s.name for s in lhs if lhs.count(s) > 1})
+    if dup:
+        raise DesignError(f"{key}: {dup} defined by more than one relation")
+    defs = dict(relations)
+    done: dict[sp.Symbol, sp.Expr] = {}
+
+    def resolve(s: sp.Symbol, path: list[sp.Symbol]) -> sp.Expr:
+        if s in done:
+            return done[s]
+        if s in path:
+            cyc = " -> ".join(z.name for z in path[path.index(s):] + [s])
+            raise DesignError(f"{key}: the relations define {s.name} through itself ({cyc}); break the cycle")
+        e = defs[s]
+        deps = sorted((z for z in e.free_symbols if z in defs), key=lambda z: z.name)
+        if deps:
+            e = sp.expand(e.xreplace({z: resolve(z, path + [s]) for z in deps}))
+        done[s] = e
+        return e
+
+    return [(s, resolve(s, [])) for s in lhs]
+
+
+def check_relation_names(relations: list[tuple[sp.Symbol, sp.Expr]], eps: sp.Symbol, valued: set[str], *,
+                         labels: list[str] | None = None) -> None:
+    """Refuse a relation that names a symbol with no value outside the eps-terms.
+
+    After :func:`resolve_relations`, every name of a right side is a parameter (a value), eps, or a
+    detuning. A detuning is small by construction and may only appear multiplied by ``eps``: a
+    name without a value in the O(1) part (``Omega = wo + eps*sigma`` with a typo ``wo``) would
+    make a resonance relation that matches no natural frequency, and the forcing would be lost.
+    """
+    for j, (s, e) in enumerate(relations):
+        e0 = sp.expand(e).subs(eps, 0)
+        bad = sorted(z.name for z in e0.free_symbols if z.name not in valued and z != eps)
+        if bad:
+            where = labels[j] if labels else f"relation {s.name} = {sp.sstr(e)}"
+            raise DesignError(
+                f"{where} names {bad}, which have no value in [parameters] and are not defined by another "
+                f"relation, outside the terms multiplied by {eps.name}; give them a value, correct the name, "
+                f"or write them as detunings ({eps.name}*{bad[0]}). {_RELATION_FORM}")
 
 
 def parse_oscillator_text(text: str, *, source: Path | None = None) -> OscillatorFile:
@@ -339,8 +409,10 @@ def parse_oscillator_text(text: str, *, source: Path | None = None) -> Oscillato
     if not isinstance(coords, list) or not coords or not all(isinstance(c, str) for c in coords):
         raise DesignError(f"system.coordinates = {coords!r} must be a non-empty list of names")
     for c in coords:
-        if not _NAME.match(c) or c in _RESERVED:
-            raise DesignError(f"system.coordinates: {c!r} is not an allowed name (letters, digits, _; not {sorted(_RESERVED)})")
+        if not _NAME.match(c):
+            raise DesignError(f"system.coordinates: {c!r} is not a name (letters, digits and _, not starting "
+                              "with a digit)")
+        _check_name(c, "system.coordinates")
     if len(set(coords)) != len(coords):
         raise DesignError(f"system.coordinates = {coords!r} has repeated names")
     eqs = system.get("equations")
@@ -354,8 +426,15 @@ def parse_oscillator_text(text: str, *, source: Path | None = None) -> Oscillato
         raise DesignError("[parameters] must be a table of name = number")
     params: dict[str, float] = {}
     for k, v in params_raw.items():
-        if not _NAME.match(k) or k in _RESERVED or k in coords:
-            raise DesignError(f"parameters.{k}: not an allowed parameter name (reserved, or a coordinate)")
+        if not _NAME.match(k):
+            raise DesignError(f"parameters.{k}: not a name (letters, digits and _, not starting with a digit)")
+        _check_name(k, f"parameters.{k}")
+        if k in coords:
+            raise DesignError(f"parameters.{k}: {k!r} is a coordinate and cannot be a parameter too")
+        state = [c for c in coords if k in (c + "_dot", c + "_ddot")]
+        if state:
+            raise DesignError(f"parameters.{k}: {k!r} is reserved for the state symbol of coordinate "
+                              f"{state[0]!r} ({state[0]}_dot, {state[0]}_ddot); choose another name")
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise DesignError(f"parameters.{k} = {v!r} must be a number")
         fv = float(v)
@@ -367,17 +446,41 @@ def parse_oscillator_text(text: str, *, source: Path | None = None) -> Oscillato
     if not isinstance(resonance, dict):
         raise DesignError("[resonance] must be a table")
     related: list[str] = []
+    rels: list[tuple[sp.Symbol, sp.Expr]] = []
+    texts: list[str] = []
+    keys: list[str] = []
+    if "detuning" in resonance and "detunings" in resonance:
+        raise DesignError("[resonance] has both 'detuning' and 'detunings'; give one of them")
     for key in ("detuning", "detunings"):
         if key in resonance:
             vals = resonance[key] if isinstance(resonance[key], list) else [resonance[key]]
             for j, r in enumerate(vals):
-                s, _ = parse_relation(r, key=f"resonance.{key}" + (f"[{j}]" if isinstance(resonance[key], list) else ""),
-                                      names=names)
+                k_ = f"resonance.{key}" + (f"[{j}]" if isinstance(resonance[key], list) else "")
+                for n in expression_names(r) if isinstance(r, str) else ():
+                    if n in coords:
+                        raise DesignError(f"{k_} = {r!r} names the coordinate {n!r}; relations hold between "
+                                          "frequencies and parameters")
+                s, e_ = parse_relation(r, key=k_, names=names)
+                rels.append((s, e_))
+                texts.append(r)
+                keys.append(k_)
                 if s.name not in names and s.name not in related:
                     related.append(s.name)
+    if rels:
+        resolved = resolve_relations(rels)
+        eps_sym = _symbol("eps")
+        check_relation_names(resolved, eps_sym, names | set(related),
+                             labels=[f"{k_} = {t_!r}" for t_, k_ in zip(texts, keys)])
     # a symbol defined by a resonance relation (e.g. Omega) may appear in the equations without a value
     equations = tuple(_equation(e, f"system.equations[{i}]", list(coords), names | set(related))
                       for i, e in enumerate(eqs))
+    if rels:
+        used = set().union(*(e.free_symbols for e in equations))
+        used |= set().union(*(e_.free_symbols for _, e_ in rels))
+        for (s, _), t_, k_ in zip(rels, texts, keys):
+            if s not in used:
+                raise DesignError(f"{k_} = {t_!r} defines {s.name!r}, which appears in no equation and no other "
+                                  "relation: the resonance would not apply; correct the name")
     evaluate = data.get("evaluate", [])
     if not isinstance(evaluate, list) or not all(isinstance(e, dict) for e in evaluate):
         raise DesignError("[[evaluate]] must be an array of tables")

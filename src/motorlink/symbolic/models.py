@@ -19,6 +19,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import DesignError
+from ..expression_parser import read_srepr
 from . import cache as _cache
 
 __all__ = ["ElementModels", "MotorModels", "BeamModels", "SymbolicResults", "element_models", "clear_memory_cache"]
@@ -40,7 +41,8 @@ class SymbolicResults(Mapping):
         if name not in self._text:
             raise KeyError(f"{name!r}: no such derived quantity; available: {', '.join(self._text)}")
         if name not in self._parsed:
-            self._parsed[name] = sp.sympify(self._text[name])
+            # rebuilt by a whitelist walk of the srepr text: nothing read from the cache is evaluated
+            self._parsed[name] = read_srepr(self._text[name], key=f"derivation cache entry {name!r}")
         return self._parsed[name]
 
     def __iter__(self) -> Iterator[str]:
