@@ -4,8 +4,15 @@ The response is a function on the 2-torus, ``x(t) = X(Omega_0 t, Omega_1 t)``, e
 ``X = c_00 + sum_k a_k cos(k . theta) + b_k sin(k . theta)`` over the multi-indices
 ``k = (k0, k1)`` with ``|k0| + |k1| <= H`` in a half plane (k0 > 0, or k0 = 0 and k1 > 0).  The
 residual ``(Omega . grad_theta) X - f(theta, X, p)`` is evaluated on an M0 x M1 hypertime grid
-(2D AFT) and projected; Newton with the exact CasADi Jacobian.  The problem needs the hypertime
-form ``torus_rhs`` (:meth:`PeriodicProblem.from_second_order` with ``torus=``).  For
+(2D AFT) and projected.  :class:`TorusHarmonicBalance` holds that discretisation once: residual,
+the exact Jacobian in the coefficients (built by 2-D FFT convolution of the state Jacobian, not by
+dense products over the grid; constant blocks such as ``q' = v`` become diagonal and zero blocks
+are skipped, so the matrix is assembled sparse where that pays) and the parameter derivative.
+It is shared by the single solve (:func:`solve_quasi_periodic`), the continuation of tori
+(:mod:`.qp_continuation`) and Hill's method on the 2-D basis (:mod:`.qp_stability`).
+
+The problem needs the hypertime form ``torus_rhs`` (:meth:`PeriodicProblem.from_second_order` with
+``torus=``, or :func:`motorlink.numeric.qp_cli.torus_problem_from_oscillator_file`).  For
 commensurate frequencies use the common period with collocation or 1D harmonic balance instead.
 """
 from __future__ import annotations
@@ -15,10 +22,17 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
 
 from motorlink.errors import ConvergenceError, DesignError
 
-__all__ = ["QuasiPeriodicResponse", "solve_quasi_periodic", "torus_indices"]
+__all__ = ["QuasiPeriodicResponse", "TorusHarmonicBalance", "solve_quasi_periodic", "torus_indices",
+           "DENSE_LIMIT"]
+
+#: Systems up to this many unknowns are solved dense (LAPACK); larger ones by sparse LU (SuperLU).
+DENSE_LIMIT = 1200
 
 
 def torus_indices(H: int) -> np.ndarray:
@@ -30,6 +44,256 @@ def torus_indices(H: int) -> np.ndarray:
                 continue
             out.append((k0, k1))
     return np.array(out, dtype=int)
+
+
+def _basis(indices, th0, th1):
+    ph = np.outer(th0, indices[1:, 0]) + np.outer(th1, indices[1:, 1])
+    n = th0.size
+    return np.concatenate([np.ones((n, 1)), np.stack([np.cos(ph), np.sin(ph)], axis=2).reshape(n, -1)], axis=1)
+
+
+class TorusHarmonicBalance:
+    """The 2-D harmonic-balance system ``R(c, p) = D(Omega) c - P f(theta, E c, p) = 0`` of a torus.
+
+    Parameters
+    ----------
+    problem : PeriodicProblem
+        With ``torus_rhs`` and ``torus_frequencies``.
+    harmonics : int
+        H of the diamond truncation ``|k0| + |k1| <= H``.
+    samples : (int, int), optional
+        Hypertime grid M0 x M1; default ``(4H + 4, 4H + 4)`` (no aliasing of cubic terms).
+
+    Notes
+    -----
+    Unknowns are ``c`` of shape (K, nx), K = 2 len(indices) - 1 rows ``c_00, a_k1, b_k1, ...``,
+    flattened row-major (``c.ravel()``).  The Jacobian block of states (a, b) is
+    ``-P diag(df_a/dx_b) E``; with ``j^_m`` the 2-D DFT of ``df_a/dx_b`` on the grid it is the
+    convolution ``j^_(k-l) +- j^_(k+l)`` (indices modulo the grid, so it equals the discrete
+    product exactly, aliasing included).
+    """
+
+    def __init__(self, problem, harmonics: int = 5, samples: tuple[int, int] | None = None) -> None:
+        if getattr(problem, "torus_rhs", None) is None:
+            raise DesignError("quasi-periodic harmonic balance needs problem.torus_rhs "
+                              "(from_second_order(..., torus=(W0, W1)) or torus_problem_from_oscillator_file)")
+        if not (isinstance(harmonics, (int, np.integer)) and not isinstance(harmonics, bool) and harmonics >= 1):
+            raise DesignError(f"harmonics = {harmonics!r}: must be an integer >= 1")
+        H = int(harmonics)
+        if samples is not None:
+            if len(samples) != 2 or not all(isinstance(m, (int, np.integer)) for m in samples) or min(samples) <= 2 * H:
+                raise DesignError(f"samples = {samples!r}: need two integers, each > 2H = {2 * H}")
+        self.problem = problem
+        self.H = H
+        self.nx = int(problem.nx)
+        self.idx = torus_indices(H)
+        self.nk = len(self.idx)
+        self.K = 2 * self.nk - 1
+        self.n = self.K * self.nx
+        self.freq_index = [problem.index(nm) for nm in problem.torus_frequencies]
+        M0, M1 = samples or (4 * H + 4, 4 * H + 4)
+        self.M0, self.M1 = int(M0), int(M1)
+        g0, g1 = np.meshgrid(2 * np.pi * np.arange(M0) / M0, 2 * np.pi * np.arange(M1) / M1, indexing="ij")
+        self.grid = np.vstack([g0.ravel(), g1.ravel()])
+        self.M = self.grid.shape[1]
+        self.E = _basis(self.idx, self.grid[0], self.grid[1])  # (M, K)
+        scale = np.full(self.K, 2.0 / self.M)
+        scale[0] = 1.0 / self.M
+        self.P = self.E.T * scale[:, None]  # exact projection: the basis is orthogonal on the grid
+        # integer wave vector of each coefficient row (for D and dD/dOmega)
+        self.kvec = np.zeros((self.K, 2))
+        self.kvec[1::2] = self.idx[1:]
+        self.kvec[2::2] = self.idx[1:]
+        # convolution gather indices (flat, on the M0 x M1 grid) of k - l and k + l
+        k0, k1 = self.idx[:, 0], self.idx[:, 1]
+        self._dif = ((k0[:, None] - k0[None, :]) % M0) * M1 + (k1[:, None] - k1[None, :]) % M1
+        self._sum = ((k0[:, None] + k0[None, :]) % M0) * M1 + (k1[:, None] + k1[None, :]) % M1
+        npar = len(problem.param_names)
+        x = ca.SX.sym("x", self.nx)
+        th = ca.SX.sym("th", 2)
+        p = ca.SX.sym("p", npar)
+        fx = problem.torus_rhs(th, x, p)
+        self._f = ca.Function("f", [th, x, p], [fx]).map("fm", "serial", self.M, [2], [])
+        jx = ca.jacobian(fx, x)
+        jp = ca.jacobian(fx, p)
+        self._fj = ca.Function("fj", [th, x, p], [fx, ca.densify(jx)]).map("fjm", "serial", self.M, [2], [])
+        self._fp = ca.Function("fp", [th, x, p], [ca.densify(jp)]).map("fpm", "serial", self.M, [2], [])
+        self._fx_sx = (th, x, p, fx)
+        sp_jx = jx.sparsity()
+        self.structure = np.zeros((self.nx, self.nx), dtype=bool)  # structurally non-zero blocks
+        for r, cidx in zip(*sp_jx.get_triplet()):
+            self.structure[r, cidx] = True
+        self._fine = None
+        self._jp_depends = np.array([ca.depends_on(fx, p[i]) for i in range(npar)], dtype=bool)
+
+    # ------------------------------------------------------------------ helpers
+    def frequencies(self, pv: np.ndarray) -> np.ndarray:
+        """``(Omega_0, Omega_1)`` from a parameter vector."""
+        return np.array([pv[i] for i in self.freq_index], dtype=float)
+
+    def derivative_matrix(self, Om) -> np.ndarray:
+        """``D`` (K x K): d/dt on the coefficients for the frequencies ``Om``."""
+        fk = self.idx[1:] @ np.asarray(Om, dtype=float)
+        D = np.zeros((self.K, self.K))
+        r = np.arange(len(fk))
+        D[2 * r + 1, 2 * r + 2] = fk  # d/dt (b sin) -> cos coefficient fk b
+        D[2 * r + 2, 2 * r + 1] = -fk
+        return D
+
+    def states(self, c: np.ndarray) -> np.ndarray:
+        """State samples X (M, nx) on the grid."""
+        return self.E @ c.reshape(self.K, self.nx)
+
+    def residual(self, c: np.ndarray, pv: np.ndarray) -> np.ndarray:
+        """R (K nx,) at coefficients c and parameters pv."""
+        C = c.reshape(self.K, self.nx)
+        F = np.asarray(self._f(self.grid, (self.E @ C).T, pv)).T
+        return (self.derivative_matrix(self.frequencies(pv)) @ C - self.P @ F).ravel()
+
+    def _conv_block(self, col: np.ndarray) -> np.ndarray:
+        """``P diag(col) E`` (K x K) of a grid function col, by 2-D FFT convolution."""
+        jh = (np.fft.fft2(col.reshape(self.M0, self.M1)) / self.M).ravel()
+        A = jh[self._dif]
+        B = jh[self._sum]
+        S, Dd = A + B, A - B
+        K = self.K
+        out = np.empty((K, K))
+        # columns: 0 (constant), then cos l, sin l for l >= 1; rows likewise
+        cc, sc, cs, ss = S.real, -S.imag, Dd.imag, Dd.real
+        out[0, 0] = 0.5 * cc[0, 0]
+        out[0, 1::2] = 0.5 * cc[0, 1:]
+        out[0, 2::2] = 0.5 * cs[0, 1:]
+        out[1::2, 0] = cc[1:, 0]
+        out[2::2, 0] = sc[1:, 0]
+        out[1::2, 1::2] = cc[1:, 1:]
+        out[1::2, 2::2] = cs[1:, 1:]
+        out[2::2, 1::2] = sc[1:, 1:]
+        out[2::2, 2::2] = ss[1:, 1:]
+        return out
+
+    def jacobian(self, c: np.ndarray, pv: np.ndarray, *, sparse: bool | None = None):
+        """``(R, dR/dc)``; dR/dc dense (ndarray) or ``scipy.sparse.csc_matrix`` when ``sparse``.
+
+        ``sparse=None`` picks sparse above :data:`DENSE_LIMIT` unknowns.
+        """
+        K, nx, M = self.K, self.nx, self.M
+        C = c.reshape(K, nx)
+        F, J = self._fj(self.grid, (self.E @ C).T, pv)
+        F = np.asarray(F).T
+        J = np.asarray(J).reshape(nx, M, nx)  # (a, grid, b)
+        D = self.derivative_matrix(self.frequencies(pv))
+        R = (D @ C - self.P @ F).ravel()
+        if sparse is None:
+            sparse = self.n > DENSE_LIMIT
+        blocks: list[list[Any]] = [[None] * nx for _ in range(nx)]
+        Dsp = sps.csr_matrix(D)
+        for a in range(nx):
+            for b in range(nx):
+                col = J[a, :, b]
+                blk = None
+                if self.structure[a, b] and np.any(col):
+                    if np.all(col == col[0]):  # constant on the torus: diagonal (orthogonal basis)
+                        blk = sps.diags(np.full(K, -col[0]), format="csr") if sparse else -col[0] * np.eye(K)
+                    else:
+                        blk = -self._conv_block(col)
+                if a == b:
+                    if blk is None:
+                        blk = Dsp if sparse else D
+                    elif isinstance(blk, np.ndarray):
+                        blk = blk + D
+                    else:
+                        blk = blk + Dsp
+                blocks[a][b] = blk
+        if sparse:
+            Jm = sps.bmat([[(sps.csr_matrix(bk) if isinstance(bk, np.ndarray) else bk) for bk in row]
+                           for row in blocks], format="csr")
+            # bmat orders unknowns state-major; permute to the coefficient-major order c.ravel()
+            perm = (np.arange(nx)[None, :] * K + np.arange(K)[:, None]).ravel()
+            Jm = Jm[perm][:, perm].tocsc()
+            return R, Jm
+        Jm = np.zeros((K, nx, K, nx))
+        for a in range(nx):
+            for b in range(nx):
+                if blocks[a][b] is not None:
+                    Jm[:, a, :, b] = blocks[a][b]
+        return R, Jm.reshape(self.n, self.n)
+
+    def parameter_derivative(self, c: np.ndarray, pv: np.ndarray, j: int) -> np.ndarray:
+        """``dR/dp_j`` (K nx,): explicit dependence of f, and of D when p_j is a torus frequency."""
+        C = c.reshape(self.K, self.nx)
+        out = np.zeros((self.K, self.nx))
+        if j in self.freq_index:
+            e = np.zeros(2)
+            e[self.freq_index.index(j)] = 1.0
+            out += self.derivative_matrix(e) @ C
+        if self._jp_depends[j]:
+            Fp = np.asarray(self._fp(self.grid, (self.E @ C).T, pv)).reshape(self.nx, self.M, -1)[:, :, j].T
+            out -= self.P @ Fp
+        return out.ravel()
+
+    def solve(self, c0: np.ndarray | None, pv: np.ndarray, *, tolerance: float = 1e-10,
+              max_iterations: int = 30) -> tuple[np.ndarray, int]:
+        """Newton at fixed parameters from c0 (default zero). Returns ``(c, iterations)``."""
+        c = np.zeros(self.n) if c0 is None else np.array(c0, dtype=float).ravel()
+        R = np.zeros(1)
+        for it in range(1, max_iterations + 1):
+            R, Jm = self.jacobian(c, pv)
+            dc = solve_linear(Jm, -R)
+            if dc is None or not np.all(np.isfinite(dc)):
+                raise ConvergenceError("quasi-periodic HB: singular Jacobian", reason="singular Jacobian",
+                                       residual=float(np.max(np.abs(R))),
+                                       hint="the torus may be at a fold; change the parameter slightly or continue")
+            c = c + dc
+            if np.max(np.abs(dc)) < tolerance * (1 + np.max(np.abs(c))):
+                return c, it
+        raise ConvergenceError(f"quasi-periodic HB did not converge in {max_iterations} iterations",
+                               reason="no convergence", residual=float(np.max(np.abs(R))),
+                               hint="possible reasons: poor initial guess (start where the response is small and "
+                                    "continue), too few harmonics")
+
+    def error_estimate(self, c: np.ndarray, pv: np.ndarray) -> float:
+        """Residual ``max |X' - f|`` on a 2x finer staggered grid, relative to ``max |X'|``."""
+        coef = c.reshape(self.K, self.nx)
+        if self._fine is None:
+            f0, f1 = np.meshgrid(2 * np.pi * (np.arange(2 * self.M0) + 0.5) / (2 * self.M0),
+                                 2 * np.pi * (np.arange(2 * self.M1) + 0.5) / (2 * self.M1), indexing="ij")
+            Ef = _basis(self.idx, f0.ravel(), f1.ravel())
+            fn = ca.Function("f", list(self._fx_sx[:3]), [self._fx_sx[3]]).map("ffine", "serial", Ef.shape[0], [2], [])
+            self._fine = (np.vstack([f0.ravel(), f1.ravel()]), Ef, fn)
+        grid, Ef, fn = self._fine
+        Xf = Ef @ coef
+        Xd = Ef @ (self.derivative_matrix(self.frequencies(pv)) @ coef)
+        Ff = np.asarray(fn(grid, Xf.T, pv)).T
+        return float(np.max(np.abs(Xd - Ff)) / (np.max(np.abs(Xd)) + 1e-300))
+
+    def fine_samples(self, c: np.ndarray, factor: int = 2) -> np.ndarray:
+        """States on a ``factor`` times finer grid of the torus: (factor^2 M, nx)."""
+        f0, f1 = np.meshgrid(2 * np.pi * np.arange(factor * self.M0) / (factor * self.M0),
+                             2 * np.pi * np.arange(factor * self.M1) / (factor * self.M1), indexing="ij")
+        return _basis(self.idx, f0.ravel(), f1.ravel()) @ c.reshape(self.K, self.nx)
+
+    def line_amplitudes(self, c: np.ndarray) -> np.ndarray:
+        """Amplitude (len(indices), nx) of each line ``k . Omega`` (|c_00| for k = 0)."""
+        C = c.reshape(self.K, self.nx)
+        return np.vstack([np.abs(C[:1]), np.hypot(C[1::2], C[2::2])])
+
+    def response(self, c: np.ndarray, pv: np.ndarray, exponents=None) -> "QuasiPeriodicResponse":
+        """The :class:`QuasiPeriodicResponse` of coefficients c."""
+        Om = self.frequencies(pv)
+        return QuasiPeriodicResponse(self.problem, dict(zip(self.problem.param_names, map(float, pv))),
+                                     (float(Om[0]), float(Om[1])), self.idx,
+                                     np.array(c, dtype=float).reshape(self.K, self.nx),
+                                     self.error_estimate(c, pv), exponents)
+
+
+def solve_linear(A, b):
+    """Solve ``A x = b`` (dense or scipy.sparse); None when A is singular."""
+    try:
+        if sps.issparse(A):
+            return spla.splu(sps.csc_matrix(A)).solve(b)
+        return sla.solve(A, b, check_finite=False)
+    except (np.linalg.LinAlgError, RuntimeError, ValueError):
+        return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,6 +311,10 @@ class QuasiPeriodicResponse:
         ``c_00``, then ``a_k, b_k`` for each index after the first.
     error_estimate : float
         Time-domain residual on a 2x finer hypertime grid relative to max |x'|.
+    exponents : ndarray (nx,) complex or None
+        Floquet exponents of the torus by Hill's method on the 2-D basis
+        (:func:`motorlink.numeric.qp_stability.torus_exponents`), largest real part first; their real
+        parts are the Lyapunov exponents of the torus.  None when not computed.
     """
 
     problem: Any
@@ -55,6 +323,14 @@ class QuasiPeriodicResponse:
     indices: np.ndarray
     coefficients: np.ndarray
     error_estimate: float
+    exponents: np.ndarray | None = None
+
+    @property
+    def stable(self) -> bool | None:
+        """All exponents with negative real part (None when they were not computed)."""
+        if self.exponents is None:
+            return None
+        return bool(np.max(np.real(self.exponents)) < 0)
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         """x(t) (len(t), nx) from the torus expansion with theta_j = Omega_j t."""
@@ -72,48 +348,65 @@ class QuasiPeriodicResponse:
                 return float(np.hypot(self.coefficients[2 * i - 1, state], self.coefficients[2 * i, state]))
         raise DesignError(f"harmonic ({k0}, {k1}) is not in the truncation (|k0| + |k1| <= H)")
 
+    def lines(self, state: int = 0, *, names: tuple[str, str] | None = None) -> list[tuple[str, float, float]]:
+        """Spectral lines ``(label, frequency, amplitude)`` of one state, largest amplitude first.
+
+        The frequency is ``|k0 Omega_0 + k1 Omega_1|``; the label is written with ``names``
+        (default the problem's torus frequency names, else ``Omega0, Omega1``) by
+        :func:`motorlink.numeric.spectral_lines.combination_label`.
+        """
+        from motorlink.numeric.spectral_lines import combination_label
+
+        if names is None:
+            names = tuple(self.problem.torus_frequencies) if self.problem is not None else ("Omega0", "Omega1")
+        out = []
+        for k in self.indices:
+            f = float(k @ np.asarray(self.frequencies))
+            out.append((combination_label(tuple(int(v) for v in k), names, frequency=f), abs(f),
+                        self.amplitude(int(k[0]), int(k[1]), state)))
+        return sorted(out, key=lambda r: -r[2])
+
     def summary(self) -> str:
         H = int(np.max(np.abs(self.indices).sum(axis=1)))
-        amps = sorted(((self.amplitude(*k), tuple(k)) for k in self.indices), reverse=True)[:5]
+        amps = sorted(((self.amplitude(int(k[0]), int(k[1])), (int(k[0]), int(k[1]))) for k in self.indices),
+                      reverse=True)[:5]
         lines = [f"QuasiPeriodicResponse: Omega = {self.frequencies}, H = {H} ({len(self.indices)} harmonics), "
                  f"error estimate {self.error_estimate:.2e}",
                  "  largest harmonics of x0: " + ", ".join(f"{k}: {a:.4g}" for a, k in amps)]
+        if self.exponents is not None:
+            lines.append(f"  {'stable' if self.stable else 'unstable'} torus; Floquet exponents: "
+                         + ", ".join(f"{z.real:.6g}{z.imag:+.6g}i" for z in self.exponents))
         return "\n".join(lines)
 
     __str__ = summary
 
     def to_frame(self):
+        """One row per harmonic: k0, k1, label, frequency and the amplitude of each state."""
         import pandas as pd
 
+        from motorlink.numeric.spectral_lines import combination_label
+
         nx = self.coefficients.shape[1]
+        names = tuple(self.problem.torus_frequencies) if self.problem is not None else ("Omega0", "Omega1")
         rows = []
-        for i, k in enumerate(self.indices):
-            rows.append({"k0": int(k[0]), "k1": int(k[1]),
-                         **{f"amplitude_x{j}": self.amplitude(int(k[0]), int(k[1]), j) for j in range(nx)}})
+        for k in self.indices:
+            kk = (int(k[0]), int(k[1]))
+            f = float(np.asarray(k) @ np.asarray(self.frequencies))
+            rows.append({"k0": kk[0], "k1": kk[1], "label": combination_label(kk, names, frequency=f),
+                         "frequency": abs(f),
+                         **{f"amplitude_x{j}": self.amplitude(kk[0], kk[1], j) for j in range(nx)}})
         return pd.DataFrame(rows)
 
     def plot(self, path=None, *, t_span=None, state: int = 0):
-        from motorlink.reports.plotting.style import COLORS, new_figure, save_figure
+        """Time history over ``t_span`` and the line spectrum of one state. Returns the figure."""
+        from motorlink.reports.plotting.quasi_periodic import plot_torus
 
-        T0 = 2 * np.pi / min(self.frequencies)
-        t = np.linspace(*(t_span or (0.0, 20 * T0)), 4000)
-        fig, ax = new_figure()
-        ax.plot(t, self.evaluate(t)[:, state], color=COLORS[0], linewidth=0.8)
-        ax.set_xlabel("t")
-        ax.set_ylabel(f"x{state}")
-        if path is not None:
-            save_figure(fig, path)
-        return fig
-
-
-def _basis(indices, th0, th1):
-    ph = np.outer(th0, indices[1:, 0]) + np.outer(th1, indices[1:, 1])
-    n = th0.size
-    return np.concatenate([np.ones((n, 1)), np.stack([np.cos(ph), np.sin(ph)], axis=2).reshape(n, -1)], axis=1)
+        return plot_torus(self, path=path, t_span=t_span, state=state)
 
 
 def solve_quasi_periodic(problem, *, params=None, harmonics: int = 5, samples: tuple[int, int] | None = None,
-                         tolerance: float = 1e-10, max_iterations: int = 30) -> QuasiPeriodicResponse:
+                         tolerance: float = 1e-10, max_iterations: int = 30,
+                         stability: bool = False) -> QuasiPeriodicResponse:
     """Quasi-periodic steady state by 2D harmonic balance (see module docstring).
 
     Parameters
@@ -124,75 +417,15 @@ def solve_quasi_periodic(problem, *, params=None, harmonics: int = 5, samples: t
         H of the diamond truncation ``|k0| + |k1| <= H``.
     samples : (int, int), optional
         Hypertime grid; default ``(4H + 4, 4H + 4)``.
+    stability : bool
+        Also compute the Floquet exponents (Hill's method on the 2-D basis, :mod:`.qp_stability`).
     """
-    if problem.torus_rhs is None:
-        raise DesignError("solve_quasi_periodic needs problem.torus_rhs (from_second_order(..., torus=(W0, W1)))")
-    if not (isinstance(harmonics, int) and harmonics >= 1):
-        raise DesignError(f"harmonics = {harmonics!r}: must be an integer >= 1")
-    if samples is not None and min(samples) <= 2 * harmonics:
-        raise DesignError(f"samples = {samples!r}: each must exceed 2H = {2 * harmonics}")
+    hb = TorusHarmonicBalance(problem, harmonics, samples)
     pv = problem.param_vector(params)
-    Om = np.array([pv[problem.index(n)] for n in problem.torus_frequencies])
-    idx = torus_indices(harmonics)
-    K = 2 * len(idx) - 1
-    M0, M1 = samples or (4 * harmonics + 4, 4 * harmonics + 4)
-    g0, g1 = np.meshgrid(2 * np.pi * np.arange(M0) / M0, 2 * np.pi * np.arange(M1) / M1, indexing="ij")
-    th0, th1 = g0.ravel(), g1.ravel()
-    E = _basis(idx, th0, th1)  # (M, K)
-    # exact projection on the grid: the basis is orthogonal there when M0, M1 > 2H
-    scale = np.full(K, 2.0 / th0.size)
-    scale[0] = 1.0 / th0.size
-    P = E.T * scale[:, None]
-    freqs = idx[1:] @ Om
-    D = np.zeros((K, K))  # time derivative on coefficients
-    for i, fk in enumerate(freqs):
-        D[2 * i + 1, 2 * i + 2] = fk  # d/dt (b sin) -> cos coefficient fk b
-        D[2 * i + 2, 2 * i + 1] = -fk
-    nx = problem.nx
-    M = th0.size
-    x = ca.SX.sym("x", nx)
-    th = ca.SX.sym("th", 2)
-    p = ca.SX.sym("p", pv.size)
-    fx = problem.torus_rhs(th, x, p)
-    fj = ca.Function("fj", [th, x, p], [fx, ca.densify(ca.jacobian(fx, x))]).map("fjm", "serial", M, [2], [])
-    grid = np.vstack([th0, th1])
-    Dk = np.kron(D, np.eye(nx))  # on c.ravel() with c (K, nx)
-    c = np.zeros((K, nx))
-    Rv = np.zeros(1)
-    for it in range(max_iterations):
-        X = E @ c  # (M, nx)
-        Fv, Jv = fj(grid, X.T, pv)
-        Fv = np.asarray(Fv).T  # (M, nx)
-        Jv = np.asarray(Jv).reshape(nx, M, nx).transpose(1, 0, 2)  # (M, a, b)
-        Rv = (D @ c - P @ Fv).ravel()
-        Jm = Dk.copy().reshape(K, nx, K, nx)
-        for a in range(nx):
-            for b in range(nx):
-                col = Jv[:, a, b]
-                if not np.any(col):
-                    continue
-                Jm[:, a, :, b] -= P @ (col[:, None] * E)
-        Jm = Jm.reshape(K * nx, K * nx)
-        try:
-            dc = np.linalg.solve(Jm, -Rv)
-        except np.linalg.LinAlgError:
-            raise ConvergenceError("quasi-periodic HB: singular Jacobian", reason="singular Jacobian",
-                                   residual=float(np.max(np.abs(Rv)))) from None
-        c = c + dc.reshape(K, nx)
-        if np.max(np.abs(dc)) < tolerance * (1 + np.max(np.abs(c))):
-            break
-    else:
-        raise ConvergenceError(f"quasi-periodic HB did not converge in {max_iterations} iterations",
-                               reason="no convergence", residual=float(np.max(np.abs(Rv))))
-    c = c.ravel()
-    coef = c.reshape(K, nx)
-    # error estimate: residual on a finer grid
-    f0, f1 = np.meshgrid(2 * np.pi * (np.arange(2 * M0) + 0.5) / (2 * M0),
-                         2 * np.pi * (np.arange(2 * M1) + 0.5) / (2 * M1), indexing="ij")
-    Ef = _basis(idx, f0.ravel(), f1.ravel())
-    Xf = Ef @ coef
-    Xd = Ef @ (D @ coef)
-    Ff = np.asarray(problem.torus_rhs.map(Ef.shape[0])(np.vstack([f0.ravel(), f1.ravel()]), Xf.T,
-                                                          np.tile(pv[:, None], (1, Ef.shape[0])))).T
-    err = float(np.max(np.abs(Xd - Ff)) / (np.max(np.abs(Xd)) + 1e-300))
-    return QuasiPeriodicResponse(problem, dict(zip(problem.param_names, pv)), (float(Om[0]), float(Om[1])), idx, coef, err)
+    c, _ = hb.solve(None, pv, tolerance=tolerance, max_iterations=max_iterations)
+    ex = None
+    if stability:
+        from motorlink.numeric.qp_stability import torus_exponents
+
+        ex = torus_exponents(hb, c, pv).exponents
+    return hb.response(c, pv, ex)
