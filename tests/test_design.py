@@ -405,7 +405,7 @@ def test_dumps_strings_survive_tomllib():
 @given(
     alpha=st.floats(min_value=1.0, max_value=89.0),
     vf=st.floats(min_value=0.05, max_value=0.95),
-    speed=st.floats(min_value=1.0, max_value=5000.0),
+    speed=st.floats(min_value=1.0, max_value=1000.0),  # rad/s; above 10000 rpm is implausible (issue 12)
     stiffness=st.floats(min_value=1.0, max_value=1e9),
     order=st.integers(min_value=0, max_value=12),
 )

@@ -11,6 +11,7 @@ from .presets import PRESETS, list_presets, load_preset, paper_design, write_pre
 from .specs import (
     BraidedComposite,
     Design,
+    DesignWarning,
     Fibre,
     Linkage,
     LinkSpec,
@@ -35,6 +36,7 @@ __all__ = [
     "Mesh",
     "Options",
     "Design",
+    "DesignWarning",
     "to_si",
     "format_quantity",
     "design_from_dict",

@@ -31,6 +31,7 @@ import json
 import math
 import re
 import tomllib
+import warnings
 from dataclasses import fields
 from pathlib import Path
 from typing import Any, Mapping
@@ -39,6 +40,7 @@ from ..errors import DesignError
 from .specs import (
     BraidedComposite,
     Design,
+    DesignWarning,
     Fibre,
     Linkage,
     LinkSpec,
@@ -106,6 +108,7 @@ MOTOR = {
     "rated_speed": "angular_speed",
     "rated_voltage": "voltage",
     "rated_current": "current",
+    "breakdown_torque_ratio": "dimensionless",
 }
 LINK = {"length": "length", "width": "length", "thickness": "length", "bending_side": "str", "material": MATERIAL}
 LINKS = {"crank": LINK, "coupler": LINK, "rocker": LINK}
@@ -333,7 +336,29 @@ def design_from_dict(data: Mapping[str, Any], *, name: str | None = None) -> Des
             problems.append(text)
     if problems:
         raise DesignError(problems, hint=_HINT)
-    return Design(**parts)
+    design = Design(**parts)
+    _say_what_was_filled_in(top, design)
+    return design
+
+
+def _say_what_was_filled_in(top: Mapping[str, Any], design: Design) -> None:
+    """Warn when the motor or its MMFs were not in the file (issue 12 §4: never silently)."""
+    motor = top.get("motor")
+    m = design.motor
+    if not design.options.include_motor:
+        return  # the linkage alone: no magnetic terms to lose
+    if motor is None:
+        warnings.warn(
+            "no [motor] table: the motor is MotorSpec's default (the paper's YS8024, 0.75 kW, p = 2), with "
+            f"F1m = {m.stator_mmf:.4g} A, F2m = {m.rotor_mmf:.4g} A, phi = {math.degrees(m.current_phase):.4g} deg "
+            "estimated from its ratings (motorlink.design.motor_estimates); give [motor] to describe yours, or set "
+            "options.include_motor = false for the linkage alone", DesignWarning, stacklevel=3)
+    elif not any(k in motor for k in ("stator_mmf", "rotor_mmf", "current_phase")):
+        warnings.warn(
+            f"motor.stator_mmf, rotor_mmf, current_phase not given: estimated from the ratings as the presets do "
+            f"(F1m = {m.stator_mmf:.4g} A, F2m = {m.rotor_mmf:.4g} A, phi = {math.degrees(m.current_phase):.4g} deg; "
+            "B_g = 0.7 T, eta = 0.75, motorlink.design.motor_estimates); write them in [motor] to fix them",
+            DesignWarning, stacklevel=3)
 
 
 def load_design(name_or_path: str | Path) -> Design:

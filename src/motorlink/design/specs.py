@@ -18,6 +18,7 @@ constants), ``symbolic`` (element models) and ``model`` (the 24-DOF system).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal
 
@@ -35,7 +36,14 @@ __all__ = [
     "Mesh",
     "Options",
     "Design",
+    "DesignWarning",
+    "PLAUSIBLE",
 ]
+
+
+class DesignWarning(UserWarning):
+    """A design value that is possible but probably not what was meant, or a value that
+    motorlink filled in (e.g. MMFs estimated from the ratings); the message says which."""
 
 MICROMECHANICS_RULES = ("rule_of_mixtures", "chamis", "halpin_tsai")
 AXIAL_MODULUS_RULES = ("compliance", "stiffness")
@@ -272,10 +280,18 @@ class MotorSpec:
     rotor_mass : m10 [kg].  rotor_inertia : J10 [kg m²].
     supply_frequency : f [Hz].  slip : s in [0, 1).
     stator_mmf, rotor_mmf : F1m, F2m [A-turns].  current_phase : φ [rad].
+        Not given (``None``, the default): all three are estimated from the ratings by
+        :func:`~motorlink.design.motor_estimates.estimate_mmf` on construction, as the
+        presets do (F1m ≈ 997 A, F2m ≈ 897 A, φ ≈ 172° for the defaults); a design file
+        that omits them gets a :class:`DesignWarning` saying so.  Giving one MMF without
+        the other, or the MMFs without φ (φ = 0 makes the torque g1 vanish), is a problem.
     mmf_pole_pairs : space harmonic of the MMF in Eq. (4); 1 = as printed (NOTES.md item 5).
     shaft : :class:`ShaftSpec`.
     rated_power, rated_speed, rated_voltage, rated_current : ratings [W, rad/s, V, A]
         (informational; used to estimate F1m, F2m, φ).
+    breakdown_torque_ratio : T_b/T_n of the Kloss torque–speed curve (> 1; default 2.2,
+        typical of small 4-pole IEC motors), for the electromechanical damping of the rotor
+        angle rate (:func:`motorlink.model.coupling.electromechanical_damping`).
     """
 
     core_length: float = 0.080
@@ -288,15 +304,28 @@ class MotorSpec:
     rotor_inertia: float = 0.021
     supply_frequency: float = 50.0
     slip: float = 0.04
-    stator_mmf: float = 0.0
-    rotor_mmf: float = 0.0
-    current_phase: float = 0.0
+    stator_mmf: float | None = None
+    rotor_mmf: float | None = None
+    current_phase: float | None = None
     mmf_pole_pairs: int = 1
     shaft: ShaftSpec = field(default_factory=ShaftSpec)
     rated_power: float = 750.0
     rated_speed: float = 1440.0 * 2.0 * math.pi / 60.0
     rated_voltage: float = 380.0
     rated_current: float = 2.01
+    breakdown_torque_ratio: float = 2.2
+
+    def __post_init__(self) -> None:
+        if self.stator_mmf is None and self.rotor_mmf is None and self.current_phase is None:
+            estimate = _estimated_mmf(self)
+            if estimate is not None:
+                for name, value in zip(("stator_mmf", "rotor_mmf", "current_phase"), estimate):
+                    object.__setattr__(self, name, value)
+
+    @property
+    def mmf_given(self) -> bool:
+        """Whether F1m, F2m and φ are all set (given or estimated on construction)."""
+        return None not in (self.stator_mmf, self.rotor_mmf, self.current_phase)
 
     @property
     def stator_inner_radius(self) -> float:
@@ -346,13 +375,54 @@ class MotorSpec:
                 p.append(f"{prefix}.{f} = {v!r}: must be an integer >= 1")
         if not (isinstance(self.slip, (int, float)) and 0.0 <= self.slip < 1.0):
             p.append(f"{prefix}.slip = {self.slip!r}: must lie in [0, 1)")
-        for f in ("stator_mmf", "rotor_mmf"):
-            v = getattr(self, f)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                p.append(f"{prefix}.{f} = {v!r}: must be a finite number >= 0 (A-turns)")
-        if not (isinstance(self.current_phase, (int, float)) and math.isfinite(self.current_phase)):
-            p.append(f"{prefix}.current_phase = {self.current_phase!r}: must be a finite angle")
+        r = self.breakdown_torque_ratio
+        if not (isinstance(r, (int, float)) and not isinstance(r, bool) and math.isfinite(r) and 1.0 < r <= 10.0):
+            p.append(f"{prefix}.breakdown_torque_ratio = {r!r}: must lie in (1, 10] (breakdown over rated torque)")
+        p += _mmf_problems(self, prefix)
         return p + self.shaft.problems(f"{prefix}.shaft")
+
+
+_MMF_FIELDS = ("stator_mmf", "rotor_mmf", "current_phase")
+
+
+def _estimated_mmf(motor: "MotorSpec") -> tuple[float, float, float] | None:
+    """F1m, F2m, φ estimated from the ratings, or None when the ratings do not allow it."""
+    from .motor_estimates import estimate_mmf
+
+    try:
+        return tuple(estimate_mmf(replace(motor, stator_mmf=0.0, rotor_mmf=0.0, current_phase=0.0)))
+    except (DesignError, ArithmeticError, TypeError, ValueError):
+        return None  # reported by _mmf_problems
+
+
+def _mmf_problems(motor: "MotorSpec", prefix: str) -> list[str]:
+    """F1m, F2m >= 0 and φ finite; none of the three silently missing (issue 12 §4)."""
+    p: list[str] = []
+    missing = [f for f in _MMF_FIELDS if getattr(motor, f) is None]
+    if len(missing) == 3:  # the estimate on construction failed
+        from .motor_estimates import estimate_mmf
+
+        try:
+            estimate_mmf(replace(motor, stator_mmf=0.0, rotor_mmf=0.0, current_phase=0.0))
+            reason = "the ratings are invalid"
+        except (DesignError, ArithmeticError, TypeError, ValueError) as exc:
+            reason = str(exc).splitlines()[0]
+        p.append(f"{prefix}.stator_mmf: missing, and F1m, F2m, φ cannot be estimated from the ratings ({reason}); "
+                 f"give {prefix}.stator_mmf, rotor_mmf (A-turns) and current_phase, or fix the ratings")
+        return p
+    if missing:
+        given = [f for f in _MMF_FIELDS if f not in missing]
+        p.append(f"{prefix}.{missing[0]}: missing while {', '.join(prefix + '.' + g for g in given)} "
+                 f"{'is' if len(given) == 1 else 'are'} given; give all of stator_mmf, rotor_mmf, current_phase "
+                 "(phi = 0 or F = 0 would make the magnetic terms vanish) or none of them (estimated from the ratings)")
+    for f in ("stator_mmf", "rotor_mmf"):
+        v = getattr(motor, f)
+        if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            p.append(f"{prefix}.{f} = {v!r}: must be a finite number >= 0 (A-turns)")
+    v = motor.current_phase
+    if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
+        p.append(f"{prefix}.current_phase = {v!r}: must be a finite angle")
+    return p
 
 
 @dataclass(frozen=True)
@@ -494,6 +564,12 @@ class Design:
         problems = self.problems()
         if problems:
             raise DesignError(problems, hint="fix the fields named above; units may be written, e.g. '210 mm'")
+        for message in self.doubts():
+            warnings.warn(message, DesignWarning, stacklevel=3)
+
+    def doubts(self) -> list[str]:
+        """Values that are possible but probably not meant (warned on construction)."""
+        return _plausibility_doubts(self)
 
     def problems(self) -> list[str]:
         """Every problem of the design (empty when it is valid)."""
@@ -505,6 +581,7 @@ class Design:
             + self.options.problems("options")
         )
         p += _linkage_geometry_problems(self.linkage)
+        p += _plausibility_problems(self)
         return p
 
     @property
@@ -578,3 +655,103 @@ def _linkage_geometry_problems(lk: Linkage) -> list[str]:
 
 def _field_names(cls: type) -> tuple[str, ...]:
     return tuple(f.name for f in fields(cls))
+
+
+# ------------------------------------------------------------------------- plausibility
+PLAUSIBLE: dict[str, tuple[float, float, str]] = {
+    # kind: (lowest, highest, SI unit) of a value that a motor-driven linkage can have.  Outside
+    # these ranges a value is a typing or unit mistake (a plain number is SI: 210 is 210 m).
+    "link_length": (1e-3, 10.0, "m"),
+    "section": (1e-4, 0.5, "m"),
+    "shaft_length": (1e-3, 2.0, "m"),
+    "shaft_diameter": (1e-3, 0.5, "m"),
+    "motor_size": (5e-3, 5.0, "m"),
+    "crank_speed": (0.0, 10000.0 * math.pi / 30.0, "rad/s"),
+    "supply_frequency": (1.0, 1000.0, "Hz"),
+}
+"""Plausible ranges (SI) checked by :meth:`Design.problems` (issue 12 §4)."""
+
+
+def _length_text(x: float) -> str:
+    if abs(x) >= 1.0:
+        return f"{x:.6g} m"
+    if abs(x) >= 1e-3:
+        return f"{x * 1e3:.6g} mm"
+    return f"{x * 1e3:.3g} mm" if abs(x) >= 1e-9 else f"{x:.3g} m"
+
+
+def _finite(*xs: object) -> bool:
+    return all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x > 0 for x in xs)
+
+
+def _length_range(p: list[str], name: str, value: float, kind: str, what: str) -> None:
+    lo, hi, _ = PLAUSIBLE[kind]
+    if not _finite(value) or lo <= value <= hi:
+        return
+    msg = (f"{name} = {_length_text(value)}: implausible {what} (plausible {_length_text(lo)} to {_length_text(hi)})")
+    if value > hi:
+        msg += (f"; a plain number is in metres: if {value:.6g} mm was meant, write \"{value:.6g} mm\"")
+    p.append(msg)
+
+
+def _plausibility_problems(d: "Design") -> list[str]:
+    """Values no motor-driven linkage has: unit mistakes (issue 12 §4), named in readable units."""
+    p: list[str] = []
+    try:
+        lk, m, op = d.linkage, d.motor, d.operating
+        links = {"crank": lk.crank, "coupler": lk.coupler, "rocker": lk.rocker}
+    except AttributeError:
+        return p
+    for name, link in links.items():
+        _length_range(p, f"linkage.{name}.length", link.length, "link_length", "link length")
+        for f in ("width", "thickness"):
+            _length_range(p, f"linkage.{name}.{f}", getattr(link, f), "section", f"section {f}")
+    _length_range(p, "linkage.frame_length", lk.frame_length, "link_length", "frame length")
+    for f in ("l11", "l12", "l13"):
+        _length_range(p, f"motor.shaft.{f}", getattr(m.shaft, f), "shaft_length", "shaft length")
+    _length_range(p, "motor.shaft.diameter", m.shaft.diameter, "shaft_diameter", "shaft diameter")
+    for f in ("core_length", "stator_inner_diameter"):
+        _length_range(p, f"motor.{f}", getattr(m, f), "motor_size", f"motor {f.replace('_', ' ')}")
+    if _finite(m.air_gap, m.stator_inner_diameter) and m.air_gap >= m.stator_inner_radius:
+        p.append(f"motor.air_gap = {_length_text(m.air_gap)}: not smaller than the stator inner radius "
+                 f"D1/2 = {_length_text(m.stator_inner_radius)} (the rotor would have no radius)")
+    lo, hi, _ = PLAUSIBLE["supply_frequency"]
+    if _finite(m.supply_frequency) and not lo <= m.supply_frequency <= hi:
+        p.append(f"motor.supply_frequency = {m.supply_frequency:.6g} Hz: implausible (plausible {lo:g} to {hi:g} Hz)")
+    hi = PLAUSIBLE["crank_speed"][1]
+    if _finite(op.crank_speed) and op.crank_speed > hi:
+        p.append(f"operating.crank_speed = {op.crank_speed * 30 / math.pi:.6g} rpm ({op.crank_speed:.6g} rad/s): "
+                 f"implausible for a four-bar crank (plausible up to {hi * 30 / math.pi:.6g} rpm); a plain number "
+                 "is rad/s, write e.g. \"288 rpm\"")
+    if op.magnetic_frequency is not None and _finite(op.magnetic_frequency) and op.magnetic_frequency > 4 * math.pi * 1000.0:
+        p.append(f"operating.magnetic_frequency = {op.magnetic_frequency / (2 * math.pi):.6g} Hz: implausible "
+                 "(Omega0 = 2 omega0 is at most 2 x 1000 Hz); a plain number is rad/s, write e.g. \"50 Hz\"")
+    if _finite(m.rated_speed, m.supply_frequency) and isinstance(m.pole_pairs, int) and m.pole_pairs >= 1:
+        sync = m.synchronous_speed
+        if m.rated_speed > sync * (1 + 1e-12):
+            p.append(f"motor.rated_speed = {m.rated_speed * 30 / math.pi:.6g} rpm: above the synchronous speed "
+                     f"60 f/p = {sync * 30 / math.pi:.6g} rpm (f = {m.supply_frequency:.6g} Hz, p = {m.pole_pairs}); "
+                     "an induction motor runs below it (a plain number is rad/s, write e.g. \"1440 rpm\")")
+    if _finite(m.rated_power, m.rated_voltage, m.rated_current):
+        apparent = math.sqrt(3.0) * m.rated_voltage * m.rated_current
+        if m.rated_power > apparent:
+            p.append(f"motor.rated_current = {m.rated_current:.6g} A: implies a power factor P_N/(sqrt3 V I) = "
+                     f"{m.rated_power / apparent:.4g} > 1 even at 100 % efficiency (rated_power = "
+                     f"{m.rated_power:.6g} W, rated_voltage = {m.rated_voltage:.6g} V line-to-line); the line current "
+                     f"must exceed {m.rated_power / (math.sqrt(3.0) * m.rated_voltage):.4g} A")
+    return p
+
+
+def _plausibility_doubts(d: "Design") -> list[str]:
+    """Possible but probably unmeant values (warnings)."""
+    out: list[str] = []
+    m, op = d.motor, d.operating
+    sync = m.synchronous_speed
+    if op.crank_speed > sync:
+        out.append(f"operating.crank_speed = {op.crank_speed * 30 / math.pi:.6g} rpm is above the motor's synchronous "
+                   f"speed {sync * 30 / math.pi:.6g} rpm: the crank would need a step-up gear; a plain number is "
+                   f"rad/s (if {op.crank_speed:.6g} rpm was meant, write \"{op.crank_speed:.6g} rpm\")")
+    if m.air_gap > 0.1 * m.stator_inner_radius:
+        out.append(f"motor.air_gap = {_length_text(m.air_gap)} is more than a tenth of the stator inner radius "
+                   f"{_length_text(m.stator_inner_radius)} (small induction motors have 0.2-1 mm)")
+    return out

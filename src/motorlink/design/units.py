@@ -31,6 +31,8 @@ __all__ = [
     "to_si",
     "format_quantity",
     "unit_registry",
+    "MAX_QUANTITY_LENGTH",
+    "MAX_UNIT_EXPONENT",
 ]
 
 
@@ -111,6 +113,37 @@ _DISPLAY: dict[str, tuple[tuple[float, str], ...]] = {
 
 _TURNS = re.compile(r"\bA(?:[\s*·\-]*turns?|t)\b")
 
+# Bounds on a unit string before it reaches pint (issue 12 §1, §4): pint evaluates
+# ``10**10**10`` exactly and hangs, and reads a bare unit ``"mm"`` as 1 mm.
+MAX_QUANTITY_LENGTH = 80
+"""Longest unit string accepted (characters); ``"4*pi*1e-7 H/m"`` has 13."""
+MAX_UNIT_EXPONENT = 4
+"""Largest |exponent| of a unit power (``m^4`` of a second moment is the highest needed)."""
+_ALLOWED = re.compile(r"^[\w\s.*/^()+\-%°·µμΩ]*$")
+_NUMBER_FIRST = re.compile(r"^[-+]?(?:\d|\.\d)")
+_POWER = re.compile(r"(\*\*|\^)\s*(\(?\s*[-+]?\s*)?([^\s*/^()]*)(\s*\)?)")
+_INT = re.compile(r"^\d+$")
+
+
+def _text_problem(text: str) -> str | None:
+    """Why ``text`` may not be handed to pint, or None (a bounded, number-first string)."""
+    if len(text) > MAX_QUANTITY_LENGTH:
+        return f"longer than {MAX_QUANTITY_LENGTH} characters ({len(text)})"
+    if not _ALLOWED.match(text):
+        bad = next(c for c in text if not _ALLOWED.match(c))
+        return f"character {bad!r} at position {text.index(bad)} is not allowed in a quantity"
+    if not _NUMBER_FIRST.match(text):
+        return "no number: a quantity starts with its magnitude (a bare unit is not read as 1 of it)"
+    for m in _POWER.finditer(text):
+        exponent = m.group(3)
+        if not _INT.match(exponent) or int(exponent) > MAX_UNIT_EXPONENT:
+            return (f"exponent {text[m.start():m.end()].strip()!r} at position {m.start()}: powers must be "
+                    f"integers of at most {MAX_UNIT_EXPONENT} in magnitude (e.g. mm^2, m**4, s^-1)")
+        rest = text[m.end():].lstrip()
+        if rest.startswith(("**", "^")):
+            return f"chained exponent at position {m.end()}: not allowed"
+    return None
+
 
 @lru_cache(maxsize=1)
 def unit_registry():
@@ -189,6 +222,9 @@ def to_si(value: object, dimension: str, field: str) -> float:
     text = value.strip()
     if not text:
         raise UnitError(f"{field} = {value!r}: {_expected(dim)}, got an empty string")
+    problem = _text_problem(text)
+    if problem:
+        raise UnitError(f"{field} = {value!r}: {problem}; {_expected(dim)}")
     if dimension == "mmf":
         text = _TURNS.sub("A", text)  # "997 A-turns", "997 A*turn", "997 At" -> "997 A"
     ureg = unit_registry()
