@@ -1,6 +1,6 @@
 """The paper's example (Section 4), stage by stage, with motorlink's public API.
 
-Run:  python examples/paper_example.py [paper-1links|paper-2links] [--quick]
+Run:  python examples/paper_example.py [paper-1links|paper-2links] [--quick] [--out DIR]
 
 Each stage prints its result object and writes a figure under ``reports/example-<design>/``:
 design → effective composite (Section 2.2) → element models (Eq. 1-16) → the system and its
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 
-def main(name: str = "paper-1links", quick: bool = False) -> None:
+def main(name: str = "paper-1links", quick: bool = False, out_dir: str | Path | None = None) -> Path:
     from motorlink.design import load_design
     from motorlink.materials import effective_material
     from motorlink.model import build_system
@@ -26,7 +26,7 @@ def main(name: str = "paper-1links", quick: bool = False) -> None:
     from motorlink.reports.plotting.style import save_figure
     from motorlink.symbolic import element_models
 
-    out = Path("reports") / f"example-{name}"
+    out = Path(out_dir) if out_dir is not None else Path("reports") / f"example-{name}"
     out.mkdir(parents=True, exist_ok=True)
 
     print("== 1. the design (Section 4 (1)-(4))")
@@ -69,21 +69,22 @@ def main(name: str = "paper-1links", quick: bool = False) -> None:
         print(f"  paper case {expr:28s}: " + ("found: " + str(report.conditions[i]) if i is not None else
                                                "not met by this model's frequencies"))
 
-    print("\n== 7. multiple scales of the paper's super-harmonic case, closed form (Section 3)")
-    from motorlink.perturbation.mms import solvability_conditions
-    from motorlink.reports.analyze import case_relation, modal_oscillators, slow_flow_response
+    print("\n== 7. multiple scales of the paper's cases with the design's own Eq. (36) (Section 3)")
+    from motorlink.analysis.design_modal import paper_resonance_analysis
 
-    k = 10 if "1links" in name else 11
-    oscillators, symbols = modal_oscillators(modal, (1,), (k,))
-    relation, _, _ = case_relation((0, k, -1, 0, 0), modal.count)
-    sol = solvability_conditions(oscillators, relation)
-    print(sol.summary())
-    values = {n: v for n, _, v, _ in symbols}
-    sigma = np.linspace(-40, 40, 201)
-    resp = slow_flow_response(sol, values, sigma)
-    i = int(np.nanargmax(resp["amplitude"][:, 0]))
-    print(f"  peak modal amplitude {resp['amplitude'][i, 0]:.4g} at sigma = {sigma[i] / (2 * math.pi):+.3f} Hz "
-          f"(nominal F0D{k}; the case's own crank speed is (omega1/{k}) = {modal.frequencies_hz[0] / k:.3f} Hz)")
+    analysis = paper_resonance_analysis(design, check_angles=12 if quick else 36, max_check_cases=0 if quick else 2)
+    for case in analysis.cases:
+        sigma = ", ".join(f"{x / (2 * math.pi):+.3f} Hz" for x in case.nominal_detuning)
+        state = "holds" if case.holds_at_nominal else "NOT near resonance"
+        print(f"  {case.case.name:45s} sigma at the operating speed {sigma}: {state}; "
+              + ("excited" if case.excited else "not excited in this model"))
+        if case.solvability is not None:
+            for A, cond in zip(case.solvability.A, case.solvability.conditions):
+                print(f"    d{A}/dT1 = {str(cond)[:110]}")
+        if case.peak is not None:
+            print(f"    peak modal amplitude {case.peak['a']:.4g} at {case.case.variable} = "
+                  f"{case.peak['excitation'] / (2 * math.pi):.4f} Hz")
+    analysis.plot(out / "mms_cases.png")
 
     print("\n== 8. time response of the coupler midpoint (Figs. 8-13)")
     try:
@@ -91,13 +92,16 @@ def main(name: str = "paper-1links", quick: bool = False) -> None:
     except ImportError as exc:
         print(f"  not computed: {exc}")
     else:
-        tr = simulate_design(design, duration=(1.0 if quick else 2.0))
+        tr = simulate_design(design, duration=(0.5 if quick else 2.0))
         print(tr.summary())
         tr.plot(out / "time_response")
 
     print(f"\nfigures in {out}/; the full report: motorlink analyze {name}")
+    return out
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    main(args[0] if args else "paper-1links", quick="--quick" in sys.argv)
+    argv = sys.argv[1:]
+    out_arg = argv[argv.index("--out") + 1] if "--out" in argv else None
+    args = [a for a in argv if not a.startswith("--") and a != out_arg]
+    main(args[0] if args else "paper-1links", quick="--quick" in argv, out_dir=out_arg)

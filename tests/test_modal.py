@@ -116,7 +116,8 @@ def test_sweep_frame_dict_and_plots(system, tmp_path):
     assert list(df.columns) == ["crank_angle_deg", "f1_hz", "f2_hz", "f3_hz", "f4_hz"] and len(df) == 24
     assert np.all(np.diff(sw.frequencies_hz, axis=1) > 0)
     sw.plot(tmp_path / "freq.png")
-    assert (tmp_path / "freq.png").stat().st_size > 10_000 and (tmp_path / "freq.pdf").exists()
+    assert (tmp_path / "freq.png").stat().st_size > 10_000
+    assert not (tmp_path / "freq.pdf").exists()  # --plot x.png writes x.png only (issue 14)
     sw.plot_mode(1, 3, tmp_path / "mode1.png")
     assert (tmp_path / "mode1.png").stat().st_size > 10_000
 

@@ -1,7 +1,7 @@
 """The one plotting style of motorlink.
 
 Every figure is made by :func:`new_figure` and written by :func:`save_figure`
-(PDF and PNG side by side), so that all result types look alike: the same size
+(the file asked for; a stem gives PDF and PNG side by side), so that all result types look alike: the same size
 for a report column, the same fonts, the same colours, stable branches solid and
 unstable ones dashed, special points with the same markers.
 """
@@ -75,25 +75,30 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, width: float = 6.0, height: fl
     return fig, axes
 
 
-def save_figure(fig: Any, path: str | Path, *, formats: tuple[str, ...] = ("pdf", "png")) -> list[Path]:
-    """Write ``fig`` as PDF and PNG next to each other (``path`` without or with suffix).
+def save_figure(fig: Any, path: str | Path, *, formats: tuple[str, ...] | None = None) -> list[Path]:
+    """Write ``fig`` to ``path`` and close it; returns the written paths.
 
-    Returns the written paths and closes the figure.
+    ``path`` with a suffix (``.png``, ``.pdf``, ``.svg``) writes exactly that file: a user who
+    asks for ``x.png`` gets ``x.png`` and nothing else. ``path`` without a suffix is a stem:
+    the report's figures, written as ``stem.pdf`` and ``stem.png`` (or ``formats``).
     """
     import matplotlib.pyplot as plt
 
     path = Path(path)
-    if path.suffix.lower() in (".pdf", ".png", ".svg"):
+    suffix = path.suffix.lower().lstrip(".")
+    if suffix in ("pdf", "png", "svg"):
         stem = path.with_suffix("")
-        if path.suffix.lower().lstrip(".") not in formats:
-            formats = (path.suffix.lower().lstrip("."),) + tuple(formats)
+        if formats is None:
+            formats = (suffix,)
     else:
         stem = path
+        if formats is None:
+            formats = ("pdf", "png")
     stem.parent.mkdir(parents=True, exist_ok=True)
     out = []
     for fmt in formats:
-        p = stem.with_suffix("." + fmt)
-        fig.savefig(p)
+        p = path if fmt == suffix else stem.with_name(f"{stem.name}.{fmt}")
+        fig.savefig(p, **({"metadata": {"Date": None}} if fmt == "svg" else {}))
         out.append(p)
     plt.close(fig)
     return out
