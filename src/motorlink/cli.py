@@ -18,6 +18,7 @@ mms         multiple-scales solvability conditions of an oscillator file
 frc         frequency-response curve by continuation
 backbone    backbone curve by continuation
 calibrate   fit uncertain parameters to measured natural frequencies
+study       a design study (grid / samples) on Dask, results as xarray/Zarr
 """
 from __future__ import annotations
 
@@ -41,6 +42,7 @@ EPILOG = """examples:
   motorlink frc duffing --parameter Omega --range 0.5:1.6
   motorlink simulate paper-1links --duration 2 --plot response.png
 """
+  motorlink study examples/studies/braid_speed_map.toml --workers 2 --plot figures
 
 
 def _load(design: str):
@@ -234,6 +236,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="motorlink",
         description="Nonlinear vibration of a motor-driven four-bar linkage with 3D braided composite links.",
+def _cmd_study(args: argparse.Namespace) -> str:
+    from .study.cli import study_command
+
+    return study_command(args)
+
+
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -358,6 +366,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+    sp = add("study", _cmd_study, "a design study: a grid and/or random samples of designs on Dask, results as xarray/Zarr",
+             "motorlink study examples/studies/braid_speed_map.toml --workers 2 --out braid-map --plot braid-map/figures")
+    from .study.cli import add_arguments as _study_arguments
+
+    _study_arguments(sp)
+
         out = args.func(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

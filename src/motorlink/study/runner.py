@@ -153,10 +153,10 @@ class _Results:
 def _attrs(st: Study) -> dict[str, Any]:
     from .. import __version__
 
-    axes = [{"name": a.name, "field": a.field, "kind": a.kind, "unit": a.unit, "values": a.values.tolist()}
-            for a in st.grid]
-    sampled = [{"name": s.name, "field": s.field, "unit": s.unit, "distribution": s.distribution, "a": s.a, "b": s.b}
-               for s in st.sampled]
+    axes = [{"name": a.name, "field": a.field, "kind": a.kind, "unit": a.unit, "scale": a.scale,
+             "values": a.values.tolist()} for a in st.grid]
+    sampled = [{"name": s.name, "field": s.field, "unit": s.unit, "scale": s.scale, "distribution": s.distribution,
+                "a": s.a, "b": s.b} for s in st.sampled]
     base_values = {}
     for a in st.grid:
         base_values[a.name] = _lookup(st.base_si, a.field)

@@ -210,7 +210,7 @@ class Study:
         lines = [f"Study {self.name!r}: {self.size} designs from {self.base.name!r}"]
         for a in self.grid:
             v = a.values
-            lines.append(f"  grid {a.name} ({a.field}): {len(v)} values {v[0]!r} .. {v[-1]!r} {a.unit}")
+            lines.append(f"  grid {a.name} ({a.field}): {len(v)} values {v[0]} .. {v[-1]} {a.unit}")
         for s in self.sampled:
             lines.append(f"  sample {s.name} ({s.field}): {s.distribution}({s.a:g}, {s.b:g}) [SI]")
         if self.sampled:
