@@ -41,8 +41,8 @@ EPILOG = """examples:
   motorlink mms examples/oscillators/duffing_primary.toml
   motorlink frc duffing --parameter Omega --range 0.5:1.6
   motorlink simulate paper-1links --duration 2 --plot response.png
-"""
   motorlink study examples/studies/braid_speed_map.toml --workers 2 --plot figures
+"""
 
 
 def _load(design: str):
@@ -222,6 +222,12 @@ def _cmd_backbone(args: argparse.Namespace) -> str:
     )
 
 
+def _cmd_study(args: argparse.Namespace) -> str:
+    from .study.cli import study_command
+
+    return study_command(args)
+
+
 def _cmd_calibrate(args: argparse.Namespace) -> str:
     from .model import calibrate_command
 
@@ -236,12 +242,6 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="motorlink",
         description="Nonlinear vibration of a motor-driven four-bar linkage with 3D braided composite links.",
-def _cmd_study(args: argparse.Namespace) -> str:
-    from .study.cli import study_command
-
-    return study_command(args)
-
-
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -343,6 +343,12 @@ def _cmd_study(args: argparse.Namespace) -> str:
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--plot", metavar="FILE", help="write a figure")
 
+    sp = add("study", _cmd_study, "a design study: a grid and/or random samples of designs on Dask, results as xarray/Zarr",
+             "motorlink study examples/studies/braid_speed_map.toml --workers 2 --out braid-map --plot braid-map/figures")
+    from .study.cli import add_arguments as _study_arguments
+
+    _study_arguments(sp)
+
     sp = add("calibrate", _cmd_calibrate, "fit uncertain parameters to measured natural frequencies",
              "motorlink calibrate paper-1links --target-hz 47,153,269 --free fibre_volume_fraction")
     sp.add_argument("design", help=design_help)
@@ -366,12 +372,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-    sp = add("study", _cmd_study, "a design study: a grid and/or random samples of designs on Dask, results as xarray/Zarr",
-             "motorlink study examples/studies/braid_speed_map.toml --workers 2 --out braid-map --plot braid-map/figures")
-    from .study.cli import add_arguments as _study_arguments
-
-    _study_arguments(sp)
-
         out = args.func(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
