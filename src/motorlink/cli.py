@@ -183,6 +183,12 @@ def _cmd_mms(args: argparse.Namespace) -> str:
 
 
 def _cmd_frc(args: argparse.Namespace) -> str:
+    if args.quasi_periodic:
+        from .numeric.qp_cli import qp_frc_command
+
+        return qp_frc_command(args.source, args.parameter, args.range, frequencies=args.quasi_periodic,
+                              harmonics=args.harmonics, collocation=args.collocation, as_json=args.json,
+                              plot=args.plot, design=_is_design(args.source))
     if _is_design(args.source):
         from .analysis.design_response import paper_frequency_response
 
@@ -327,6 +333,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--parameter", help="the continuation parameter (oscillator files)")
     sp.add_argument("--range", help="A:B, the parameter range (oscillator files)")
     sp.add_argument("--case", help="a design's resonance case, e.g. '6*Omega1 - omega1' (designs)")
+    sp.add_argument("--quasi-periodic", nargs="?", const="auto", metavar="W0,W1",
+                    help="continue the quasi-periodic torus of an oscillator file with two incommensurate "
+                         "excitation frequencies W0, W1 (default: the two that multiply t); 2-D harmonic balance")
     g = sp.add_mutually_exclusive_group()
     g.add_argument("--harmonics", type=int, help="harmonic balance with H harmonics")
     g.add_argument("--collocation", help="collocation N,D (intervals, degree)")
