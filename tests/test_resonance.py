@@ -191,8 +191,11 @@ def test_multiple_over_the_cycle_needs_a_common_angle():
 
 def test_json_shape_exact():
     out = json.loads(check_command("47,153,269", 50.0, 4.8, 12, 0.05, True))
-    assert set(out) == {"conditions", "multiple"}
-    required = {"type", "expression", "modes", "excitation_hz", "natural_hz", "detuning_hz", "relative_detuning"}
+    assert set(out) == {"conditions", "multiple", "ranking", "risk_definition"}
+    assert sorted(out["ranking"]) == list(range(len(out["conditions"])))
+    assert out["risk_definition"] is None  # frequencies only: no forcing, no risk
+    required = {"type", "expression", "modes", "excitation_hz", "natural_hz", "detuning_hz", "relative_detuning",
+                "dwell_fraction", "smallest_detuning", "forcing", "risk"}
     for c in out["conditions"]:
         assert required <= set(c)
         assert c["type"] in RESONANCE_TYPES
@@ -212,7 +215,7 @@ def test_table_summary_frame_and_text_command():
     assert "super-harmonic" in str(r)
     df = r.to_frame()
     assert len(df) == len(r.conditions)
-    assert list(df.columns[:7]) == ["type", "expression", "modes", "excitation_hz", "natural_hz",
+    assert list(df.columns[:8]) == ["rank", "type", "expression", "modes", "excitation_hz", "natural_hz",
                                     "detuning_hz", "relative_detuning"]
     assert format_relation((-1, 20, -1)) == "20*Omega1 - Omega0 - omega1"
 

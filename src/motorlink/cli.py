@@ -140,6 +140,7 @@ def _cmd_check(args: argparse.Namespace) -> str:
         kmax=args.kmax,
         tolerance=args.tolerance,
         as_json=args.json,
+        top=None if args.all else args.top,
     )
 
 
@@ -313,8 +314,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--frequencies", help="natural frequencies in Hz, comma-separated")
     sp.add_argument("--omega0", type=float, help="magnetic pulsation Omega0 in Hz (default: from the design)")
     sp.add_argument("--omega1", type=float, help="crank speed Omega1 in Hz (default: from the design)")
-    sp.add_argument("--kmax", type=int, default=12, help="largest harmonic k, p of Omega1 (N of Eq. 31)")
+    sp.add_argument("--kmax", type=int, help="largest harmonic k, p of Omega1 (N of Eq. 31; default: the design's N, 12 "
+                    "with --frequencies)")
     sp.add_argument("--tolerance", type=float, default=0.05, help="relative detuning tolerance")
+    sp.add_argument("--top", type=int, default=10, help="show the N highest-risk conditions, the rest summarised "
+                    "(default: 10)")
+    sp.add_argument("--all", action="store_true", help="show every condition, ranked by risk")
     sp.add_argument("--json", action="store_true", help="print JSON")
 
     sp = add("mms", _cmd_mms, "multiple-scales solvability conditions and response relations",

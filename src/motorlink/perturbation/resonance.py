@@ -26,7 +26,8 @@ the multiple-scales engine (which resonance case to solve) and the reports.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+import re
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -40,6 +41,8 @@ from motorlink.perturbation.frequency_factors import (
 
 __all__ = [
     "RESONANCE_TYPES",
+    "RISK_DEFINITION",
+    "ModalForcing",
     "ResonanceCondition",
     "ResonanceReport",
     "check_resonances",
@@ -47,7 +50,17 @@ __all__ = [
     "classify",
     "format_relation",
     "parse_combination",
+    "relation_latex",
+    "relation_unicode",
 ]
+
+#: How the risk score of a condition is built (printed with every ranked table).
+RISK_DEFINITION = (
+    "risk = a_peak * dwell, with a_peak = S / (2 omega_j^2 sqrt(delta_min^2 + xi_j^2)) the linear resonant "
+    "modal amplitude of mode j under the modal force S of the term of Eq. (36) that carries the frequency "
+    "factor (every modal coordinate at its linear forced amplitude), delta_min the smallest relative detuning "
+    "over the cycle and dwell the fraction of the crank cycle inside the tolerance band"
+)
 
 #: The paper's seven resonance types, in its order.
 RESONANCE_TYPES: tuple[str, ...] = (
@@ -93,6 +106,20 @@ class ResonanceCondition:
     crank_angles_deg : tuple of float or None
         Over the cycle: crank angles where the condition holds (``None`` for
         fixed frequencies).
+    dwell_fraction : float
+        Fraction of the crank cycle inside the tolerance band (the relative
+        detuning interpolated linearly between the crank angles, the cycle
+        closed at 360 deg); 1 or 0 for fixed frequencies.
+    forcing : float
+        ``S``: the modal force of the term of Eq. (36) that carries the factor,
+        acting on mode ``j`` (modal-force units of ``F0Dk``; NaN when no
+        :class:`ModalForcing` was given, 0 when no term of Eq. (36) makes it).
+    forcing_term : str
+        Which term of Eq. (36) makes the factor (``"F0Dk"``, ``"K012/K013"``, ...).
+    peak_amplitude : float
+        ``a_peak`` of :data:`RISK_DEFINITION` (modal amplitude), NaN without forcing.
+    risk : float
+        ``a_peak * dwell_fraction`` (modal amplitude), NaN without forcing.
     """
 
     type: str
@@ -107,6 +134,21 @@ class ResonanceCondition:
     mode_j: int = 1
     relation: tuple[int, ...] = ()
     crank_angles_deg: tuple[float, ...] | None = None
+    dwell_fraction: float = float("nan")
+    forcing: float = float("nan")
+    forcing_term: str = ""
+    peak_amplitude: float = float("nan")
+    risk: float = float("nan")
+
+    @property
+    def smallest_detuning(self) -> float:
+        """``|sigma|/omega_j`` at its smallest over the cycle (0 where the relation is crossed)."""
+        return abs(float(self.relative_detuning))
+
+    @property
+    def excited(self) -> bool:
+        """False when no term of Eq. (36) carries the factor to mode j (``forcing == 0``)."""
+        return not (np.isfinite(self.forcing) and self.forcing == 0.0)
 
     def __post_init__(self) -> None:
         if self.type not in RESONANCE_TYPES[:-1]:
@@ -127,6 +169,12 @@ class ResonanceCondition:
         }
         if self.crank_angles_deg is not None:
             d["crank_angles_deg"] = [float(a) for a in self.crank_angles_deg]
+        d["dwell_fraction"] = float(self.dwell_fraction)
+        d["smallest_detuning"] = self.smallest_detuning
+        for k in ("forcing", "peak_amplitude", "risk"):
+            v = float(getattr(self, k))
+            d[k] = v if np.isfinite(v) else None
+        d["forcing_term"] = self.forcing_term
         return d
 
     def __str__(self) -> str:
@@ -214,6 +262,156 @@ def parse_combination(expression: str, n_modes: int) -> tuple[int, ...]:
 _TYPE_ORDER = {t: i for i, t in enumerate(RESONANCE_TYPES)}
 
 
+_UNICODE_SUB = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+
+
+def relation_unicode(expression: str) -> str:
+    """``"10*Omega1 - omega1"`` as ``"10Ω₁ − ω₁"`` (figure titles, terminal, HTML text)."""
+    out = re.sub(r"(\d+)\*", r"\1", expression)
+    out = re.sub(r"Omega(\d)", lambda m: "Ω" + m.group(1).translate(_UNICODE_SUB), out)
+    out = re.sub(r"omega(\d+)", lambda m: "ω" + m.group(1).translate(_UNICODE_SUB), out)
+    return out.replace(" - ", " − ").replace("-", "−")
+
+
+def relation_latex(expression: str) -> str:
+    """``"10*Omega1 - omega1"`` as ``"10\\Omega_1-\\omega_1"`` (math mode, report and HTML)."""
+    out = re.sub(r"(\d+)\*", r"\1", expression)
+    out = re.sub(r"Omega(\d)", r"\\Omega_{\1}", out)
+    out = re.sub(r"omega(\d+)", r"\\omega_{\1}", out)
+    return out.replace(" ", "")
+
+
+@dataclass(frozen=True)
+class ModalForcing:
+    """What drives the modes in Eq. (36): the numbers the risk ranking needs.
+
+    Attributes
+    ----------
+    F0D_amplitude : ndarray, shape (N, n)
+        ``|F0Dk|`` of mode r (Eq. 32), k = 1..N.
+    omega : ndarray, shape (n,)
+        Natural frequencies [rad/s] of the modal system.
+    xi : ndarray, shape (n,)
+        Modal damping ratios.
+    crank_speed : float
+        ``Omega1`` [rad/s] (the harmonics are at ``k*Omega1``).
+    K01 : ndarray, shape (3, n, n)
+        ``K011, K012, K013`` (Eq. 33, 36).
+    K0eps : ndarray, shape (3, n, n)
+        ``K0eps1..3`` (Eq. 36).
+    b : ndarray, shape (n,)
+        ``phi^T M U_eps`` (the factor of the quadratic rotor terms).
+    """
+
+    F0D_amplitude: np.ndarray
+    omega: np.ndarray
+    xi: np.ndarray
+    crank_speed: float
+    K01: np.ndarray
+    K0eps: np.ndarray
+    b: np.ndarray
+
+    @classmethod
+    def from_modal(cls, modal: Any) -> "ModalForcing":
+        """From a :class:`motorlink.model.modal.ModalSystem` (read by attribute names only)."""
+        return cls(np.abs(np.asarray(modal.F0D)), np.asarray(modal.omega, float), np.asarray(modal.xi, float),
+                   float(modal.crank_speed), np.asarray(modal.K01, float), np.asarray(modal.K0eps, float),
+                   np.asarray(modal.phiT_M_Ueps, float))
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.omega.shape[0])
+
+    def forced_amplitudes(self) -> np.ndarray:
+        """``eta_rk = |F0Dk,r| / |omega_r^2 - (k Omega1)^2 + 2 i xi_r omega_r k Omega1|``, shape (n, N):
+        the linear steady response of each mode to each harmonic."""
+        k = np.arange(1, self.F0D_amplitude.shape[0] + 1)
+        w, W = self.omega[:, None], k[None, :] * self.crank_speed
+        den = np.abs(w ** 2 - W ** 2 + 2j * self.xi[:, None] * w * W)
+        return self.F0D_amplitude.T / den
+
+    def strength(self, factor_coefficients: Sequence[int], j: int) -> tuple[float, str]:
+        """Modal force ``S`` on mode ``j`` (0-based) of the term of Eq. (36) that carries the factor.
+
+        A factor ``c0 Omega0 + c1 Omega1 + sum b_r omega_r`` comes from (:mod:`.frequency_factors`)
+        the harmonic ``F0Dk`` (``c0 = 0``, no ``omega``: ``S = |F0D_{|c1|},j|``); a magnetic parametric
+        term ``K012/K013`` (``|c0| = 1``) times one modal coordinate; or a quadratic rotor term
+        ``b_j eta^T Q eta`` (``Q = K0eps1``, with ``Omega0``: ``K0eps2/3``) times two. Each
+        coordinate enters with its linear amplitude: the forced ``eta_rk`` at ``k Omega1``, or,
+        for a free oscillation at ``omega_r``, the largest forced amplitude of mode r.
+        """
+        c = [int(x) for x in factor_coefficients]
+        c0, m, bw = abs(c[0]), abs(c[1]), c[2:]
+        n = self.n_modes
+        if len(bw) > n or j >= n:
+            raise DesignError(f"forcing: {n} modes given, the relation needs {max(len(bw), j + 1)}")
+        R = [r for r, x in enumerate(bw) for _ in range(abs(x))]
+        eta = self.forced_amplitudes()
+        N = eta.shape[1]
+        a_ref = eta.max(axis=1)
+        sym = lambda A: 0.5 * (A + A.T)  # noqa: E731
+
+        def quad(Q: np.ndarray) -> float:
+            Q = np.abs(Q)
+            if len(R) == 2 and m == 0:
+                r, i = R
+                return float(Q[r, i] * a_ref[r] * a_ref[i] * (0.5 if r == i else 1.0))
+            if len(R) == 1 and 1 <= m <= N:
+                r = R[0]
+                return float(np.sum(Q[r, :] * eta[:, m - 1]) * a_ref[r])
+            if len(R) == 0:
+                tot = 0.0
+                for k in range(1, N + 1):
+                    for p in range(1, N + 1):
+                        if k + p == m or abs(k - p) == m:
+                            tot += 0.5 * float(eta[:, k - 1] @ Q @ eta[:, p - 1])
+                return tot
+            return 0.0
+
+        if c0 == 0:
+            if not R and 1 <= m <= N:
+                return float(self.F0D_amplitude[m - 1, j]), "F0Dk (Eq. 32)"
+            qd = abs(float(self.b[j])) * quad(sym(self.K0eps[0]))
+            if not R and m > N and qd == 0.0:
+                return 0.0, f"none: k = {m} > N = {N} harmonics of Eq. (32), no quadratic term"
+            return qd, "b_j eta^T K0eps1 eta (Eq. 36)"
+        Kp = np.hypot(self.K01[1], self.K01[2])
+        lin = 0.0
+        if len(R) == 1 and m == 0:
+            lin = 0.5 * float(Kp[j, R[0]] * a_ref[R[0]])
+        elif not R and 1 <= m <= N:
+            lin = 0.5 * float(Kp[j, :] @ eta[:, m - 1])
+        Qp = np.hypot(sym(self.K0eps[1]), sym(self.K0eps[2]))
+        qd = 0.5 * abs(float(self.b[j])) * quad(Qp)
+        term = "K012/K013 cos/sin Omega0 t (Eq. 33)" if lin >= qd else "b_j eta^T K0eps2/3 eta cos/sin Omega0 t"
+        return lin + qd, term
+
+
+def _dwell_fraction(rel: np.ndarray, tol: float, angles: np.ndarray | None) -> float:
+    """Fraction of the crank cycle with ``|rel| <= tol``, ``rel`` linear between the angles and
+    the cycle closed from the last angle back to the first + 360 deg."""
+    if angles is None:
+        return 1.0 if abs(float(rel[0])) <= tol else 0.0
+    a, r = np.asarray(angles, float), np.asarray(rel, float)
+    if len(a) == 1:
+        return 1.0 if abs(float(r[0])) <= tol else 0.0
+    step = float(np.median(np.diff(a)))
+    closed = a[0] + 360.0 - a[-1] <= 1.5 * step + 1e-9  # the angles cover the whole cycle
+    total = 360.0 if closed else float(a[-1] - a[0])
+    if closed:
+        a, r = np.append(a, a[0] + 360.0), np.append(r, r[0])
+    inside = 0.0
+    for q in range(len(a) - 1):
+        r0, r1, da = float(r[q]), float(r[q + 1]), float(a[q + 1] - a[q])
+        if r0 == r1:
+            inside += da if abs(r0) <= tol else 0.0
+            continue
+        # the part of [0, 1] where -tol <= r0 + t (r1 - r0) <= tol
+        t_lo, t_hi = sorted(((-tol - r0) / (r1 - r0), (tol - r0) / (r1 - r0)))
+        inside += da * max(0.0, min(1.0, t_hi) - max(0.0, t_lo))
+    return inside / total
+
+
 def _validate(natural_hz, omega0_hz, omega1_hz, kmax, tolerance, crank_angles_deg):
     problems: list[str] = []
     try:
@@ -267,6 +465,7 @@ def check_resonances(
     kmax: int = 12,
     tolerance: float = 0.05,
     crank_angles_deg=None,
+    forcing: "ModalForcing | None" = None,
 ) -> "ResonanceReport":
     """Find every resonance condition (1)-(7) of Section 3 within a tolerance.
 
@@ -287,11 +486,16 @@ def check_resonances(
         Crank angles of the rows of a 2D ``natural_hz`` (default: evenly over
         [0, 360) deg).
 
+    forcing : ModalForcing, optional
+        The modal forcing of Eq. (36): with it every condition gets its modal force
+        ``S``, resonant amplitude and risk (:data:`RISK_DEFINITION`), and
+        :meth:`ResonanceReport.ranked` orders them by risk.
+
     Returns
     -------
     ResonanceReport
-        Conditions ordered by ``|relative_detuning|``, and the multiple-resonance
-        groups.
+        Conditions ordered by ``|relative_detuning|``, the multiple-resonance
+        groups, and the ranking by risk (:meth:`ResonanceReport.ranked`).
 
     Notes
     -----
@@ -303,6 +507,10 @@ def check_resonances(
     modes it keeps the modes at the same crank angle.
     """
     w, W0, W1, N, tol, angles = _validate(natural_hz, omega0_hz, omega1_hz, kmax, tolerance, crank_angles_deg)
+    if forcing is not None and (not isinstance(forcing, ModalForcing) or forcing.n_modes < w.shape[-1]):
+        raise DesignError(f"forcing: must be a ModalForcing of at least {w.shape[-1]} modes (one per checked "
+                          f"natural frequency), got {type(forcing).__name__}"
+                          + (f" of {forcing.n_modes} modes" if isinstance(forcing, ModalForcing) else ""))
     cycle = w.ndim == 2
     W = w if cycle else w[None, :]
     n = W.shape[1]
@@ -369,6 +577,13 @@ def check_resonances(
         seen.add(key)
         masks.append(mask)
         modes = tuple(sorted(set(f.modes) | {j + 1}))
+        dwell = _dwell_fraction(rel, tol, angles if cycle else None)
+        S, term, a_pk, risk = float("nan"), "", float("nan"), float("nan")
+        if forcing is not None:
+            S, term = forcing.strength(sign * cf, j)
+            w_j, xi_j = float(forcing.omega[j]), float(forcing.xi[j])
+            a_pk = S / (2 * w_j ** 2 * float(np.hypot(best_vals[3], xi_j)))
+            risk = a_pk * dwell
         found.append(
             ResonanceCondition(
                 type=classify(f, sign, j),
@@ -383,6 +598,11 @@ def check_resonances(
                 mode_j=j + 1,
                 relation=tuple(int(x) for x in rel_vec),
                 crank_angles_deg=tuple(hold_angles) if cycle else None,
+                dwell_fraction=dwell,
+                forcing=S,
+                forcing_term=term,
+                peak_amplitude=a_pk,
+                risk=risk,
             )
         )
     order = sorted(
@@ -401,6 +621,7 @@ def check_resonances(
         crank_angles_deg=angles,
         conditions=tuple(found),
         multiple=tuple(tuple(g) for g in multiple),
+        has_forcing=forcing is not None,
     )
 
 
@@ -454,6 +675,27 @@ class ResonanceReport:
     crank_angles_deg: np.ndarray | None
     conditions: tuple[ResonanceCondition, ...]
     multiple: tuple[tuple[int, ...], ...] = field(default=())
+    has_forcing: bool = False
+
+    def ranked(self) -> list[int]:
+        """Indices into :attr:`conditions`, highest risk first.
+
+        With forcing: by ``risk`` (:data:`RISK_DEFINITION`), conditions no term of Eq. (36)
+        excites (``forcing == 0``) last. Without (frequencies only): by the fraction of the
+        cycle inside the band, then the smallest detuning.
+        """
+        def key(i: int) -> tuple:
+            c = self.conditions[i]
+            risk = c.risk if np.isfinite(c.risk) else -1.0
+            dwell = c.dwell_fraction if np.isfinite(c.dwell_fraction) else 0.0
+            return (-risk, -dwell, abs(c.relative_detuning), _TYPE_ORDER[c.type], c.expression)
+
+        return sorted(range(len(self.conditions)), key=key)
+
+    def top(self, n: int | None) -> list[ResonanceCondition]:
+        """The ``n`` highest-risk conditions (all with ``n=None``)."""
+        idx = self.ranked()
+        return [self.conditions[i] for i in (idx if n is None else idx[: _check_top(n)])]
 
     @property
     def n_modes(self) -> int:
@@ -483,40 +725,73 @@ class ResonanceReport:
         return {
             "conditions": [c.to_dict() for c in self.conditions],
             "multiple": [[int(i) for i in g] for g in self.multiple],
+            "ranking": [int(i) for i in self.ranked()],
+            "risk_definition": RISK_DEFINITION if self.has_forcing else None,
         }
 
     def to_json(self, indent: int | None = 2) -> str:
         """:meth:`to_dict` as a JSON string."""
         return json.dumps(self.to_dict(), indent=indent, ensure_ascii=False)
 
-    def table(self) -> str:
-        """A readable text table of the conditions and the multiple groups."""
+    def table(self, top: int | None = None) -> str:
+        """The conditions ranked by risk as a text table: the ``top`` first (all with None),
+        the rest summarised in one line per kind, then the multiple groups among those shown."""
         cycle = self.crank_angles_deg is not None
-        head = f"{'#':>3}  {'type':16s} {'relation ≈ 0':34s} {'modes':8s} {'excit. Hz':>10} {'natural Hz':>10} {'σ Hz':>9} {'σ/ω %':>7}"
+        idx = self.ranked()
+        shown = idx if top is None else idx[: _check_top(top)]
+        rmax = max((c.risk for c in self.conditions if np.isfinite(c.risk)), default=float("nan"))
+        head = (f"{'rank':>4} {'#':>3}  {'type':16s} {'relation ≈ 0':36s} {'modes':6s} {'excit. Hz':>9} "
+                f"{'σ_min %':>7} {'in band':>7}")
+        if self.has_forcing:
+            head += f" {'force S':>9} {'a_peak':>9} {'risk':>6}"
         if cycle:
             head += "  crank angles (deg)"
         lines = [head, "-" * len(head)]
-        for i, c in enumerate(self.conditions):
-            row = (
-                f"{i:>3}  {c.type:16s} {c.expression:34s} {','.join(map(str, c.modes)):8s} "
-                f"{c.excitation_hz:10.3f} {c.natural_hz:10.3f} {c.detuning_hz:+9.3f} {100 * c.relative_detuning:+7.2f}"
-            )
+        for rank, i in enumerate(shown, start=1):
+            c = self.conditions[i]
+            row = (f"{rank:>4} {i:>3}  {c.type:16s} {c.expression:36s} {','.join(map(str, c.modes)):6s} "
+                   f"{c.excitation_hz:9.3f} {100 * c.smallest_detuning:7.2f} {100 * c.dwell_fraction:6.1f}%")
+            if self.has_forcing:
+                rel = (100 * c.risk / rmax) if np.isfinite(rmax) and rmax > 0 else float("nan")
+                row += f" {c.forcing:9.3g} {c.peak_amplitude:9.3g} {rel:5.1f}%"
             if cycle:
                 row += "  " + _angle_ranges(c.crank_angles_deg or ())
             lines.append(row)
         if not self.conditions:
             lines.append("  (no resonance condition within the tolerance)")
+        rest = [self.conditions[i] for i in idx[len(shown):]]
+        if rest:
+            zero = [c for c in rest if not c.excited]
+            live = [c for c in rest if c.excited]
+            parts = []
+            if live:
+                hi = max((c.risk for c in live if np.isfinite(c.risk)), default=float("nan"))
+                tail = (f", risk ≤ {100 * hi / rmax:.2g} % of the top" if np.isfinite(hi) and rmax > 0 else
+                        f", in band ≤ {100 * max(c.dwell_fraction for c in live):.1f} % of the cycle")
+                parts.append(f"{len(live)} more ({_count_types(live)}){tail}")
+            if zero:
+                parts.append(f"{len(zero)} not excited by any term of Eq. (36) (S = 0: {_count_types(zero)})")
+            lines.append("  ... " + "; ".join(parts) + "  (all: --all)")
+        if self.has_forcing:
+            lines.append("risk: " + RISK_DEFINITION + "; shown relative to the top one.")
         lines.append("")
-        if self.multiple:
-            lines.append("multiple resonance (conditions that hold together):")
-            for g in self.multiple:
+        shown_set = set(shown)
+        sub = {tuple(i for i in g if i in shown_set) for g in self.multiple}
+        groups = sorted((g for g in sub if len(g) >= 2 and not any(set(g) < set(h) for h in sub)),
+                        key=lambda g: (min(shown.index(i) for i in g), g))
+        if groups:
+            lines.append(f"multiple resonance among the conditions shown ({len(groups)} group(s) that hold "
+                         f"together at one crank angle; {len(self.multiple)} groups in all):")
+            for g in groups[:10]:
                 lines.append("  " + " & ".join(f"[{i}] {self.conditions[i].expression}" for i in g))
+            if len(groups) > 10:
+                lines.append(f"  ... {len(groups) - 10} more groups")
         else:
-            lines.append("multiple resonance: none")
+            lines.append(f"multiple resonance among the conditions shown: none ({len(self.multiple)} groups in all)")
         return "\n".join(lines)
 
-    def summary(self) -> str:
-        """Header line plus :meth:`table`."""
+    def summary(self, top: int | None = 10) -> str:
+        """Header line plus :meth:`table` of the ``top`` conditions."""
         w = np.asarray(self.natural_hz)
         if w.ndim == 1:
             nat = ", ".join(f"{x:g}" for x in w)
@@ -528,8 +803,9 @@ class ResonanceReport:
             f"Resonance check (Eq. 37, conditions (1)-(7)): Omega0 = {self.omega0_hz:g} Hz, "
             f"Omega1 = {self.omega1_hz:g} Hz, natural frequencies [{nat}] Hz, kmax = {self.kmax}, "
             f"tolerance = {100 * self.tolerance:g} %\n"
-            f"{len(self.conditions)} conditions ({cstr or 'none'}); {len(self.multiple)} multiple group(s)\n"
-            + self.table()
+            f"{len(self.conditions)} conditions ({cstr or 'none'}), ranked by "
+            + ("risk" if self.has_forcing else "the fraction of the cycle in the band (frequencies only: no forcing)")
+            + "\n" + self.table(top)
         )
 
     def __str__(self) -> str:
@@ -548,8 +824,12 @@ class ResonanceReport:
                 d["crank_angles_deg"] = _angle_ranges(c.crank_angles_deg or ())
             d["multiple_groups"] = ",".join(str(g) for g, grp in enumerate(self.multiple) if i in grp)
             rows.append(d)
-        cols = ["type", "expression", "modes", "excitation_hz", "natural_hz", "detuning_hz",
-                "relative_detuning", "factor", "family", "multiple_groups"]
+        rank = {i: r + 1 for r, i in enumerate(self.ranked())}
+        for i, d in enumerate(rows):
+            d["rank"] = rank[i]
+        cols = ["rank", "type", "expression", "modes", "excitation_hz", "natural_hz", "detuning_hz",
+                "relative_detuning", "smallest_detuning", "dwell_fraction", "forcing", "forcing_term",
+                "peak_amplitude", "risk", "factor", "family", "multiple_groups"]
         if self.crank_angles_deg is not None:
             cols.append("crank_angles_deg")
         return pd.DataFrame(rows, columns=cols)
@@ -569,6 +849,18 @@ def _angle_ranges(angles: Sequence[float]) -> str:
     if len(a) <= 4:
         return ", ".join(f"{x:.1f}" for x in a)
     return f"{a[0]:.1f} … {a[-1]:.1f} ({len(a)} angles)"
+
+
+def _check_top(n: Any) -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise DesignError(f"top: {n!r}, must be an integer >= 1 (or None for all conditions)")
+    return int(n)
+
+
+def _count_types(conds: Sequence[ResonanceCondition]) -> str:
+    from collections import Counter
+
+    return ", ".join(f"{t} {k}" for t, k in Counter(c.type for c in conds).most_common())
 
 
 def check_command(
@@ -596,4 +888,4 @@ def check_command(
         except ValueError:
             raise DesignError(f"frequencies: {natural_hz!r}, must be comma-separated numbers in Hz") from None
     report = check_resonances(natural_hz, omega0_hz, omega1_hz, kmax=kmax, tolerance=tolerance)
-    return report.to_json() if as_json else report.summary()
+    return report.to_json() if as_json else report.summary(top=None)

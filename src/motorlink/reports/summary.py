@@ -15,7 +15,14 @@ import numpy as np
 
 from ..design.specs import Design
 
-__all__ = ["element_summary", "check_design_command", "design_frequency_bands"]
+__all__ = ["element_summary", "check_design_command", "design_frequency_bands", "design_resonance_report",
+           "CHECK_ANGLE_STEP_DEG", "CHECK_MODES", "off_resonance_cases"]
+
+#: Crank-angle step of the resonance check over the cycle, the same in `check`, `analyze`
+#: (full and --quick) and `mms`, so that every command reports the same conditions.
+CHECK_ANGLE_STEP_DEG = 5.0
+#: Modes compared with the frequency factors (the modes of the modal equations, Eq. 36).
+CHECK_MODES = 3
 
 
 def _fmt_matrix(a: np.ndarray, scale: float = 1.0) -> list[str]:
@@ -78,24 +85,70 @@ def design_frequency_bands(design: Design, *, angles_deg: Sequence[float], count
     return np.asarray(sweep.frequencies_hz)
 
 
+def design_resonance_report(design: Design, *, kmax: int | None = None, tolerance: float = 0.05,
+                            angle_step_deg: float = CHECK_ANGLE_STEP_DEG, count: int = CHECK_MODES,
+                            omega0_hz: float | None = None, omega1_hz: float | None = None):
+    """The resonance check of Eq. (37) of a design over its crank cycle, ranked by risk.
+
+    The natural frequencies come from the model at every ``angle_step_deg`` of the cycle;
+    the modal forcing (``F0Dk``, ``K012/K013``, ``K0eps``, damping) from its modal equations
+    (Eq. 36) at crank angle 0. Every command that checks a design calls this, so that they
+    report the same numbers.
+    """
+    from ..model import build_system
+    from ..perturbation.resonance import ModalForcing, check_resonances
+
+    system = build_system(design)
+    count = min(int(count), system.dofmap.n_independent)
+    angles = np.arange(0.0, 360.0, float(angle_step_deg))
+    sweep = system.sweep(np.radians(angles), count)
+    modal = system.modal(count, angle=0.0, matrices="frozen")
+    w0 = design.magnetic_frequency / (2 * math.pi) if omega0_hz is None else omega0_hz
+    w1 = design.operating.crank_speed / (2 * math.pi) if omega1_hz is None else omega1_hz
+    N = design.options.fourier_terms if kmax is None else kmax
+    return check_resonances(np.asarray(sweep.frequencies_hz)[:, :count], w0, w1, kmax=N, tolerance=tolerance,
+                            crank_angles_deg=angles, forcing=ModalForcing.from_modal(modal))
+
+
+def off_resonance_cases(report, cases: Sequence[str], natural_hz_at_0: Sequence[float]) -> list[dict]:
+    """The named cases (e.g. the paper's) that the check over the cycle does not find: not near
+    resonance at the operating speed. Each ``{"expression", "detuning_hz", "relative_detuning"}``
+    at crank angle 0."""
+    from ..perturbation.resonance import parse_combination
+
+    out = []
+    n = report.n_modes
+    base = np.concatenate([[report.omega0_hz, report.omega1_hz], np.asarray(natural_hz_at_0, float)[:n]])
+    for e in cases:
+        if report.find(e) is not None:
+            continue
+        v = np.asarray(parse_combination(e, n), float)
+        j = int(np.nonzero(v[2:] < 0)[0][0]) if np.any(v[2:] < 0) else int(np.nonzero(v[2:])[0][0])
+        sigma = float(v @ base[: len(v)])
+        out.append({"expression": e, "detuning_hz": sigma, "relative_detuning": sigma / float(base[2 + j])})
+    return out
+
+
 def check_design_command(
     design: str | None,
     *,
     frequencies: list[float] | None = None,
     omega0_hz: float | None = None,
     omega1_hz: float | None = None,
-    kmax: int = 12,
+    kmax: int | None = None,
     tolerance: float = 0.05,
     as_json: bool = False,
     angles_deg: Sequence[float] | None = None,
-    count: int = 3,
+    count: int = CHECK_MODES,
+    top: int | None = 10,
 ) -> str:
     """``motorlink check``: resonance conditions (Eq. 37) of a design over its crank cycle,
-    or of given frequencies."""
+    ranked by risk (:func:`design_resonance_report`), or of given frequencies (ranked by
+    whether they hold: no forcing is known). ``top`` conditions are shown (None: all);
+    ``kmax`` defaults to the design's N (12 with frequencies only)."""
     from ..errors import DesignError
     from ..perturbation.resonance import check_resonances
 
-    angles = None
     if design is None and frequencies is None:
         raise DesignError("check: give a DESIGN or --frequencies F1,F2,...", hint="e.g. motorlink check paper-1links")
     d = None
@@ -111,13 +164,31 @@ def check_design_command(
         if d is None:
             raise DesignError("--omega1 is required with --frequencies and no design (crank speed, Hz)")
         omega1_hz = d.operating.crank_speed / (2 * math.pi)
+    off: list[dict] = []
     if frequencies is not None:
-        natural = np.asarray(frequencies, dtype=float)
+        report = check_resonances(np.asarray(frequencies, dtype=float), omega0_hz, omega1_hz,
+                                  kmax=12 if kmax is None else kmax, tolerance=tolerance)
     else:
-        angles = np.arange(0.0, 360.0, 10.0) if angles_deg is None else np.asarray(angles_deg, dtype=float)
-        natural = design_frequency_bands(d, angles_deg=angles, count=count)
-    report = check_resonances(natural, omega0_hz, omega1_hz, kmax=kmax, tolerance=tolerance,
-                              crank_angles_deg=angles)
+        step = CHECK_ANGLE_STEP_DEG
+        if angles_deg is not None:
+            a = np.asarray(angles_deg, dtype=float)
+            step = float(np.median(np.diff(a))) if a.size > 1 else step
+        report = design_resonance_report(d, kmax=kmax, tolerance=tolerance, angle_step_deg=step, count=count,
+                                         omega0_hz=omega0_hz, omega1_hz=omega1_hz)
+        from .analyze import PAPER_CASES, _paper_key
+
+        key = _paper_key(d)
+        if key:
+            w = np.asarray(report.natural_hz)[0]
+            off = off_resonance_cases(report, PAPER_CASES[key], w)
     if as_json:
-        return json.dumps(report.to_dict(), indent=2)
-    return report.table()
+        out = report.to_dict()
+        if off:
+            out["not_near_resonance"] = off
+        return json.dumps(out, indent=2)
+    text = report.summary(top)
+    for c in off:
+        text += (f"\npaper case {c['expression']}: not near resonance at the operating speed "
+                 f"(σ = {c['detuning_hz']:+.2f} Hz = {100 * c['relative_detuning']:+.0f} % at crank angle 0, "
+                 f"outside ±{100 * tolerance:g} % over the whole cycle)")
+    return text
