@@ -26,6 +26,7 @@ import argparse
 import json
 import sys
 import traceback
+import warnings
 from typing import Callable, Sequence
 
 __all__ = ["main", "build_parser"]
@@ -92,7 +93,7 @@ def _cmd_analyze(args: argparse.Namespace) -> str:
     from .errors import MotorlinkError
     from .reports.analyze import run_analysis
 
-    result = run_analysis(args.design, args.out, quick=args.quick, pdf=args.pdf, progress=None)
+    result = run_analysis(args.design, args.out, quick=args.quick, pdf=args.pdf, progress=None, force=args.force)
     failed = [s for s in result.stages if not s.ok]
     if failed:  # the report is written either way; the exit status says it is incomplete
         print(result.summary())
@@ -176,10 +177,16 @@ def _cmd_mms(args: argparse.Namespace) -> str:
                               "for second order)")
         analysis = paper_resonance_analysis(_load(args.file))
         if args.latex:
-            Path(args.latex).write_text(analysis.latex())
+            from .reports.output_folder import write_new_file
+
+            write_new_file(Path(args.latex), analysis.latex(), force=args.force, what="--latex file")
         return analysis.to_json() if args.json else analysis.summary()
     from .perturbation import mms_command
 
+    if args.latex:  # refuse before the derivation: mms_command writes the file itself
+        from .reports.output_folder import check_new_file
+
+        check_new_file(args.latex, force=args.force, what="--latex file")
     return mms_command(args.file, order=args.order, case=args.case, as_json=args.json, latex_path=args.latex)
 
 
@@ -239,7 +246,8 @@ def _cmd_calibrate(args: argparse.Namespace) -> str:
     from .model import calibrate_command
 
     return calibrate_command(
-        args.design, _parse_floats(args.target_hz, "--target-hz"), args.free, out=args.out, as_json=args.json
+        args.design, _parse_floats(args.target_hz, "--target-hz"), args.free, out=args.out, as_json=args.json,
+        force=args.force,
     )
 
 
@@ -274,6 +282,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--no-pdf", dest="pdf", action="store_false", help="do not compile the PDF")
     sp.add_argument("--quick", action="store_true", help="a lighter run for a first look (fewer angles and points)")
 
+    sp.add_argument("--force", action="store_true",
+                    help="replace an earlier motorlink output in --out (default: write into a fresh sibling folder)")
     sp = add("simulate", _cmd_simulate, "time response and spectrum of the coupler midpoint (cf. Figs. 8-13)",
              "motorlink simulate paper-1links --duration 2 --plot response.png")
     sp.add_argument("design", help=design_help)
@@ -330,6 +340,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--latex", metavar="FILE", help="write the derivation as LaTeX")
 
+    sp.add_argument("--force", action="store_true", help="replace an existing --latex file")
     source_help = "an oscillator TOML file, or a built-in example: duffing, mathieu, parametric_duffing"
     sp = add("frc", _cmd_frc, "frequency-response curve by pseudo-arclength continuation with stability",
              "motorlink frc duffing --parameter Omega --range 0.5:1.6 --collocation 20,4 --plot frc.png\n"
@@ -372,10 +383,23 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true", help="print JSON")
     return p
 
+    sp.add_argument("--force", action="store_true", help="replace an existing --out file")
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``motorlink`` with ``argv``; return the exit status (0 ok, 1 error, 2 usage)."""
     parser = build_parser()
+def _user_message(exc: BaseException, args: argparse.Namespace) -> str:
+    """The one-line message of an error; files named for decoding and OS errors."""
+    if isinstance(exc, UnicodeDecodeError):
+        name = next((getattr(args, a) for a in ("file", "source", "design") if getattr(args, a, None)), "the input")
+        return (f"{name}: not UTF-8 text ({exc.reason}, byte 0x{exc.object[exc.start]:02x} at position {exc.start}); "
+                "save it as UTF-8")
+    if isinstance(exc, OSError) and exc.strerror:  # a raw OSError ("[Errno 13] ..."): file and reason
+        where = f"{exc.filename}: " if exc.filename else ""
+        return f"{where}{exc.strerror.lower()}"
+    return str(exc).strip() or type(exc).__name__
+
+
     args = parser.parse_args(argv)
     if args.version:
         from . import __version__
@@ -386,8 +410,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        out = args.func(args)
+        with warnings.catch_warnings():
+            if not args.debug:  # one line per warning, as errors; --debug keeps where it came from
+                warnings.showwarning = _show_warning
+            out = args.func(args)
     except KeyboardInterrupt:
+    def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"motorlink {args.command}: warning: {message}", file=sys.stderr)
+
         print("interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # one clear line, a hint, no traceback unless --debug
@@ -396,8 +426,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             from .errors import MotorlinkError
 
-            kind = "error" if isinstance(exc, (MotorlinkError, ValueError, FileNotFoundError)) else "internal error"
-            msg = str(exc).strip() or type(exc).__name__
+            kind = "error" if isinstance(exc, (MotorlinkError, ValueError, OSError)) else "internal error"
+            msg = _user_message(exc, args)
             print(f"motorlink {args.command}: {kind}: {msg}", file=sys.stderr)
             if "hint:" not in msg:
                 print("hint: run with --debug for the full traceback" if kind == "internal error"

@@ -8,6 +8,7 @@ from __future__ import annotations
 __all__ = [
     "MotorlinkError",
     "DesignError",
+    "OutputError",
     "UnitError",
     "AssemblyError",
     "DerivationError",
@@ -53,6 +54,11 @@ class DerivationError(MotorlinkError, RuntimeError):
 
 
 class UnsupportedTermError(MotorlinkError, ValueError):
+class OutputError(MotorlinkError, OSError):
+    """An output folder or file cannot be written as asked (it holds the user's files, exists
+    without ``--force``, is locked by another run, is read-only ...); the message says which."""
+
+
     """A term of an equation cannot be treated by the perturbation engine.
 
     Raised instead of silently dropping the term; the message names it.

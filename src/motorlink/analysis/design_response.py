@@ -28,6 +28,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import ConvergenceError, DesignError
+from ..limits import check_simulation
 
 __all__ = [
     "DesignTimeResponse",
@@ -459,6 +460,7 @@ def simulate_design(
     nt = int(round(T * sample_rate)) + 1
     tgrid = np.linspace(0.0, T, nt)
     ix, iy, link = _node_dofs(system, node)
+    check_simulation(T, sample_rate, W1, 2 * system.T.shape[1])  # bounded work, >= 1 revolution (issue 12 §5)
     from .design_modal import effective_frequencies, modal_coefficients, modal_rhs
 
     natural = system.natural_frequencies(angle, min(5, system.dofmap.n_independent))

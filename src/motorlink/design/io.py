@@ -384,6 +384,11 @@ def load_design(name_or_path: str | Path) -> Design:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise DesignError(f"{path}: invalid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise DesignError(f"{path}: not UTF-8 text ({exc.reason}, byte 0x{exc.object[exc.start]:02x} at position "
+                          f"{exc.start}); save it as UTF-8") from None
+    except OSError as exc:
+        raise DesignError(f"{path}: cannot be read: {(exc.strerror or str(exc)).lower()}") from None
     return design_from_dict(data, name=None if "name" in data else path.stem)
 
 
@@ -505,8 +510,14 @@ def dumps_design(design: Design) -> str:
     return dumps_toml(design_to_dict(design), header=header)
 
 
-def save_design(design: Design, path: str | Path) -> Path:
-    """Write ``design`` to ``path`` as TOML; returns the path."""
-    path = Path(path)
-    path.write_text(dumps_design(design), encoding="utf-8")
-    return path
+def save_design(design: Design, path: str | Path, *, overwrite: bool = False) -> Path:
+    """Write ``design`` to ``path`` as TOML; returns the path.
+
+    Raises
+    ------
+    OutputError
+        ``path`` exists and ``overwrite`` is False, is a folder, or cannot be written.
+    """
+    from ..reports.output_folder import write_new_file
+
+    return write_new_file(path, dumps_design(design), force=overwrite, what="design file")

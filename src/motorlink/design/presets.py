@@ -94,9 +94,10 @@ def write_preset(name: str, path: str | Path, *, overwrite: bool = False) -> Pat
     DesignError
         Unknown preset name.
     """
+    from ..reports.output_folder import write_new_file
+
     text = preset_text(name)
     path = Path(path)
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path} exists; pass overwrite=True (or --force) to replace it")
-    path.write_text(text, encoding="utf-8")
-    return path
+    return write_new_file(path, text, force=overwrite, what="design file")

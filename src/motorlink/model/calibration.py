@@ -425,22 +425,24 @@ def calibrate(
     )
 
 
-def calibrate_command(design: Any, target_hz: Any, free: Any, out: Any = None, as_json: bool = False) -> str:
-    """``motorlink calibrate DESIGN --target-hz 47,153,269 --free PARAM ...``.
+def calibrate_command(design: Any, target_hz: Any, free: Any, out: Any = None, as_json: bool = False,
+                      force: bool = False) -> str:
+    """``motorlink calibrate DESIGN --target-hz 47,153,269 --free PARAM ... [--out FILE [--force]]``.
 
     ``free``: a list of names or a comma-separated string. Writes the calibrated design
-    to ``out`` (TOML, via :func:`motorlink.design.save_design`) when given.
+    to ``out`` (TOML, via :func:`motorlink.design.save_design`) when given; an existing
+    ``out`` only with ``force`` (checked before the fit).
     """
+    from ..design import save_design
+    from ..reports.output_folder import check_new_file
+
+    if out is not None:
+        check_new_file(out, force=force, what="--out file")
     names = [s for s in (free.split(",") if isinstance(free, str) else free) if s]
     res = calibrate(design, target_hz, names)
     written = None
     if out is not None:
-        from .. import design as design_pkg
-
-        save = getattr(design_pkg, "save_design", None)
-        if save is None:
-            raise DesignError("out given but motorlink.design.save_design is not available")
-        written = str(save(res.design, out))
+        written = str(save_design(res.design, out, overwrite=force))
     if as_json:
         d = res.to_dict()
         d["written"] = written

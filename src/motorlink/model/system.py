@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DesignError
+from ..limits import check_angle_text, check_mesh
 from .assembly import PARAMETER_NAMES, Assembly, SectionProperties, build_assembly, link_properties, parameter_vector
 from .coupling import (
     FourierForce,
@@ -89,6 +90,7 @@ class MotorLinkageSystem:
             crank_root_stiffness=lk.crank_root_stiffness,
             rocker_root_curvature=rocker_root_curvature,
             free_roots=free_roots,
+        check_mesh(design.mesh)  # bounded work (issue 12 §5): the cost grows as N^2.75
         )
         self.p = parameter_vector(self.properties, lk.pin_mass, lk.crank_root_stiffness)
         self.motor_matrices = self._motor_matrices() if self.include_motor else None
@@ -339,3 +341,4 @@ def modes_command(
     if as_json:
         return json.dumps(sweep.to_dict())
     return str(sweep) + "\n" + sweep.table()
+    check_angle_text(text)  # the count before arange allocates it (issue 12 §5)

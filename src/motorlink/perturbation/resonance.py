@@ -33,6 +33,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from motorlink.errors import DesignError
+from motorlink.limits import check_kmax
 from motorlink.perturbation.frequency_factors import (
     FrequencyFactor,
     canonical_sign,
@@ -511,6 +512,7 @@ def check_resonances(
         raise DesignError(f"forcing: must be a ModalForcing of at least {w.shape[-1]} modes (one per checked "
                           f"natural frequency), got {type(forcing).__name__}"
                           + (f" of {forcing.n_modes} modes" if isinstance(forcing, ModalForcing) else ""))
+    check_kmax(N, w.shape[-1])  # bounded work (issue 12 §5): the factors grow as ~24 kmax
     cycle = w.ndim == 2
     W = w if cycle else w[None, :]
     n = W.shape[1]

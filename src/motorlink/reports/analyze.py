@@ -1327,7 +1327,7 @@ _NEEDS = {"modal": "modes", "resonance": "modes", "mms": "modal", "response": "m
 
 # ----------------------------------------------------------------------------- entry points
 def run_analysis(design: Any, out_dir: str | Path | None = None, *, quick: bool = False, pdf: bool | None = None,
-                 progress: bool | None = None) -> AnalysisResult:
+                 progress: bool | None = None, force: bool = False) -> AnalysisResult:
     """Run the whole analysis of ``design`` and write the report, figures, tables and summary.json.
 
     Parameters
@@ -1337,6 +1337,8 @@ def run_analysis(design: Any, out_dir: str | Path | None = None, *, quick: bool 
     quick : fewer crank angles, points and a shorter time response (under a minute).
     pdf : compile ``report.pdf`` (None: when pdflatex is installed; False: never).
     progress : one line per stage with its timing on stderr (None: when stderr is a TTY).
+    force : replace an earlier motorlink output in ``out_dir`` (otherwise a fresh sibling
+        folder is used, and a warning says which; see :mod:`motorlink.reports.output_folder`).
 
     Returns
     -------
@@ -1351,7 +1353,15 @@ def run_analysis(design: Any, out_dir: str | Path | None = None, *, quick: bool 
     if pdf not in (None, True, False):
         raise DesignError(f"pdf = {pdf!r}: must be True, False or None (automatic)")
     out = Path(out_dir) if out_dir is not None else default_output_dir(design)
-    out.mkdir(parents=True, exist_ok=True)
+    from .output_folder import OutputFolder
+
+    with OutputFolder(out, force=force, tool="analyze") as folder:  # staged, renamed into place at the end
+        return _run_analysis_in(design, folder, quick=quick, pdf=pdf, progress=progress)
+
+
+def _run_analysis_in(design: Any, folder: Any, *, quick: bool, pdf: bool | None, progress: bool | None
+                     ) -> AnalysisResult:
+    out = folder.staging
     (out / "figures").mkdir(exist_ok=True)
     (out / "tables").mkdir(exist_ok=True)
     st = _Settings.make(bool(quick))
@@ -1416,6 +1426,7 @@ def run_analysis(design: Any, out_dir: str | Path | None = None, *, quick: bool 
                           "" if result.report_pdf or not want_pdf else result.pdf_reason)
     bar.done(rep_rec)
     result.headline["report_seconds"] = round(rep_rec.seconds, 3)
+    folder.rebase(result)  # paths as they will be once the staging folder is renamed into place
     with open(out / "summary.json", "w", encoding="utf-8") as fh:
         json.dump(_jsonable(result.to_dict()), fh, indent=2, ensure_ascii=False)
     return result
@@ -1439,11 +1450,11 @@ def _jsonable(obj: Any) -> Any:
 
 
 def analyze_command(design: str, *, out: str | None = None, pdf: bool | None = None, quick: bool = False,
-                    progress: bool | None = None) -> str:
+                    progress: bool | None = None, force: bool = False) -> str:
     """``motorlink analyze DESIGN [--out DIR] [--pdf/--no-pdf] [--quick]``.
 
     Runs :func:`run_analysis` and returns the short terminal summary (stages, headline
     numbers and where the outputs are).
     """
-    result = run_analysis(design, out, quick=quick, pdf=pdf, progress=progress)
+    result = run_analysis(design, out, quick=quick, pdf=pdf, progress=progress, force=force)
     return result.summary()

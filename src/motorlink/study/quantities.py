@@ -22,7 +22,8 @@ Vocabulary (names used in a study file's ``quantities``):
 ``response``
     Steady-state response at the operating speed by harmonic balance of Eq. (36) with the
     ``response_modes`` lowest modes (matrices frozen at crank angle ``angle``), the
-    Ω1-periodic part (terms in Ω0 left out: they make the response quasi-periodic):
+    Ω1-periodic part of the default ε-bracket (terms in Ω0 left out: they make the response
+    quasi-periodic; the optional group ``configuration_parametric`` is not included):
     ``response_rms``, ``response_peak`` [m] of the coupler-midpoint displacement transverse
     to the coupler, ``response_error`` the harmonic-balance error estimate.
 ``frc_peak``
@@ -314,8 +315,9 @@ def response_problem(r: int, N: int, H: int) -> tuple[PeriodicProblem, HarmonicB
     """Eq. (36) (Ω1-periodic ε-groups :data:`RESPONSE_TERMS`, ε = 1) with its coefficients as
     *parameters*, and its harmonic-balance discretisation, built once per process.
 
-    Parameters of the problem: ``Omega1, Omega0, Omega1_ref`` then ω (r), c = 2ξω (r),
-    L (r·r, row-major), b (r), K0ε1 (r·r), Re F0D (N·r), Im F0D (N·r).  The equations are
+    Parameters of the problem: ``Omega1, Omega0, Omega1_ref`` then ω (r), the damping
+    matrix C0 (r·r, row-major; diag(2ξω) when the coefficients carry none), L (r·r), b (r),
+    K0ε1 (r·r), Re F0D (N·r), Im F0D (N·r).  The equations are
     those of :func:`motorlink.analysis.design_modal.modal_rhs` with
     ``forcing="speed_squared"`` (F ∝ (Ω1/Ω1_ref)²) term for term; tests compare the two.
     """
@@ -324,7 +326,7 @@ def response_problem(r: int, N: int, H: int) -> tuple[PeriodicProblem, HarmonicB
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", 2 * r)
     names = ["Omega1", "Omega0", "Omega1_ref"]
-    parts = {"omega": r, "c": r, "L": r * r, "b": r, "K1": r * r, "Fre": N * r, "Fim": N * r}
+    parts = {"omega": r, "D": r * r, "L": r * r, "b": r, "K1": r * r, "Fre": N * r, "Fim": N * r}
     for key, size in parts.items():
         names += [f"{key}_{i}" for i in range(size)]
     p = ca.SX.sym("p", len(names))
@@ -342,7 +344,8 @@ def response_problem(r: int, N: int, H: int) -> tuple[PeriodicProblem, HarmonicB
     kv = ca.DM(np.arange(1, N + 1))
     F = ca.mtimes(Fre, ca.cos(kv * W1 * t)) - ca.mtimes(Fim, ca.sin(kv * W1 * t))
     F = F * (W1 / p[2]) ** 2
-    weak = ca.mtimes(L, eta) - sym["b"] * ca.dot(eta, ca.mtimes(K1, eta)) - sym["c"] * deta
+    D = ca.reshape(sym["D"], r, r).T
+    weak = ca.mtimes(L, eta) - sym["b"] * ca.dot(eta, ca.mtimes(K1, eta)) - ca.mtimes(D, deta)
     acc = -(sym["omega"] ** 2) * eta + F + weak
     params = {n: 0.0 for n in names}
     params.update({"Omega1": 1.0, "Omega1_ref": 1.0, "Omega0": 1.0})
@@ -357,9 +360,15 @@ def response_parameters(c: Any) -> np.ndarray:
     L = c.linear(RESPONSE_TERMS)
     F0D = np.asarray(c.F0D) / float(c.force_scale)
     return np.concatenate([
-        [c.crank_speed, c.magnetic_frequency, c.crank_speed], c.omega, c.damping, L.ravel(), c.b,
+        [c.crank_speed, c.magnetic_frequency, c.crank_speed], c.omega, damping_of(c).ravel(), L.ravel(), c.b,
         c.K0eps[0].ravel(), F0D.real.ravel(), F0D.imag.ravel(),
     ])
+
+
+def damping_of(c: Any) -> np.ndarray:
+    """The (r, r) damping matrix C0 of Eq. (36): the coefficients' full one (coupled modes) or diag(2ξω)."""
+    D = getattr(c, "damping_matrix", None)
+    return np.diag(c.damping) if D is None else np.asarray(D, float)
 
 
 def _coupler_node(system: MotorLinkageSystem) -> tuple[int, int]:
@@ -377,7 +386,7 @@ class _Response:
 
     When the retained Ω1-periodic equations are linear (K0ε1 = 0 on the retained modes) the
     harmonic balance decouples harmonic by harmonic and is solved exactly,
-    (diag(ω²) − L − (kΩ1)² + ikΩ1 diag(c)) η_k = F0D_k (Ω1/Ω1_ref)², k = 1..N; otherwise the
+    (diag(ω²) − L − (kΩ1)² + ikΩ1 C0) η_k = F0D_k (Ω1/Ω1_ref)², k = 1..N; otherwise the
     AFT harmonic balance of :mod:`motorlink.numeric` (:func:`response_problem`) by Newton,
     warm-started from the previous speed.
     """
@@ -409,7 +418,7 @@ class _Response:
         F = np.asarray(c.F0D) / float(c.force_scale) * (speed / float(c.crank_speed)) ** 2  # (N, r)
         K = np.diag(c.omega ** 2) - L
         k = np.arange(1, self.N + 1)
-        A = K[None] - ((k * speed) ** 2)[:, None, None] * np.eye(self.r) + (1j * k * speed)[:, None, None] * np.diag(c.damping)
+        A = K[None] - ((k * speed) ** 2)[:, None, None] * np.eye(self.r) + (1j * k * speed)[:, None, None] * damping_of(c)
         eta_k = np.linalg.solve(A, F[:, :, None])[:, :, 0]  # (N, r)
         res = np.abs(np.einsum("kij,kj->ki", A, eta_k) - F).max() / max(np.abs(F).max(), 1e-300)
         m = self.samples

@@ -92,8 +92,7 @@ def plot_margin_map(ds: Any, x: str | None = None, y: str | None = None, *, mode
         fig = ax.figure
     import matplotlib.pyplot as plt
 
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("#d9d9d9")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="#d9d9d9")
     finite = Z[np.isfinite(Z)]
     vmax = max(float(finite.max()) if finite.size else 1.0, 2 * tol)
     mesh = ax.pcolormesh(xv, yv, np.ma.masked_invalid(np.where(none_forced, np.nan, Z)), cmap=cmap, vmin=0.0,

@@ -1,0 +1,275 @@
+"""Design studies (motorlink.study): study files, quantities, the serial runner, Zarr store and
+resume, NetCDF export, figures.  The Dask runs are in tests/test_study_dask.py."""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from motorlink.errors import DesignError
+from motorlink.study import STATUS, evaluate_design, evaluate_point, load_study, open_results, run, study_from_dict
+from motorlink.study import to_netcdf
+from motorlink.study.quantities import QuantityOptions, _margins, forced_factors, _factor_table
+
+FAST = {"modes": 2, "crank_angles": 8}
+
+
+def small_study(**extra):
+    data = {
+        "name": "small",
+        "design": "paper-1links",
+        "grid": [{"field": "material.braid_angle", "values": ["25 deg", "35 deg"]},
+                 {"field": "operating.crank_speed", "from": "260 rpm", "to": "300 rpm", "steps": 2}],
+        "options": dict(FAST),
+    }
+    data.update(extra)
+    return study_from_dict(data)
+
+
+def same(a: xr.Dataset, b: xr.Dataset) -> None:
+    """Equal point by point (bit for bit: NaN == NaN), compute times left out."""
+    names = sorted(n for n in a.data_vars if n != "compute_time")
+    assert names == sorted(n for n in b.data_vars if n != "compute_time")
+    for n in names:
+        x, y = a[n].values, b[n].values
+        if x.dtype.kind == "f":
+            np.testing.assert_array_equal(x, y, err_msg=n)
+        else:
+            assert (x == y).all(), n
+
+
+# ------------------------------------------------------------------ the study file
+def test_bad_study_file_names_every_problem_at_once():
+    bad = {
+        "design": "paper-1links",
+        "quantitie": ["frequencies"],
+        "grid": [
+            {"field": "material.braid_angel", "values": ["20 deg"]},
+            {"field": "operating.crank_speed", "from": "200 mm", "to": "300 rpm", "steps": 0},
+            {"field": "mesh.crank", "from": 2, "to": 4, "steps": 2},
+        ],
+        "samples": {"count": 10, "seed": -1,
+                    "field": [{"field": "material.fibre_volume_fraction", "distribution": "gauss", "mean": 0.6}]},
+        "options": {"modes": 0, "tolerance": 2.0, "colour": 1},
+    }
+    with pytest.raises(DesignError) as ei:
+        study_from_dict(bad)
+    text = str(ei.value)
+    for needle in ('quantitie: unknown key; did you mean "quantities"?',
+                   'material.braid_angel\': not a design field; did you mean "material.braid_angle"?',
+                   "grid[1].from = '200 mm'", "grid[1].steps = 0",
+                   "grid[2]: from/to/steps need a quantity field; mesh.crank is of kind 'int'",
+                   "samples.seed = -1", "samples.field[0].distribution = 'gauss'",
+                   "options.modes = 0", "options.tolerance = 2.0", 'options.colour: unknown key'):
+        assert needle in text, needle
+    assert len(ei.value.problems) >= 10
+
+
+def test_missing_frc_band_and_bad_design_are_problems():
+    with pytest.raises(DesignError) as ei:
+        study_from_dict({"design": "no-such-preset", "quantities": ["frc_peak"],
+                         "grid": [{"field": "links.crank.length", "values": ["200 mm"]}]})
+    text = str(ei.value)
+    assert "design 'no-such-preset'" in text and "options.frc_band: missing" in text
+
+
+def test_grid_units_and_point_order():
+    st = small_study()
+    ax = st.grid[0]
+    np.testing.assert_allclose(ax.values, [25.0, 35.0], rtol=0, atol=1e-12)  # coordinate in the unit written
+    assert ax.unit == "deg"
+    np.testing.assert_allclose(ax.values_si, np.radians([25.0, 35.0]), rtol=1e-15)
+    sp = st.grid[1]
+    # 260 rpm = 260 * 2 pi / 60 rad/s (independent conversion)
+    np.testing.assert_allclose(sp.values_si, [260 * 2 * math.pi / 60, 300 * 2 * math.pi / 60], rtol=1e-14)
+    assert st.shape == (2, 2) and st.dims == ("braid_angle", "crank_speed")
+    ov = st.point_overrides(1)  # C order: braid 25 deg, speed 300 rpm
+    assert ov["material.braid_angle"] == ax.values_si[0] and ov["operating.crank_speed"] == sp.values_si[1]
+    d = st.design(1)
+    assert d.linkage.crank.material.braid_angle == ax.values_si[0]
+    assert d.operating.crank_speed == sp.values_si[1]
+
+
+def test_same_seed_same_samples_and_results():
+    data = {"design": "paper-1links", "quantities": ["frequencies"], "options": dict(FAST),
+            "samples": {"count": 3, "seed": 7, "field": [
+                {"field": "material.fibre_volume_fraction", "distribution": "normal", "mean": 0.6, "std": 0.03},
+                {"field": "links.coupler.thickness", "distribution": "lognormal", "median": "5 mm", "sigma": 0.05}]}}
+    a, b = study_from_dict(data), study_from_dict(data)
+    sa, sb = a.samples_si(), b.samples_si()
+    for k in sa:
+        np.testing.assert_array_equal(sa[k], sb[k])
+    # the same generator drawn independently (numpy PCG64, fields in file order)
+    rng = np.random.default_rng(7)
+    np.testing.assert_allclose(sa["fibre_volume_fraction"], 0.6 + 0.03 * rng.standard_normal(3), rtol=1e-15)
+    np.testing.assert_allclose(sa["thickness"], 0.005 * np.exp(0.05 * rng.standard_normal(3)), rtol=1e-15)
+    other = study_from_dict({**data, "samples": {**data["samples"], "seed": 8}}).samples_si()
+    assert not np.array_equal(other["fibre_volume_fraction"], sa["fibre_volume_fraction"])
+    ra, rb = run(a, workers=0, progress=False), run(b, workers=0, progress=False)
+    same(ra, rb)
+    assert ra.sizes["sample"] == 3 and ra["fibre_volume_fraction"].dims == ("sample",)
+
+
+# ------------------------------------------------------------------ quantities
+def test_resonance_margin_against_hand_computed_detuning():
+    """One mode at a constant 10.5 Hz, Omega1 = 1 Hz, forcing only at the 10th harmonic:
+    the only forced factor is 10*Omega1, so the margin is |10 - 10.5|/10.5 (closed form)."""
+    from motorlink.analysis.design_modal import ModalCoefficients
+
+    N = 12
+    w = 2 * math.pi * np.array([10.5])
+    F0D = np.zeros((N, 1), complex)
+    F0D[9, 0] = 3.0
+    z = np.zeros((3, 1, 1))
+    c = ModalCoefficients((1,), w, np.array([0.02]), F0D, np.zeros(1), np.zeros(1), z, z, 2 * math.pi, 2 * math.pi * 50)
+    tab = _factor_table(1, N)
+    active = forced_factors(c, N, forcing_tolerance=1e-3)
+    assert [tab.names[i] for i in np.flatnonzero(active[:, 0])] == ["10*Omega1"]
+    freq = np.full((8, 1), 10.5)
+    out = _margins(freq, 50.0, 1.0, tab.C, tab.names, active, 0.05, np.arange(8) * 45.0)
+    assert out["resonance_margin"][0] == pytest.approx(0.5 / 10.5, rel=1e-14)
+    assert out["margin_factor"][0] == "10*Omega1"
+    assert out["in_band_fraction"][0] == 1.0  # 4.8 % < 5 % at every angle
+    # a frequency that crosses 10 Hz between two angles: margin 0, in band where within 5 %
+    freq2 = np.array([[9.0], [9.6], [10.4], [11.0]])
+    out2 = _margins(freq2, 50.0, 1.0, tab.C, tab.names, active, 0.05, np.arange(4) * 90.0)
+    assert out2["resonance_margin"][0] == 0.0
+    assert out2["in_band_fraction"][0] == pytest.approx(0.5)  # 9.6 and 10.4 Hz are within 5 % of 10
+
+
+def test_response_linear_solve_equals_harmonic_balance_and_modal_rhs():
+    """Two methods for the steady state of the paper design's Eq. (36): the exact per-harmonic
+    solve and the AFT harmonic balance of motorlink.numeric (Newton); and the parametrised
+    right side equals analysis.design_modal.modal_rhs term for term."""
+    import casadi as ca
+
+    from motorlink.analysis.design_modal import modal_coefficients, modal_rhs
+    from motorlink.design import paper_design
+    from motorlink.model import MotorLinkageSystem
+    from motorlink.study.quantities import RESPONSE_TERMS, response_parameters, response_problem
+
+    d = paper_design("1-links")
+    lin, _, p1 = evaluate_design(d, QuantityOptions(quantities=("response",), modes=3, response_method="linear"))
+    hb, _, p2 = evaluate_design(d, QuantityOptions(quantities=("response",), modes=3,
+                                                    response_method="harmonic_balance"))
+    assert not p1 and not p2
+    assert hb["response_error"] < 1e-8 and lin["response_error"] < 1e-12
+    np.testing.assert_allclose(hb["response_rms"], lin["response_rms"], rtol=1e-9)
+    np.testing.assert_allclose(hb["response_peak"], lin["response_peak"], rtol=1e-9)
+    s = MotorLinkageSystem(d)
+    c = modal_coefficients(s.modal(3))
+    pr, _ = response_problem(3, c.F0D.shape[0], 14)
+    ref = modal_rhs(c, epsilon_terms=RESPONSE_TERMS)
+    p = response_parameters(c)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        t, x = rng.uniform(0, 1), rng.normal(size=6) * 1e-2
+        p[0] = c.crank_speed * rng.uniform(0.8, 1.2)
+        mine = np.asarray(pr.rhs(t, x, p)).ravel()[3:]
+        theirs = np.asarray(ref(t, x[:3], x[3:], ca.DM([p[0], c.magnetic_frequency]))).ravel()
+        np.testing.assert_allclose(mine, theirs, rtol=1e-12, atol=1e-12 * np.abs(theirs).max())
+
+
+def test_unassemblable_designs_are_marked_and_the_study_finishes():
+    st = study_from_dict({"design": "paper-1links", "quantities": ["frequencies", "resonance_margin"],
+                          "grid": [{"field": "links.crank.length", "values": ["210 mm", "700 mm"]}],
+                          "options": dict(FAST)})
+    ds = run(st, workers=0, progress=False)
+    assert ds["status"].values.tolist() == [STATUS["ok"], STATUS["failed"]]
+    reason = str(ds["reason"].values[1])
+    assert reason.startswith("DesignError") and "the crank cannot turn a full revolution" in reason, reason
+    assert np.all(np.isnan(ds["frequency_min"].values[1]))
+    assert ds.study.failures()["reason"].tolist() == [reason]
+
+
+# ------------------------------------------------------------------ store, resume, export
+def test_store_resume_after_a_crash_and_netcdf(tmp_path):
+    st = small_study(options={**FAST, "crank_angles": 12})
+    ref = run(st, workers=0, progress=False)
+    study_file = tmp_path / "s.toml"
+    study_file.write_text(
+        'name = "small"\ndesign = "paper-1links"\n'
+        '[[grid]]\nfield = "material.braid_angle"\nvalues = ["25 deg", "35 deg"]\n'
+        '[[grid]]\nfield = "operating.crank_speed"\nfrom = "260 rpm"\nto = "300 rpm"\nsteps = 2\n'
+        '[options]\nmodes = 2\ncrank_angles = 12\n')
+    out = tmp_path / "out"
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.Popen([sys.executable, "-m", "motorlink.cli", "study", str(study_file), "--workers", "0",
+                             "--out", str(out), "--no-progress"], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    store = out / "results.zarr"
+    deadline = time.time() + 240
+    done = 0
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.3)
+        if (store / "status").exists():
+            try:
+                done = int(np.count_nonzero(xr.open_zarr(store, consolidated=False)["status"].values))
+            except Exception:
+                continue
+            if done >= 1:
+                break
+    assert proc.poll() is None, "the study finished before it could be killed: " + proc.stderr.read().decode()
+    proc.send_signal(signal.SIGKILL)  # a crash: no clean-up at all
+    proc.wait(timeout=30)
+    part = open_results(out)
+    n_done = int(np.count_nonzero(part["status"].values))
+    assert 1 <= n_done < 4
+    with pytest.raises(FileExistsError, match="--resume"):
+        run(load_study(study_file), workers=0, out=out, progress=False)
+    seen = []
+    res = run(load_study(study_file), workers=0, out=out, resume=True, progress=False,
+              on_batch=lambda d, n: seen.append(d))
+    assert len(seen) == 4 - n_done  # only the pending points were computed
+    same(res, ref)
+    same(open_results(out), ref)
+    nc = to_netcdf(res, tmp_path / "r.nc")
+    back = xr.open_dataset(nc, engine="scipy").load()
+    same(back, ref)
+    assert back["braid_angle"].attrs["units"] == "deg" and back["frequency_min"].attrs["units"] == "Hz"
+    with pytest.raises(FileExistsError):
+        to_netcdf(res, nc)
+    with pytest.raises(DesignError, match="another study"):
+        run(small_study(options={**FAST, "crank_angles": 16}), workers=0, out=out, resume=True, progress=False)
+
+
+def test_cli_check_and_bad_file(tmp_path, capsys):
+    from motorlink.cli import main
+
+    assert main(["study", "examples/studies/braid_speed_map.toml", "--check"]) == 0
+    assert "30 designs" in capsys.readouterr().out
+    bad = tmp_path / "bad.toml"
+    bad.write_text('design = "paper-1links"\n[[grid]]\nfield = "links.crank.lenght"\nvalues = [1]\n'
+                   '[options]\nmodes = 99\n')
+    assert main(["study", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert "links.crank.lenght" in err and "options.modes = 99" in err
+    assert not (Path("study-bad")).exists()  # nothing was run
+
+
+def test_figures_of_a_map_and_a_sampled_study(tmp_path):
+    st = study_from_dict({"name": "figs", "design": "paper-1links", "quantities": ["frequencies", "resonance_margin"],
+                          "grid": [{"field": "material.braid_angle", "values": ["25 deg", "30 deg", "35 deg"]},
+                                   {"field": "links.crank.length", "values": ["210 mm", "700 mm"]}],
+                          "samples": {"count": 2, "seed": 1, "field": [
+                              {"field": "material.fibre_volume_fraction", "distribution": "uniform",
+                               "low": 0.55, "high": 0.65}]},
+                          "options": dict(FAST)})
+    ds = run(st, workers=0, progress=False)
+    paths = ds.study.plot_all(tmp_path)
+    names = sorted(p.name for p in paths)
+    assert names == ["frequency_bands.png", "histograms.png", "margin_map_mode1.png", "margin_map_mode2.png",
+                     "percentile_bands.png"]
+    assert all(p.stat().st_size > 10_000 for p in paths)
+    with pytest.raises(FileExistsError):
+        ds.study.plot_all(tmp_path)
+    with pytest.raises(DesignError, match="two distinct grid axes"):
+        ds.study.margin_map("braid_angle", "braid_angle")
