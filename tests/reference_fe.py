@@ -83,12 +83,20 @@ def four_bar_frequencies(
     pin_mass: float = 0.0,
     k_root: float | None = None,
     J_root: float = 0.0,
+    free_rotor: tuple[float, float, float, float, float] | None = None,
 ) -> np.ndarray:
     """Natural frequencies [Hz] of the elastic four-bar at crank angle ``theta2``.
 
     props : link → (ρA, EA, EI).  ``k_root`` None: crank root clamped to a rigid drive;
     else a torsional spring to the ground with an extra rotary inertia ``J_root`` on the
     crank-root rotation.
+
+    ``free_rotor = (J_rotor, GJ, J1, l12, l13)``: the motor instead of a drive — a FREE rotor
+    node of inertia ``J_rotor`` tied to the crank root through the shaft in torsion, two
+    linear torsion elements (rotor → bearing, l12; bearing → output, l13) with stiffness
+    GJ/l [1 −1; −1 1] and consistent mass J1 l/6 [2 1; 1 2] (Przemieniecki Ch. 5), all in
+    absolute angles. The system is then free in rigid rotation: its zero mode (the mechanism
+    turning as a whole) is dropped and the ``count`` elastic ones returned.
     """
     a, b, c, d = lengths
     A, B, O4 = four_bar_positions(theta2, a, b, c, d, open_branch)
@@ -130,13 +138,27 @@ def four_bar_frequencies(
     for t in (tA, tB):
         for i in trans[t]:
             M[i, i] += pin_mass
-    if k_root is None:
+    skip = 0
+    if free_rotor is not None:
+        J_rotor, GJ, J1, l12, l13 = free_rotor
+        rotor, bearing = N, N + 1
+        M = np.pad(M, ((0, 2), (0, 2)))
+        K = np.pad(K, ((0, 2), (0, 2)))
+        for a, b, L in ((rotor, bearing, l12), (bearing, root_rot, l13)):
+            ix = np.ix_([a, b], [a, b])
+            K[ix] += GJ / L * np.array([[1.0, -1.0], [-1.0, 1.0]])
+            M[ix] += J1 * L / 6 * np.array([[2.0, 1.0], [1.0, 2.0]])
+        M[rotor, rotor] += J_rotor
+        N += 2
+        skip = 1
+    elif k_root is None:
         fixed.append(root_rot)
     else:
         K[root_rot, root_rot] += k_root
         M[root_rot, root_rot] += J_root
     free = np.setdiff1d(np.arange(N), fixed)
-    lam = sl.eigh(K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True, subset_by_index=[0, count - 1])
+    lam = sl.eigh(K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True,
+                  subset_by_index=[skip, skip + count - 1])
     return np.sqrt(np.maximum(lam, 0.0)) / (2 * math.pi)
 
 

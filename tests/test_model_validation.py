@@ -60,7 +60,9 @@ def test_refined_quintic_mesh_against_reference_fe(preset):
     assert np.abs(F / R - 1).max() < 2e-5
 
 
-def test_with_motor_against_reference_fe_with_shaft_spring():
+def test_ideal_drive_with_motor_element_against_reference_fe_with_shaft_spring():
+    """The motor element with an IDEAL drive (rotor angle held): the crank root sits on the
+    shaft's torsional spring GJ/(l12 + l13) to the ground."""
     d = paper_design("1-links")
     s = MotorLinkageSystem(d)
     sh = d.motor.shaft
@@ -68,9 +70,34 @@ def test_with_motor_against_reference_fe_with_shaft_spring():
     th = ANGLES[::3]
     R = np.array([ref.four_bar_frequencies(a, s.fourbar.lengths, _props(s), n_per_link=40, count=5, k_root=k)
                   for a in th])
-    P = s.sweep(th, 5).frequencies_hz
+    P = s.sweep(th, 5, drive="ideal").frequencies_hz
     err = np.abs(P / R - 1)
     assert err[:, :3].max() < 5e-5 and err[:, 3:].max() < 5e-3, err.max(axis=0)
+
+
+def _free_rotor(d):
+    sh = d.motor.shaft
+    J1 = sh.density * sh.polar_moment
+    return (d.motor.rotor_inertia + J1 * sh.l11, sh.shear_modulus * sh.polar_moment, J1, sh.l12, sh.l13)
+
+
+@pytest.mark.parametrize("variant", ["1-links", "2-links"])
+def test_coupled_modes_against_reference_fe_with_free_rotor(variant):
+    """The coupled rotor–linkage modes (rotor angle free, model/rotor.py) against the independent
+    frame model with a FREE rotor of inertia J10 + ρJ_p l11 behind the shaft's two torsion
+    elements (reference_fe.py, absolute angles, its rigid mode dropped): 12 crank angles, modes
+    1-3 (the paper's 1-2-2 quintic mesh; the frame model's own error is ~3e-6).
+    Measured: 1-links ≤ 7e-6, 2-links ≤ 7e-6 (modes 1-3). Allowed 5e-5. At crank angle 0 the
+    1-links' ω1 is 31.67 Hz (ideal drive 28.67 Hz)."""
+    d = paper_design(variant)
+    s = MotorLinkageSystem(d)
+    R = np.array([ref.four_bar_frequencies(a, s.fourbar.lengths, _props(s), n_per_link=40, count=3,
+                                           free_rotor=_free_rotor(d)) for a in ANGLES])
+    P = s.sweep(ANGLES, 3).frequencies_hz
+    err = np.abs(P / R - 1)
+    assert err.max() < 5e-5, err.max(axis=0)
+    if variant == "1-links":
+        assert P[0, 0] == pytest.approx(31.67, abs=0.01)
 
 
 BLEVINS = {
@@ -101,10 +128,11 @@ def test_single_link_blevins(bc, n_el, tol):
 
 
 @pytest.mark.parametrize("variant, limit", [("1-links", 0.01), ("2-links", 0.01)])
-def test_motor_effect_on_first_three_frequencies(variant, limit):
-    """The paper reports the same ω1-3 with and without the motor; we measure < 1 %."""
+def test_motor_element_effect_on_first_three_frequencies(variant, limit):
+    """The motor ELEMENT (shaft compliance, ideal drive) changes ω1-3 by < 1 % (the paper
+    reports the same ω1-3 with and without the motor); measured ≤ 0.7 % / 0.17 %."""
     d = paper_design(variant)
-    with_m = MotorLinkageSystem(d).sweep(ANGLES, 3).frequencies_hz
+    with_m = MotorLinkageSystem(d).sweep(ANGLES, 3, drive="ideal").frequencies_hz
     without = MotorLinkageSystem(d, include_motor=False).sweep(ANGLES, 3).frequencies_hz
     rel = np.abs(with_m / without - 1)
     assert rel.max() < limit

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -68,6 +68,11 @@ EPSILON_TERMS: tuple[str, ...] = (
     "magnetic_parametric",
     "damping",
 )
+#: ε-groups that exist but are not in the default bracket: ``configuration_parametric`` is the
+#: variation of the coupled modes' stiffness over the crank cycle (ModalSystem.parametric), up
+#: to ±40 % of ω_r² for the paper's designs: too large for a first-order perturbation, so it is
+#: asked for explicitly (the configuration-dependent Eq. 34 carries it exactly).
+OPTIONAL_EPSILON_TERMS: tuple[str, ...] = ("configuration_parametric",)
 
 OMEGA0 = sp.Symbol("Omega0", real=True)
 OMEGA1 = sp.Symbol("Omega1", real=True)
@@ -94,9 +99,10 @@ def _exact(a: Any) -> np.ndarray:
 
 def _check_terms(epsilon_terms: Sequence[str]) -> tuple[str, ...]:
     terms = tuple(epsilon_terms)
-    bad = [t for t in terms if t not in EPSILON_TERMS]
+    bad = [t for t in terms if t not in EPSILON_TERMS + OPTIONAL_EPSILON_TERMS]
     if bad:
-        raise DesignError(f"epsilon_terms = {list(terms)!r}: unknown {bad}; allowed are {list(EPSILON_TERMS)}")
+        raise DesignError(f"epsilon_terms = {list(terms)!r}: unknown {bad}; allowed are "
+                          f"{list(EPSILON_TERMS + OPTIONAL_EPSILON_TERMS)}")
     return terms
 
 
@@ -116,6 +122,10 @@ class ModalCoefficients:
     force_scale : factor the F0D were multiplied by (see :meth:`scaled`).
     F0D_mean : (r,) modal projection of the mean (k = 0) self-excitation force, which the
         paper's Σ from k = 1 leaves out (used only with ``include_mean_force``).
+    damping_matrix : (r, r) full C0 (structural + electromechanical on the coupled modes), or
+        None (diagonal 2ξω). The multiple-scales mapping keeps its diagonal (off-diagonal damping
+        is non-resonant at first order unless two retained modes are in 1:1 resonance).
+    parametric : (P, r, r) complex, Σ_k Re(P_k e^{ikΩ1t}) (ModalSystem.parametric), or None.
     """
 
     modes: tuple[int, ...]
@@ -130,6 +140,8 @@ class ModalCoefficients:
     magnetic_frequency: float
     force_scale: float = 1.0
     F0D_mean: np.ndarray | None = None
+    damping_matrix: np.ndarray | None = None
+    parametric: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -152,9 +164,7 @@ class ModalCoefficients:
     def scaled(self, factor: float) -> "ModalCoefficients":
         """A copy with the self-excitation force multiplied by ``factor`` (F_D ∝ Ω1², Eq. 29-30)."""
         mean = None if self.F0D_mean is None else self.F0D_mean * factor
-        return ModalCoefficients(self.modes, self.omega, self.xi, self.F0D * factor, self.b, self.u, self.K01,
-                                 self.K0eps, self.crank_speed, self.magnetic_frequency, self.force_scale * factor,
-                                 mean)
+        return replace(self, F0D=self.F0D * factor, force_scale=self.force_scale * factor, F0D_mean=mean)
 
     def sizes(self) -> dict[str, float]:
         """Largest magnitude of every coefficient group (the honest measure of what couples)."""
@@ -210,6 +220,10 @@ def modal_coefficients(modal_system: Any, modes: Sequence[int] | None = None, *,
         crank_speed=float(modal_system.crank_speed),
         magnetic_frequency=float(modal_system.magnetic_frequency),
         F0D_mean=np.asarray(getattr(modal_system, "F0D_mean", np.zeros(n)), float)[i],
+        damping_matrix=None if getattr(modal_system, "damping_matrix", None) is None
+        else np.asarray(modal_system.damping_matrix, float)[ix],
+        parametric=None if getattr(modal_system, "parametric", None) is None
+        else _clean(np.asarray(modal_system.parametric)[(slice(None),) + ix], zero_tolerance),
     )
 
 
@@ -262,6 +276,15 @@ def modal_oscillators(
     if np.any(L != 0):
         linear.append(_exact(L))
     lin_par = []
+    if "configuration_parametric" in terms:
+        if c.parametric is None:
+            raise DesignError("epsilon_terms has 'configuration_parametric' but the modal system carries no "
+                              "parametric terms (ideal drive or averaged matrices)")
+        for k, Pk in enumerate(c.parametric, start=1):
+            if np.any(Pk.real != 0):
+                lin_par.append((_exact(-Pk.real), k * OMEGA1, "cos"))
+            if np.any(Pk.imag != 0):
+                lin_par.append((_exact(Pk.imag), k * OMEGA1, "sin"))
     if "magnetic_parametric" in terms:
         if np.any(c.K01[1] != 0):
             lin_par.append((_exact(-c.K01[1]), OMEGA0, "cos"))
@@ -342,7 +365,11 @@ def modal_rhs(
     if "rotor_parametric" in terms:
         weak -= b * (ca.dot(x, ca.mtimes(ca.DM(c.K0eps[1]), x)) * cw + ca.dot(x, ca.mtimes(ca.DM(c.K0eps[2]), x)) * sw)
     if "damping" in terms:
-        weak -= ca.DM(c.damping) * v
+        weak -= (ca.mtimes(ca.DM(c.damping_matrix), v) if c.damping_matrix is not None else ca.DM(c.damping) * v)
+    if "configuration_parametric" in terms and c.parametric is not None:
+        for k, Pk in enumerate(c.parametric, start=1):
+            weak -= (ca.mtimes(ca.DM(Pk.real), x) * ca.cos(k * W1 * t) - ca.mtimes(ca.DM(Pk.imag), x)
+                     * ca.sin(k * W1 * t))
     if include_mean_force:
         if c.F0D_mean is None:
             raise DesignError("include_mean_force: these coefficients carry no mean force (F0D_mean)")

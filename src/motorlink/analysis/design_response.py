@@ -234,9 +234,11 @@ class DesignTimeResponse:
     design, include_motor, model, matrices, method, node : the inputs.
     t : (nt,) times [s].  U : (nt, n) global DOFs (full model; modal: φη).
     response : (nt,) displacement at the node transverse to the link [m].
-    natural_hz : the model's natural frequencies (frozen matrices, lowest 5).
+    natural_hz : the model's natural frequencies (frozen matrices, lowest 5; with the motor the
+        elastic modes of the coupled rotor–linkage operator).
     effective_hz : the lowest 5 frequencies of Eq. (36)'s constant linear part (with the
-        rotor feedback −φᵀMU_ε U_ε1ᵀφ and K011; :func:`effective_frequencies`).
+        mean magnetic stiffness K011; :func:`effective_frequencies`).
+    rotor_angle : (nt,) δ = θ − (θ0 + Ω1t), the rotor angle from steady rotation [rad] (motor only).
     omega0_active : whether an Ω0 term (K012, K013, or φᵀMU_ε with K0ε2, K0ε3) reaches a mode
         the self-excitation forces; if not, Ω0 factors are not used as peak labels.
     omega0_hz, omega1_hz : Ω0, Ω1 [Hz].   labels : DOF labels.
@@ -260,6 +262,7 @@ class DesignTimeResponse:
     stats: dict = field(default_factory=dict)
     effective_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
     omega0_active: bool = True
+    rotor_angle: np.ndarray | None = None
 
     def spectrum(self, *, settle: float = 0.0, max_peaks: int = 12, max_hz: float | None = 100.0) -> DesignSpectrum:
         """Spectrum of the node response from ``settle`` seconds on."""
@@ -457,10 +460,10 @@ def simulate_design(
     W1 = float(d.operating.crank_speed)
     W0 = float(d.magnetic_frequency)
     T = float(duration) if duration is not None else 10 * 2 * math.pi / W1
+    check_simulation(T, sample_rate, W1, 2 * system.T.shape[1])  # bounded work, >= 1 revolution (issue 12 §5)
     nt = int(round(T * sample_rate)) + 1
     tgrid = np.linspace(0.0, T, nt)
     ix, iy, link = _node_dofs(system, node)
-    check_simulation(T, sample_rate, W1, 2 * system.T.shape[1])  # bounded work, >= 1 revolution (issue 12 §5)
     from .design_modal import effective_frequencies, modal_coefficients, modal_rhs
 
     natural = system.natural_frequencies(angle, min(5, system.dofmap.n_independent))
@@ -473,7 +476,19 @@ def simulate_design(
     omega0_active = bool(np.any(call.K01[1][fx] != 0) or np.any(call.K01[2][fx] != 0)
                          or (np.any(call.b[forced] != 0) and (np.any(call.K0eps[1][fx] != 0)
                                                                or np.any(call.K0eps[2][fx] != 0))))
-    if model == "full":
+    rotor_angle = None
+    if model == "full" and system.include_motor:
+        # the rotor angle is a state: θ = angle + Ω1 t + δ (model/coupled_motion.py)
+        eq = system.coupled_equations(matrices, angle=angle, include_mean_force=include_mean_force)
+        nq = system.T.shape[1]
+
+        def f(t, x):
+            return eq(t, x)
+
+        X, stats = _integrate(f, 2 * (nq + 1) + 1, tgrid, method, rtol, atol)
+        U = X[:, :nq] @ system.T.T
+        rotor_angle = X[:, nq]
+    elif model == "full":
         eq = system.equations(matrices, angle=angle, include_mean_force=include_mean_force)
         Tm = system.T
         Tp = np.linalg.pinv(Tm)
@@ -502,6 +517,8 @@ def simulate_design(
         X, stats = _integrate(f, 2 * r, tgrid, method, rtol, atol)
         phi = ms.phi[:, np.array(mods) - 1]
         U = X[:, :r] @ phi.T
+        if ms.rotor_participation is not None:
+            rotor_angle = X[:, :r] @ ms.rotor_participation[np.array(mods) - 1]
     th = angle + W1 * tgrid
     t3, t4 = system.fourbar.angles(th)
     psi = t3 if link == "coupler" else t4 + math.pi
@@ -512,7 +529,7 @@ def simulate_design(
     return DesignTimeResponse(d, system.include_motor, model, matrices, method, node, tgrid, U, w,
                               np.asarray(natural, float), W0 / (2 * math.pi), W1 / (2 * math.pi),
                               system.dofmap.labels, d.options.fourier_terms, stats, np.asarray(effective, float),
-                              omega0_active)
+                              omega0_active, rotor_angle)
 
 
 def simulate_command(design: Any, *, duration: float | None = None, no_motor: bool = False, plot: Any = None,

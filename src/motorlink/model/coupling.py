@@ -48,7 +48,9 @@ class RotorCoupling:
     Attributes
     ----------
     J0 : rotor + shaft polar inertia [kg m²] (Eq. 21).
-    U_eps1 : (n,) vector, (U_ε1)_6 = −E2I2/J0 (Eq. 28).
+    U_eps1 : (n,) vector, the paper's printed (U_ε1)_6 = −E2I2/J0 (Eq. 28), kept for the report
+        only: its sign is inconsistent with the elastic field and the rotor coupling is built
+        exactly from the Lagrangian instead (:mod:`motorlink.model.rotor`).
     K_eps : (3, n, n): K_ε1, K_ε2, K_ε3 of Eq. (28) [1/(m² s²)].
     K1 : (3, n, n): K11, K12, K13 of Eq. (33) [N/m].
     torque_constant : (1 − s) g1/J0 [rad/s²], the constant dropped from Eq. (27).
@@ -363,14 +365,20 @@ def equations_of_motion(
     theta0: float = 0.0,
     include_mean_force: bool = False,
 ) -> Any:
-    """Eq. (34) as a CasADi Function ``(t, U, dU) -> ddU`` in global DOFs U.
+    """Eq. (34) for the IDEAL constant-speed drive as a CasADi Function ``(t, U, dU) -> ddU``.
+
+    The crank turns at exactly Ω1 (θ̈ = 0), so the rotor equation exerts nothing on the
+    linkage: the paper's −MU_ε φ̈1 with φ̈1 of Eq. (28) is not applied (its printed sign is
+    wrong, and the finite rotor inertia belongs in the O(1) operator: the coupled equations
+    are :func:`motorlink.model.coupled_motion.coupled_equations_of_motion`). ``U_eps``
+    is accepted for the frozen case but no longer used.
 
     ``kind="frozen"``: M, K, U_ε constant (the matrices at one angle, or averaged), the
     self-excitation force as its Fourier series (``force``);
     ``kind="configuration"``: M(θ2), K(θ2), U_ω(θ2), U_ε(θ2) at θ2 = θ0 + Ω1 t from the
     assembled Function (NOTES.md item 18).
 
-    Both: −M U_ε φ̈1 with φ̈1 of Eq. (28), −K01(t) U (Eq. 33), −C U̇ with C given in
+    Both: −K01(t) U (Eq. 33), −C U̇ with C given in
     q-coordinates (``damping``, n_q × n_q).  The system is solved in the independent
     coordinates q (U = T q, q = T⁺U) and ddU = T q̈ is returned.
     """
@@ -387,18 +395,11 @@ def equations_of_motion(
     q, dq = Tp @ U, Tp @ dU
     Ufull, dUfull = T @ q, T @ dq
     w0 = coupling.magnetic_frequency * t
-    quad = lambda A: ca.dot(Ufull, ca.DM(A) @ Ufull)  # noqa: E731
-    phidd = (
-        ca.dot(ca.DM(coupling.U_eps1), Ufull)
-        + quad(coupling.K_eps[0])
-        + quad(coupling.K_eps[1]) * ca.cos(w0)
-        + quad(coupling.K_eps[2]) * ca.sin(w0)
-    )
     K01 = ca.DM(coupling.K1[0]) + ca.DM(coupling.K1[1]) * ca.cos(w0) + ca.DM(coupling.K1[2]) * ca.sin(w0)
     if kind == "frozen":
-        if M is None or K is None or U_eps is None or force is None:
-            raise ValueError("kind='frozen' needs M, K (U-space), U_eps and force")
-        Mx, Kx, Ue = ca.DM(M), ca.DM(K), ca.DM(U_eps)
+        if M is None or K is None or force is None:
+            raise ValueError("kind='frozen' needs M, K (U-space) and force")
+        Mx, Kx = ca.DM(M), ca.DM(K)
         k = np.arange(1, force.terms + 1)
         arg = ca.DM(k) * force.crank_speed * t
         Fd = ca.mtimes(ca.DM((force.amplitude * np.cos(force.phase)).T), ca.cos(arg)) - ca.mtimes(
@@ -406,17 +407,16 @@ def equations_of_motion(
         )
         if include_mean_force:
             Fd = Fd + ca.DM(force.mean)
-        rhs = Fd - Mx @ Ue * phidd
+        rhs = Fd
     elif kind == "configuration":
         if assembly is None or p is None or fourbar is None:
             raise ValueError("kind='configuration' needs assembly, p and fourbar")
         theta = theta0 + crank_speed * t
         Mx, Kx = assembly.MK(theta, ca.DM(p))
         th = ca.SX.sym("th")
-        Uw_sx, Ue_sx = kinematic_coefficients_sx(fourbar, dofmap, th)
-        kin = ca.Function("kin", [th], [Uw_sx, Ue_sx])
-        Uw, Ue = kin(theta)
-        rhs = -Mx @ (Uw * crank_speed**2 + Ue * phidd)
+        Uw_sx, _ = kinematic_coefficients_sx(fourbar, dofmap, th)
+        Uw = ca.Function("kin", [th], [Uw_sx])(theta)
+        rhs = -Mx @ Uw * crank_speed**2
     rhs = rhs - Kx @ Ufull - K01 @ Ufull
     rq = T.T @ rhs - ca.DM(damping) @ dq
     if kind == "frozen":

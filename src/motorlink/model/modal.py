@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import DesignError
 
 __all__ = [
+    "RigidMode",
     "generalized_modes",
     "damping_matrix",
     "ModeSweep",
@@ -108,6 +109,67 @@ def damping_matrix(Mq: np.ndarray, Kq: np.ndarray, kind: str, ratio: float) -> t
 
 
 @dataclass(frozen=True)
+class RigidMode:
+    """The rigid rotation of rotor and mechanism, a mode of zero frequency (coupled drive).
+
+    Attributes
+    ----------
+    inertia : (n_angles,) J = J₀ + U_εᵀMU_ε, the inertia of the rigid rotation [kg m²].
+    rotor_inertia : J₀ [kg m²].
+    electromechanical_damping : c_e = −dT_e/dθ̇ from the Kloss curve [N m s/rad].
+    slip : the operating slip s.   torque_slope : dT/ds at s [N m].
+
+    With zero stiffness the mode has no damping *ratio* (ζ = c/(2√(kJ)) is infinite): its
+    angle is neutral and its speed perturbations decay at the rate c_e/J [1/s]. A mean load
+    torque T_L changes the slip by T_L/(dT/ds) (a steady speed drop, not a drift).
+    """
+
+    inertia: np.ndarray
+    rotor_inertia: float
+    electromechanical_damping: float
+    slip: float
+    torque_slope: float
+
+    frequency_hz: float = 0.0
+
+    @property
+    def decay_rate(self) -> np.ndarray:
+        """c_e/J [1/s] at each crank angle."""
+        return self.electromechanical_damping / np.asarray(self.inertia)
+
+    @property
+    def reflected_inertia_fraction(self) -> np.ndarray:
+        """U_εᵀMU_ε/J₀ at each crank angle."""
+        return np.asarray(self.inertia) / self.rotor_inertia - 1.0
+
+    def slip_change(self, load_torque: float) -> float:
+        """Δs = T_L/(dT/ds) for a mean load torque ``load_torque`` [N m] (linearised)."""
+        return float(load_torque) / self.torque_slope
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (min/max over the crank angles)."""
+        d = self.decay_rate
+        return {
+            "frequency_hz": 0.0,
+            "damping_ratio": None,
+            "decay_rate_per_s": [float(d.min()), float(d.max())],
+            "time_constant_s": [float(1 / d.max()), float(1 / d.min())],
+            "inertia_kg_m2": [float(np.min(self.inertia)), float(np.max(self.inertia))],
+            "rotor_inertia_kg_m2": self.rotor_inertia,
+            "electromechanical_damping_N_m_s": self.electromechanical_damping,
+            "slip": self.slip,
+            "torque_slope_N_m": self.torque_slope,
+        }
+
+    def __str__(self) -> str:
+        d = self.decay_rate
+        f = self.reflected_inertia_fraction
+        return (f"rigid rotation: 0 Hz, speed perturbations decay at {d.min():.3g}-{d.max():.3g} 1/s "
+                f"(c_e = {self.electromechanical_damping:.4g} N m s/rad, J = J0 (1 + {f.min():.3f}..{f.max():.3f})); "
+                f"slip {self.slip:.4f}, dT/ds = {self.torque_slope:.4g} N m")
+
+
+@dataclass(frozen=True)
 class ModeSweep:
     """Natural frequencies and mode shapes over the crank cycle (NOTES.md item 18).
 
@@ -120,6 +182,10 @@ class ModeSweep:
     labels : DOF labels.
     design_name, include_motor : what was computed.
     system : the system (for drawing mode shapes on the mechanism), may be None.
+    drive : ``"coupled"`` (rotor angle free: the elastic modes of the coupled operator) or
+        ``"ideal"`` (constant-speed drive).
+    rigid_mode : the rigid rotation (coupled drive only), reported apart.
+    rotor_angle : (n_angles, count) the rotor-angle part ψ_θ of each coupled mode, or None.
     """
 
     angles: np.ndarray
@@ -129,6 +195,9 @@ class ModeSweep:
     design_name: str = ""
     include_motor: bool = True
     system: Any = field(default=None, repr=False, compare=False)
+    drive: str = "ideal"
+    rigid_mode: RigidMode | None = None
+    rotor_angle: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -144,12 +213,17 @@ class ModeSweep:
             cols[f"f{r + 1}_hz"] = self.frequencies_hz[:, r]
         return pd.DataFrame(cols)
 
-    def to_dict(self) -> dict[str, list]:
-        """``{"crank_angle_deg": [...], "frequency_hz": [[...], ...]}`` (JSON-ready)."""
-        return {
+    def to_dict(self) -> dict[str, Any]:
+        """``{"crank_angle_deg": [...], "frequency_hz": [[...], ...], "drive": ..., "rigid_mode": ...}``
+        (JSON-ready; ``frequency_hz`` are the elastic modes, the rigid rotation is apart)."""
+        out: dict[str, Any] = {
             "crank_angle_deg": [float(x) for x in np.round(np.degrees(self.angles), 10)],
             "frequency_hz": [[float(x) for x in row] for row in self.frequencies_hz],
+            "drive": self.drive,
         }
+        if self.rigid_mode is not None:
+            out["rigid_mode"] = self.rigid_mode.to_dict()
+        return out
 
     def table(self) -> str:
         """Text table: one row per crank angle."""
@@ -162,10 +236,13 @@ class ModeSweep:
     def __str__(self) -> str:
         lo, hi = self.frequencies_hz.min(axis=0), self.frequencies_hz.max(axis=0)
         rng = ", ".join(f"f{r + 1} {lo[r]:.2f}-{hi[r]:.2f}" for r in range(self.count))
-        return (
-            f"ModeSweep {self.design_name!r} ({'with' if self.include_motor else 'without'} the motor), "
-            f"{self.angles.size} crank angles: {rng} Hz"
-        )
+        how = {"coupled": "with the motor, rotor angle free", "ideal": "ideal constant-speed drive"}[self.drive]
+        if self.drive == "ideal" and self.include_motor:
+            how += ", motor element"
+        text = f"ModeSweep {self.design_name!r} ({how}), {self.angles.size} crank angles: {rng} Hz"
+        if self.rigid_mode is not None:
+            text += f"\n  {self.rigid_mode}"
+        return text
 
     def plot(self, path: Any = None, **kw: Any) -> Any:
         """Frequencies over the crank cycle (:mod:`motorlink.reports.plotting.frequencies`)."""
@@ -205,6 +282,21 @@ class ModalSystem:
     angle : the crank angle the matrices were frozen at (NaN: averaged over the cycle).
     matrices : ``"frozen"`` or ``"averaged"``.
     design_name : the design.
+    drive : ``"ideal"`` (constant-speed drive: the paper's Eq. 36 with the rotor feedback
+        −(φᵀMU_ε)(U_ε1ᵀφ) as an ε-term) or ``"coupled"`` (the modes of the coupled rotor–linkage
+        operator, :mod:`motorlink.model.rotor`). With ``"coupled"``: the rotor coupling is exact in
+        K0 = diag(ω_r²), so ``Ueps1_phi`` is 0; ``phiT_M_Ueps`` is the effective −J₀ψ_θ (the torque
+        T enters mode r as ψ_θr T = −(phiT_M_Ueps)_r T/J₀, the paper's form, exactly); F0D holds
+        φᵀF_Dk + ψ_θ T_Dk (the rotor row's inertia torque).
+    rotor_participation : (r,) ψ_θ, the rotor-angle part of each coupled mode.
+    damping_matrix : (r, r) C0 (see :attr:`C0`): diag(2ξ_r ω_r) + g gᵀ, g_r = ψ_θr √c(ω_r) with
+        the electromechanical damping c(ω) = c_e/(1 + ω²τ'²) of the rotor angle rate; ``xi`` is
+        its diagonal as ratios and ``xi_structural`` the structural part alone.
+    parametric : (P, r, r) complex, the variation of the coupled modes' stiffness over the crank
+        cycle, P(t) = diag(ω_r²(θ2) − ω_r²(θ0)) = Σ_k Re(P_k e^{ikΩ1t}) (modal tracking: each mode
+        keeps its shape; it includes the factor-4 change of the reflected inertia), entering as
+        −P(t)η; ``parametric_mean`` its k = 0 part (cycle mean minus the frozen value).
+    rigid_mode : the rigid rotation (coupled drive).
     """
 
     omega: np.ndarray
@@ -222,11 +314,26 @@ class ModalSystem:
     matrices: str
     design_name: str = ""
     labels: tuple[str, ...] = ()
+    drive: str = "ideal"
+    rotor_participation: np.ndarray | None = None
+    damping_matrix: np.ndarray | None = None
+    xi_structural: np.ndarray | None = None
+    parametric: np.ndarray | None = None
+    parametric_mean: np.ndarray | None = None
+    rigid_mode: RigidMode | None = None
 
     @property
     def count(self) -> int:
         """Number of retained modes r."""
         return self.omega.size
+
+    @property
+    def C0(self) -> np.ndarray:
+        """The modal damping matrix (r, r): diag(2ξ_r ω_r) for the ideal drive; with the
+        coupled drive structural + electromechanical (see ``damping_matrix``)."""
+        if self.damping_matrix is not None:
+            return self.damping_matrix
+        return np.diag(2.0 * self.xi * self.omega)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -351,12 +458,95 @@ def modal_reduction(
         F0D_mean=force.mean @ phi,
         K01=K01,
         K0eps=K0eps,
-        phiT_M_Ueps=phi.T @ M @ U_eps,
-        Ueps1_phi=coupling.U_eps1 @ phi,
+        phiT_M_Ueps=np.zeros(count),  # ideal drive: θ̈ = 0, no rotor term reaches the linkage
+        Ueps1_phi=np.zeros(count),
         crank_speed=force.crank_speed,
         magnetic_frequency=coupling.magnetic_frequency,
         angle=angle,
         matrices=matrices,
         design_name=design_name,
         labels=labels,
+    )
+
+
+def coupled_modal_reduction(
+    *,
+    op: Any,
+    T: np.ndarray,
+    coupling: Any,
+    force: Any,
+    rotor_torque: Any,
+    count: int,
+    damping_kind: str,
+    damping_ratio: float,
+    angle: float,
+    matrices: str,
+    cycle: Any = None,
+    design_name: str = "",
+    labels: tuple[str, ...] = (),
+) -> ModalSystem:
+    """Eq. (36) on the elastic modes of the coupled rotor–linkage operator ``op``
+    (:class:`motorlink.model.rotor.CoupledOperator`, one crank angle).
+
+    ``force`` is the linkage inertia load −MU_ωΩ1² (U-space Fourier series), ``rotor_torque``
+    the rotor row's −U_εᵀMU_ωΩ1² (one-entry series); ``cycle`` the coupled operator at the
+    angles θ0 + 2πj/S (for :attr:`ModalSystem.parametric`), or None.
+    """
+    from .rotor import coupled_modes
+
+    n_q = op.Mq.shape[-1]
+    if not (isinstance(count, int) and 1 <= count <= n_q):
+        raise DesignError(f"count = {count!r}: must be an integer in [1, {n_q}] (the independent DOFs)")
+    omega_all, phi_all, psi_all = coupled_modes(op)
+    if damping_kind == "stiffness":
+        xi_s = damping_ratio * omega_all / omega_all[0]
+    elif damping_kind == "modal":
+        xi_s = np.full_like(omega_all, damping_ratio)
+    else:
+        raise DesignError(f"options.damping_kind = {damping_kind!r}: must be 'modal' or 'stiffness'")
+    phi_q, psi = phi_all[:, :count], psi_all[:count]
+    omega, xi_s = omega_all[:count], xi_s[:count]
+    phi = T @ phi_q
+    # electromechanical damping at each mode's frequency, c(ω) = c_e/(1 + ω²τ'²) (rotor.py)
+    g = np.sqrt(op.c_e / (1.0 + (omega * op.tau) ** 2)) * psi
+    C0 = np.diag(2.0 * xi_s * omega) + np.outer(g, g)
+    F0D = force.complex_amplitude @ phi + rotor_torque.complex_amplitude[:, :1] * psi[None, :]
+    F0D_mean = force.mean @ phi + rotor_torque.mean[0] * psi
+    K01 = np.stack([phi.T @ k @ phi for k in coupling.K1])
+    K0eps = np.stack([phi.T @ k @ phi for k in coupling.K_eps])
+    par = par_mean = None
+    if cycle is not None:
+        # modal tracking: each coupled mode keeps its shape and sees its own ω_r²(θ2) over the
+        # cycle (the sorted branches are continuous); the projection of M(θ2), K(θ2) on frozen
+        # global-axis shapes would mix the links' axial stiffness into bending and is meaningless.
+        w_cycle = coupled_modes(cycle, count, vectors=False)[0]  # (S, r)
+        dK = w_cycle**2 - (omega**2)[None, :]
+        S = dK.shape[0]
+        c = np.fft.rfft(dK, axis=0) / S
+        par_mean = np.diag(c[0].real)
+        par = np.stack([np.diag(2.0 * ck) for ck in c[1: S // 2]])
+    return ModalSystem(
+        omega=omega,
+        xi=np.diag(C0) / (2.0 * omega),
+        phi=phi,
+        F0D=F0D,
+        F0D_mean=F0D_mean,
+        K01=K01,
+        K0eps=K0eps,
+        phiT_M_Ueps=-op.J0 * psi,
+        Ueps1_phi=np.zeros(count),
+        crank_speed=force.crank_speed,
+        magnetic_frequency=coupling.magnetic_frequency,
+        angle=angle,
+        matrices=matrices,
+        design_name=design_name,
+        labels=labels,
+        drive="coupled",
+        rotor_participation=psi,
+        damping_matrix=C0,
+        xi_structural=xi_s,
+        parametric=par,
+        parametric_mean=par_mean,
+        rigid_mode=RigidMode(inertia=np.atleast_1d(op.J), rotor_inertia=op.J0, electromechanical_damping=op.c_e,
+                             slip=float("nan"), torque_slope=float("nan")),
     )

@@ -23,6 +23,7 @@ from ..limits import check_angle_text, check_mesh
 from .assembly import PARAMETER_NAMES, Assembly, SectionProperties, build_assembly, link_properties, parameter_vector
 from .coupling import (
     FourierForce,
+    fourier_series,
     RotorCoupling,
     equations_of_motion,
     kinematic_coefficients,
@@ -30,9 +31,27 @@ from .coupling import (
     rotor_coupling,
     self_excitation_force,
 )
+from .coupled_motion import coupled_damping, coupled_equations_of_motion
 from .dofs import DofMap, build_dofmap
 from .kinematics import FourBar
-from .modal import ModalSystem, ModeSweep, damping_matrix, generalized_modes, modal_reduction
+from .modal import (
+    ModalSystem,
+    ModeSweep,
+    RigidMode,
+    coupled_modal_reduction,
+    damping_matrix,
+    generalized_modes,
+    modal_reduction,
+)
+from .rotor import (
+    CoupledOperator,
+    KlossCharacteristic,
+    coupled_modes,
+    coupled_operator,
+    kloss_characteristic,
+    rotor_kinematic_vector,
+    shaft_twist_coupling,
+)
 
 __all__ = ["MotorLinkageSystem", "build_system", "modes_command", "parse_angles", "load_any_design"]
 
@@ -71,6 +90,7 @@ class MotorLinkageSystem:
         element_models: Any = None,
         free_roots: bool = False,
     ) -> None:
+        check_mesh(design.mesh)  # bounded work (issue 12 §5): the cost grows as N^2.75
         self.design = design
         self.include_motor = design.options.include_motor if include_motor is None else bool(include_motor)
         if rocker_root_curvature is None:
@@ -90,7 +110,6 @@ class MotorLinkageSystem:
             crank_root_stiffness=lk.crank_root_stiffness,
             rocker_root_curvature=rocker_root_curvature,
             free_roots=free_roots,
-        check_mesh(design.mesh)  # bounded work (issue 12 §5): the cost grows as N^2.75
         )
         self.p = parameter_vector(self.properties, lk.pin_mass, lk.crank_root_stiffness)
         self.motor_matrices = self._motor_matrices() if self.include_motor else None
@@ -99,6 +118,9 @@ class MotorLinkageSystem:
         )
         self.coupling: RotorCoupling = rotor_coupling(design, self.dofmap, self.element_models,
                                                       self.properties["crank"].EI)
+        #: the motor's torque–speed curve (None for the ideal drive without the motor)
+        self.kloss: KlossCharacteristic | None = kloss_characteristic(design.motor) if self.include_motor else None
+        self._shaft_b = shaft_twist_coupling(design.motor, self.dofmap)
 
     @classmethod
     def from_design(cls, design: Any, **kw: Any) -> "MotorLinkageSystem":
@@ -155,29 +177,79 @@ class MotorLinkageSystem:
         return damping_matrix(Mq, Kq, o.damping_kind, o.damping_ratio)
 
     # -- modes ------------------------------------------------------------------------
-    def modes(self, angle: float = 0.0, count: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Natural frequencies [Hz] and mode shapes in U (n, count) at one crank angle."""
-        Mq, Kq = self.matrices(angle)
-        w, phi = generalized_modes(Mq, Kq, count)
+    def _drive(self, drive: str | None) -> str:
+        d = ("coupled" if self.include_motor else "ideal") if drive is None else drive
+        if d not in ("coupled", "ideal"):
+            raise DesignError(f"drive = {drive!r}: must be 'coupled' (finite rotor inertia) or 'ideal' "
+                              "(constant-speed drive)")
+        if d == "coupled" and not self.include_motor:
+            raise DesignError("drive = 'coupled' needs the motor element (include_motor = True)")
+        return d
+
+    def coupled(self, angles: Any = 0.0, *, p: np.ndarray | None = None) -> CoupledOperator:
+        """The coupled rotor–linkage operator (:mod:`motorlink.model.rotor`) at the crank angle(s)
+        ``angles`` [rad]: a scalar gives one operator, an array a stacked one."""
+        if not self.include_motor:
+            raise DesignError("the coupled operator needs the motor element (the ideal drive has no rotor angle)")
+        th = np.asarray(angles, float)
+        if th.ndim == 0:
+            M, K = self.matrices(float(th), independent=False, p=p)
+            Ue = self.kinematic_coefficients(float(th))[1][0]
+        else:
+            M, K = self.matrices_over(th, independent=False, p=p)
+            Ue = self.kinematic_coefficients(th)[1]
+        return coupled_operator(M, K, self.T, Ue, self.dofmap, J0=self.coupling.J0, b=self._shaft_b,
+                                c_e=self.kloss.damping, tau=self.kloss.rotor_time_constant)
+
+    def modes(self, angle: float = 0.0, count: int | None = None, *, drive: str | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """Natural frequencies [Hz] and mode shapes in U (n, count) at one crank angle.
+
+        ``drive``: ``"coupled"`` (default with the motor: the rotor angle free, the elastic
+        modes of the coupled operator) or ``"ideal"`` (constant-speed drive).
+        """
+        if self._drive(drive) == "coupled":
+            w, phi, _ = coupled_modes(self.coupled(angle), count)
+        else:
+            Mq, Kq = self.matrices(angle)
+            w, phi = generalized_modes(Mq, Kq, count)
         return w / (2 * math.pi), self.T @ phi
 
-    def natural_frequencies(self, angle: float = 0.0, count: int = 5) -> np.ndarray:
-        """The ``count`` lowest natural frequencies [Hz] at crank angle ``angle``."""
-        return self.modes(angle, count)[0]
+    def natural_frequencies(self, angle: float = 0.0, count: int = 5, *, drive: str | None = None) -> np.ndarray:
+        """The ``count`` lowest (elastic) natural frequencies [Hz] at crank angle ``angle``."""
+        return self.modes(angle, count, drive=drive)[0]
 
-    def sweep(self, angles: Any = None, count: int = 5, *, shapes: bool = True) -> ModeSweep:
+    def sweep(self, angles: Any = None, count: int = 5, *, shapes: bool = True, drive: str | None = None
+              ) -> ModeSweep:
         """Natural frequencies (and, with ``shapes``, mode shapes) over the crank cycle
-        (default 360 equally spaced angles)."""
+        (default 360 equally spaced angles).
+
+        With the motor (``drive="coupled"``, the default) these are the elastic modes of the
+        coupled rotor–linkage operator and the sweep carries the rigid rotation mode apart
+        (:class:`~motorlink.model.modal.RigidMode`); ``drive="ideal"`` gives the constant-speed
+        drive's modes (of the same DOFs).
+        """
         th = np.linspace(0, 2 * np.pi, 360, endpoint=False) if angles is None else np.atleast_1d(
             np.asarray(angles, float))
-        Mq, Kq = self.matrices_over(th)
-        w, phi = generalized_modes(Mq, Kq, count, vectors=shapes)
+        drive = self._drive(drive)
+        rigid = None
+        psi = None
+        if drive == "coupled":
+            op = self.coupled(th)
+            w, phi, psi = coupled_modes(op, count, vectors=shapes)
+            rigid = RigidMode(inertia=op.J, rotor_inertia=op.J0, electromechanical_damping=op.c_e,
+                              slip=self.kloss.operating_slip, torque_slope=self.kloss.torque_slope)
+        else:
+            Mq, Kq = self.matrices_over(th)
+            w, phi = generalized_modes(Mq, Kq, count, vectors=shapes)
         return ModeSweep(th, w / (2 * math.pi), None if phi is None else self.T @ phi, self.dofmap.labels,
-                         self.design.name, self.include_motor, self)
+                         self.design.name, self.include_motor, self, drive=drive, rigid_mode=rigid,
+                         rotor_angle=psi)
 
-    def mode_sweep(self, angles: Any = None, count: int = 5, *, shapes: bool = True) -> ModeSweep:
+    def mode_sweep(self, angles: Any = None, count: int = 5, *, shapes: bool = True, drive: str | None = None
+                   ) -> ModeSweep:
         """Alias of :meth:`sweep`."""
-        return self.sweep(angles, count, shapes=shapes)
+        return self.sweep(angles, count, shapes=shapes, drive=drive)
 
     # -- forcing and coupling ---------------------------------------------------------
     def kinematic_coefficients(self, angles: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -221,26 +293,71 @@ class MotorLinkageSystem:
             raise DesignError(f"matrices = {matrices!r}: must be 'frozen' or 'averaged'")
         return M, K, Ue
 
-    def modal(self, count: int = 5, *, angle: float = 0.0, matrices: str = "frozen", terms: int | None = None
-              ) -> ModalSystem:
+    def rotor_inertia_torque(self, terms: int | None = None, *, samples: int = 256, theta0: float = 0.0
+                             ) -> FourierForce:
+        """The rotor row's share of the inertia load, −U_εᵀ M(θ2) U_ω(θ2) Ω1² (the torque the
+        rigid mechanism needs to keep turning at Ω1; zero mean), as a one-entry Fourier series
+        in kΩ1 (θ2 = θ0 + Ω1 t)."""
+        N = self.design.options.fourier_terms if terms is None else terms
+        samples = max(samples, 4 * N + 4)
+        th = theta0 + 2 * np.pi * np.arange(samples) / samples
+        M = self.matrices_over(th, independent=False)[0]
+        Uw, Ue = self.kinematic_coefficients(th)
+        Ue = rotor_kinematic_vector(Ue, self.dofmap)
+        W = self.design.operating.crank_speed
+        tq = -np.einsum("ai,aij,aj->a", Ue, M, Uw)[:, None] * W**2
+        mean, amp, ph = fourier_series(tq, N)
+        return FourierForce(W, theta0, mean, amp, ph, ("theta",))
+
+    def modal(self, count: int = 5, *, angle: float = 0.0, matrices: str = "frozen", terms: int | None = None,
+              drive: str | None = None, parametric_samples: int = 64) -> ModalSystem:
         """The modal equations (Eq. 36) with ``count`` retained modes.
 
         ``matrices="frozen"`` takes M, K, U_ε at crank angle ``angle``; ``"averaged"``
         their cycle averages.  The self-excitation force is the configuration-dependent
         one (Fourier series over the cycle, crank angle θ0 = ``angle`` at t = 0).
+
+        With the motor (``drive="coupled"``, default) the modes are the elastic modes of the
+        coupled rotor–linkage operator (:mod:`motorlink.model.rotor`): the rotor coupling is
+        exact in the O(1) operator, the rotor row's inertia torque and the electromechanical
+        damping are projected with the rotor-angle parts ψ_θ, and the variation of the coupled
+        operator over the crank cycle (projected on the frozen modes) is kept as the parametric
+        terms of :attr:`ModalSystem.parametric` (frozen matrices only).
         """
-        M, K, Ue = self._matrices_kind(matrices, angle)
-        force = self.self_excitation(terms, theta0=angle)
-        return modal_reduction(
-            M=M, K=K, T=self.T, coupling=self.coupling, U_eps=Ue, force=force, count=count,
+        drive = self._drive(drive)
+        if drive == "ideal":
+            M, K, Ue = self._matrices_kind(matrices, angle)
+            force = self.self_excitation(terms, theta0=angle)
+            return modal_reduction(
+                M=M, K=K, T=self.T, coupling=self.coupling, U_eps=Ue, force=force, count=count,
+                damping_kind=self.design.options.damping_kind, damping_ratio=self.design.options.damping_ratio,
+                angle=angle if matrices == "frozen" else float("nan"), matrices=matrices,
+                design_name=self.design.name, labels=self.dofmap.labels,
+            )
+        if matrices == "frozen":
+            op = self.coupled(angle)
+            th = angle + 2 * np.pi * np.arange(parametric_samples) / parametric_samples
+            cycle = self.coupled(th)
+        elif matrices == "averaged":
+            th = 2 * np.pi * np.arange(360) / 360
+            ops = self.coupled(th)
+            op = CoupledOperator(ops.Mq.mean(0), ops.Kq.mean(0), ops.m.mean(0), np.asarray(ops.J.mean()),
+                                 ops.J0, ops.c_e, ops.tau)
+            cycle = None
+        else:
+            raise DesignError(f"matrices = {matrices!r}: must be 'frozen' or 'averaged'")
+        return coupled_modal_reduction(
+            op=op, T=self.T, coupling=self.coupling, force=self.self_excitation(terms, theta0=angle),
+            rotor_torque=self.rotor_inertia_torque(terms, theta0=angle), count=count,
             damping_kind=self.design.options.damping_kind, damping_ratio=self.design.options.damping_ratio,
-            angle=angle if matrices == "frozen" else float("nan"), matrices=matrices,
+            angle=angle if matrices == "frozen" else float("nan"), matrices=matrices, cycle=cycle,
             design_name=self.design.name, labels=self.dofmap.labels,
         )
 
     def equations(self, kind: str = "frozen", *, angle: float = 0.0, matrices: str = "frozen",
                   include_mean_force: bool = False) -> Any:
-        """Eq. (34) as a CasADi Function ``(t, U, dU) -> ddU`` (global DOFs U).
+        """Eq. (34) of the IDEAL constant-speed drive as a CasADi Function ``(t, U, dU) -> ddU``
+        (global DOFs U); with a finite rotor inertia use :meth:`coupled_equations`.
 
         ``kind="frozen"``: constant matrices (``matrices`` = "frozen" at ``angle`` or
         "averaged") and the Fourier series of the self-excitation force;
@@ -257,6 +374,30 @@ class MotorLinkageSystem:
             dofmap=self.dofmap, coupling=self.coupling, damping=C, kind=kind, assembly=self.assembly, p=self.p,
             fourbar=self.fourbar, crank_speed=self.design.operating.crank_speed, theta0=angle,
         )
+
+    def coupled_equations(self, kind: str = "frozen", *, angle: float = 0.0, include_mean_force: bool = False
+                          ) -> Any:
+        """The coupled Eq. (34) with the rotor angle as a state, a CasADi Function ``(t, x) -> xdot``
+        with ``x = [q, δ, q̇, δ̇, T_d]`` (:mod:`motorlink.model.coupled_motion`; θ = angle + Ω1t + δ).
+
+        ``kind="frozen"``: M, K, m, J at ``angle`` and the inertia loads as their Fourier series;
+        ``kind="configuration"``: everything at the actual rotor angle θ.
+        """
+        if not self.include_motor:
+            raise DesignError("coupled equations need the motor element; without it the drive is ideal "
+                              "(use equations())")
+        op = self.coupled(angle)
+        o = self.design.options
+        C = coupled_damping(op, o.damping_kind, o.damping_ratio)
+        common = dict(dofmap=self.dofmap, coupling=self.coupling, damping=C, c_e=self.kloss.damping,
+                      tau=self.kloss.rotor_time_constant)
+        if kind == "frozen":
+            return coupled_equations_of_motion(
+                **common, kind="frozen", op=op, force=self.self_excitation(theta0=angle),
+                rotor_torque=self.rotor_inertia_torque(theta0=angle), include_mean_force=include_mean_force)
+        return coupled_equations_of_motion(
+            **common, kind=kind, b=self._shaft_b, assembly=self.assembly, p=self.p, fourbar=self.fourbar,
+            crank_speed=self.design.operating.crank_speed, theta0=angle)
 
     # -- text -------------------------------------------------------------------------
     def summary(self) -> str:
@@ -299,6 +440,7 @@ def load_any_design(design: Any) -> Any:
 def parse_angles(text: str) -> np.ndarray:
     """``"START:STOP:STEP"`` in degrees (STOP excluded, as Python's range) → radians;
     a single number or a comma list is accepted too."""
+    check_angle_text(text)  # the count before arange allocates it (issue 12 §5)
     try:
         if ":" in text:
             parts = [float(x) for x in text.split(":")]
@@ -341,4 +483,3 @@ def modes_command(
     if as_json:
         return json.dumps(sweep.to_dict())
     return str(sweep) + "\n" + sweep.table()
-    check_angle_text(text)  # the count before arange allocates it (issue 12 §5)
