@@ -53,12 +53,12 @@ class DerivationError(MotorlinkError, RuntimeError):
     """A symbolic derivation failed or produced an inconsistent result."""
 
 
-class UnsupportedTermError(MotorlinkError, ValueError):
 class OutputError(MotorlinkError, OSError):
     """An output folder or file cannot be written as asked (it holds the user's files, exists
     without ``--force``, is locked by another run, is read-only ...); the message says which."""
 
 
+class UnsupportedTermError(MotorlinkError, ValueError):
     """A term of an equation cannot be treated by the perturbation engine.
 
     Raised instead of silently dropping the term; the message names it.
