@@ -281,9 +281,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--pdf", dest="pdf", action="store_true", default=None, help="compile report.pdf (default: when LaTeX is installed)")
     sp.add_argument("--no-pdf", dest="pdf", action="store_false", help="do not compile the PDF")
     sp.add_argument("--quick", action="store_true", help="a lighter run for a first look (fewer angles and points)")
-
     sp.add_argument("--force", action="store_true",
                     help="replace an earlier motorlink output in --out (default: write into a fresh sibling folder)")
+
     sp = add("simulate", _cmd_simulate, "time response and spectrum of the coupler midpoint (cf. Figs. 8-13)",
              "motorlink simulate paper-1links --duration 2 --plot response.png")
     sp.add_argument("design", help=design_help)
@@ -339,8 +339,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--case", help="the resonance case (default: the file's [resonance])")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--latex", metavar="FILE", help="write the derivation as LaTeX")
-
     sp.add_argument("--force", action="store_true", help="replace an existing --latex file")
+
     source_help = "an oscillator TOML file, or a built-in example: duffing, mathieu, parametric_duffing"
     sp = add("frc", _cmd_frc, "frequency-response curve by pseudo-arclength continuation with stability",
              "motorlink frc duffing --parameter Omega --range 0.5:1.6 --collocation 20,4 --plot frc.png\n"
@@ -380,14 +380,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--target-hz", required=True, help="measured frequencies in Hz, comma-separated")
     sp.add_argument("--free", nargs="+", required=True, help="parameters to fit")
     sp.add_argument("--out", help="write the calibrated design to this TOML file")
+    sp.add_argument("--force", action="store_true", help="replace an existing --out file")
     sp.add_argument("--json", action="store_true", help="print JSON")
     return p
 
-    sp.add_argument("--force", action="store_true", help="replace an existing --out file")
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``motorlink`` with ``argv``; return the exit status (0 ok, 1 error, 2 usage)."""
-    parser = build_parser()
 def _user_message(exc: BaseException, args: argparse.Namespace) -> str:
     """The one-line message of an error; files named for decoding and OS errors."""
     if isinstance(exc, UnicodeDecodeError):
@@ -400,6 +397,9 @@ def _user_message(exc: BaseException, args: argparse.Namespace) -> str:
     return str(exc).strip() or type(exc).__name__
 
 
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``motorlink`` with ``argv``; return the exit status (0 ok, 1 error, 2 usage)."""
+    parser = build_parser()
     args = parser.parse_args(argv)
     if args.version:
         from . import __version__
@@ -409,15 +409,15 @@ def _user_message(exc: BaseException, args: argparse.Namespace) -> str:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
+    def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"motorlink {args.command}: warning: {message}", file=sys.stderr)
+
     try:
         with warnings.catch_warnings():
             if not args.debug:  # one line per warning, as errors; --debug keeps where it came from
                 warnings.showwarning = _show_warning
             out = args.func(args)
     except KeyboardInterrupt:
-    def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-        print(f"motorlink {args.command}: warning: {message}", file=sys.stderr)
-
         print("interrupted", file=sys.stderr)
         return 130
     except Exception as exc:  # one clear line, a hint, no traceback unless --debug
