@@ -1,0 +1,89 @@
+"""Design studies on a real Dask LocalCluster with 2 worker processes: the results equal the
+serial single-design API point by point (bit for bit), and a worker process killed during a
+task does not lose or change anything."""
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from motorlink.study import STATUS, evaluate_point, run, study_from_dict
+
+distributed = pytest.importorskip("distributed")
+
+
+def study(n_speeds: int = 2):
+    return study_from_dict({
+        "name": "dask",
+        "design": "paper-1links",
+        "grid": [{"field": "material.braid_angle", "values": ["25 deg", "35 deg"]},
+                 {"field": "operating.crank_speed", "from": "260 rpm", "to": "300 rpm", "steps": n_speeds}],
+        "options": {"modes": 2, "crank_angles": 8},
+    })
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                       env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}, silence_logs=40)
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def check_serial(ds, st):
+    """Every point equals motorlink.study.evaluate_point (the serial single-design API)."""
+    smp = st.samples_si()
+    flat = {n: ds[n].values.reshape((st.size,) + ds[n].shape[len(st.shape):]) for n in ds.data_vars}
+    for i in range(st.size):
+        ref = evaluate_point(st, i, smp)
+        assert flat["status"][i] == ref["status"] == STATUS["ok"]
+        for name, v in ref["values"].items():
+            got = flat[name][i]
+            if np.asarray(v).dtype.kind == "f":
+                np.testing.assert_array_equal(got, v, err_msg=f"{name} at point {i}")  # bit for bit
+            else:
+                assert (got == v).all(), name
+
+
+def test_two_workers_equal_the_serial_api(client):
+    st = study()
+    ds = run(st, client=client, batch_size=1, progress=False)
+    assert ds.attrs["workers"] == 2
+    assert ds["status"].shape == (2, 2)
+    check_serial(ds, st)
+
+
+def test_a_worker_killed_during_a_task(client, tmp_path):
+    st = study(n_speeds=3)  # 6 points, one per task
+    pids = list(client.run(os.getpid).values())
+    killed = []
+
+    def kill_one_when_busy():
+        # a task is running on the worker when the scheduler says so: kill that process
+        deadline = time.time() + 120
+        while time.time() < deadline and not killed:
+            proc = client.processing()
+            busy = [w for w, keys in proc.items() if keys]
+            if busy:
+                info = client.scheduler_info()["workers"]
+                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+                if pid in pids and info:
+                    time.sleep(0.3)  # inside the task (building the design's system)
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
+                    return
+            time.sleep(0.05)
+
+    t = threading.Thread(target=kill_one_when_busy)
+    t.start()
+    ds = run(st, client=client, batch_size=1, out=tmp_path / "out", progress=False)
+    t.join()
+    assert killed, "no worker was killed"
+    assert (ds["status"].values == STATUS["ok"]).all()  # the lost task was run again elsewhere
+    check_serial(ds, st)
