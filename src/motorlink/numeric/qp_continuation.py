@@ -22,7 +22,7 @@ the torus system:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sps
@@ -58,6 +58,9 @@ class TorusContinuationOptions:
         Locate folds and stability changes.
     locate_tolerance : float
         Relative arclength accuracy of located special points.
+    error_tolerance : float
+        Largest harmonic-balance error estimate (relative residual on a finer grid) of a branch
+        called ``"success"``; above it the status is ``"inaccurate"`` (raise ``harmonics``).
     """
 
     harmonics: int = 5
@@ -71,12 +74,13 @@ class TorusContinuationOptions:
     stability: bool = True
     detect: bool = True
     locate_tolerance: float = 1e-9
+    error_tolerance: float = 1e-3
 
     def __post_init__(self) -> None:
         p: list[str] = []
         if not (isinstance(self.harmonics, int) and not isinstance(self.harmonics, bool) and self.harmonics >= 1):
             p.append(f"TorusContinuationOptions.harmonics = {self.harmonics!r}: must be an integer >= 1")
-        for nm in ("step", "min_step", "max_step", "tolerance", "locate_tolerance"):
+        for nm in ("step", "min_step", "max_step", "tolerance", "locate_tolerance", "error_tolerance"):
             v = getattr(self, nm)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 p.append(f"TorusContinuationOptions.{nm} = {v!r}: must be a finite number > 0")
@@ -325,6 +329,12 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
         elif it >= 6:
             h = max(h * 0.6, o.min_step)
     branch = QuasiPeriodicBranch.from_points(hb, parameter, pts, specials, status, message, tr.p0)
+    worst = float(np.max(branch.error_estimate))
+    if status == "success" and worst > o.error_tolerance:
+        i = int(np.argmax(branch.error_estimate))
+        branch = replace(branch, status="inaccurate",
+                         message=f"{message}; error estimate {worst:.2e} at {parameter} = {branch.parameter[i]:.8g} "
+                                 f"exceeds error_tolerance = {o.error_tolerance:g} (raise harmonics)")
     if status == "failed" and raise_on_failure:
         raise ConvergenceError(message, reason=message.split(": ")[-1], parameter=float(pts[-1]["w"][-1]),
                                partial=branch, hint="reduce TorusContinuationOptions.min_step or raise harmonics")

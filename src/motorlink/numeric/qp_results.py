@@ -76,7 +76,8 @@ class QuasiPeriodicBranch:
         Error estimate of the exponents (``|sum Re lambda - <tr J>|``).
     peak_to_peak, rms : ndarray (npts, nx)
     special_points : tuple of TorusSpecialPoint
-    status : {"success", "max_points", "failed"}
+    status : {"success", "inaccurate", "max_points", "failed"}
+        ``"inaccurate"``: the range is covered but the error estimate exceeds the tolerance.
     message : str
     state_names : tuple of str
     harmonics : int

@@ -109,7 +109,7 @@ def _check_bases(bases: Mapping[str, float]) -> tuple[list[str], np.ndarray]:
                           "{'Omega0': 314.2, 'Omega1': 10.5}")
     names = [str(n) for n in bases]
     vals = np.array([float(bases[n]) for n in bases])
-    bad = [f"bases[{n!r}] = {v!r}: must be a finite number > 0" for n, v in zip(names, vals)
+    bad = [f"bases[{n!r}] = {float(v)!r}: must be a finite number > 0" for n, v in zip(names, vals)
            if not (np.isfinite(v) and v > 0)]
     for n in names:
         if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", n):

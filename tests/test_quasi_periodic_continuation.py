@@ -1,0 +1,222 @@
+"""Continuation of quasi-periodic tori, the QuasiPeriodicBranch result and `motorlink frc --quasi-periodic`.
+
+References: the closed-form receptance of a linear oscillator; the collocation FRC of
+:mod:`motorlink.numeric.continuation` (a different discretisation and continuation code) for the
+one-tone limit; CVODES runs started on the computed tori for their stability.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import motorlink.numeric as mn
+from motorlink.cli import main
+from motorlink.errors import DesignError
+from motorlink.numeric.qp_cli import torus_problem_from_oscillator_file
+from motorlink.numeric.qp_continuation import TorusContinuationOptions, continue_torus
+from motorlink.numeric.qp_results import QuasiPeriodicBranch
+
+TWO_TONE = "examples/oscillators/duffing_two_tone.toml"
+
+
+def duffing_two_tone(F1: float, alpha: float = 0.05, zeta: float = 0.05):
+    """q'' + 2 zeta q' + q + alpha q^3 = 0.3 cos(Omega0 t) + F1 cos(Omega1 t), Omega1 = 2 sqrt(2)."""
+    return mn.PeriodicProblem.from_second_order(
+        [[1.0]], [[2 * zeta]], [[1.0]], nonlinear=lambda q, v, t, p: [p["alpha"] * q[0] ** 3],
+        forcing=[("Omega0", [0.3], [0.0]), ("Omega1", ("F1", [1.0]), [0.0])],
+        params={"Omega0": 0.8, "Omega1": 2 * np.sqrt(2), "alpha": alpha, "F1": F1}, frequency="Omega0",
+        torus=("Omega0", "Omega1"))
+
+
+def linear_two_tone(zeta=0.05):
+    return mn.PeriodicProblem.from_second_order(
+        [[1.0]], [[2 * zeta]], [[1.0]], forcing=[("Omega0", [0.2], [0.0]), ("Omega1", ("F1", [1.0]), [0.0])],
+        params={"Omega0": 0.5, "Omega1": 1.7 * np.sqrt(2), "F1": 0.3}, frequency="Omega0",
+        torus=("Omega0", "Omega1"))
+
+
+def receptance(W, zeta=0.05):
+    return 1.0 / np.abs(1 - W**2 + 2j * zeta * W)
+
+
+def test_linear_torus_branch_in_a_frequency_and_in_an_amplitude_matches_the_receptance():
+    pr = linear_two_tone()
+    opts = TorusContinuationOptions(harmonics=2, step=0.05, max_step=0.2)
+    br = continue_torus(pr, "Omega0", (0.5, 1.5), options=opts)
+    assert br.status == "success" and br.parameter[-1] == 1.5 and len(br) > 10
+    assert_allclose(br.line_amplitude("Omega0"), 0.2 * receptance(br.parameter), rtol=1e-10)
+    assert_allclose(br.line_amplitude((0, 1)), 0.3 * receptance(pr.params["Omega1"]), rtol=1e-10)
+    assert_allclose(br.line_amplitude("Omega0 - Omega1"), 0.0, atol=1e-13)  # no combination tones
+    assert np.all(br.stable) and not br.special_points
+    assert_allclose(br.exponents.real, -0.05, atol=1e-12)
+    # any parameter: the forcing amplitude of the second tone
+    bf = continue_torus(pr, "F1", (0.0, 1.0), options=opts)
+    assert_allclose(bf.line_amplitude("Omega1"), bf.parameter * receptance(pr.params["Omega1"]), rtol=1e-10,
+                    atol=1e-14)
+    assert bf.parameter[-1] == 1.0
+
+
+@pytest.fixture(scope="module")
+def one_tone_limit():
+    """The torus branch with F1 = 0 is the periodic Duffing FRC."""
+    opts = TorusContinuationOptions(harmonics=5, step=0.05, max_step=0.2)
+    br = continue_torus(duffing_two_tone(0.0), "Omega0", (0.8, 1.6), options=opts)
+    frc = mn.frequency_response(mn.duffing_example(damping=0.1, alpha=0.05, force=0.3), "Omega", (0.8, 1.6))
+    return br, frc
+
+
+def test_one_tone_limit_reproduces_the_collocation_frc(one_tone_limit):
+    """Folds of the torus branch (H = 5, F1 = 0) against collocation (20 x 4) of the same Duffing
+    oscillator: fold frequencies within 1e-7 (measured ~1e-10) and amplitudes there within 1e-5 (the
+    H = 5 truncation, error estimate 3e-5 at the peak); stability: unstable exactly on the middle
+    branch, a real exponent zero at the folds (within 1e-5), and on the middle branch the exponents'
+    real parts equal log|mu|/T of the collocation multipliers at the same frequency."""
+    br, frc = one_tone_limit
+    assert br.status == "success"
+    folds_t = sorted(br.folds, key=lambda s: s.parameter)
+    folds_c = sorted(frc.folds, key=lambda s: s.parameter)
+    assert len(folds_t) == 2 and len(folds_c) == 2
+    f_torus = [s.parameter for s in folds_t]
+    assert_allclose(f_torus, [s.parameter for s in folds_c], atol=1e-7)
+    amp = br.line_amplitude("Omega0")
+    assert_allclose([amp[s.index] for s in folds_t], [s.first_harmonic[0] for s in folds_c], atol=1e-5)
+    lo, hi = f_torus
+    i_fold = [s.index for s in br.folds]
+    middle = np.zeros(len(br), dtype=bool)
+    middle[min(i_fold) + 1:max(i_fold)] = True
+    assert np.all(~br.stable[middle]) and np.all(br.stable[~middle & (np.arange(len(br)) != i_fold[0])
+                                                           & (np.arange(len(br)) != i_fold[1])])
+    for s in br.folds:  # a real exponent crosses zero at the fold
+        assert abs(s.exponents.real.max()) < 1e-5
+    # one middle-branch point against the collocation multipliers (same Omega, same amplitude)
+    k = int(np.flatnonzero(middle)[len(np.flatnonzero(middle)) // 2])
+    Om, a = br.parameter[k], br.line_amplitude("Omega0")[k]
+    j = int(np.argmin(np.abs(frc.parameter - Om) + np.abs(frc.first_harmonic[:, 0] - a)))
+    orbit = mn.solve_orbit(mn.duffing_example(damping=0.1, alpha=0.05, force=0.3), params={"Omega": Om},
+                           guess=frc.orbit(j))
+    assert abs(orbit.first_harmonic[0] - a) < 1e-6  # the same (middle-branch) orbit
+    ref = np.sort(np.log(np.abs(orbit.multipliers)) / orbit.period)[::-1]
+    assert ref[0] > 0
+    assert_allclose(np.sort(br.exponents[k].real)[::-1], ref, atol=1e-6)
+
+
+def test_two_tone_branch_stability_against_time_integration():
+    """Two-tone Duffing through the primary resonance of Omega0: two folds, the middle branch unstable.
+    A CVODES run started on an unstable torus leaves it; one started on a stable torus stays."""
+    pr = duffing_two_tone(0.4)
+    br = continue_torus(pr, "Omega0", (0.9, 1.4), options=TorusContinuationOptions(harmonics=5, step=0.05))
+    assert br.status == "success" and len(br.folds) == 2
+    assert np.max(br.trace_defect) < 1e-8  # sum Re = -2 zeta
+    assert np.max(br.error_estimate) < 1e-3  # H = 5: 7e-4 on the upper branch
+    unstable = np.flatnonzero(~br.stable)
+    k = int(unstable[np.argmax(br.exponents[unstable].real.max(axis=1))])  # growth rate 0.016
+    tor = br.torus(k)
+    te = np.linspace(0.0, 1000.0, 2001)
+    run = mn.simulate(pr, (0, 1000.0), tor.evaluate(0.0)[0], params={"Omega0": br.parameter[k]}, t_eval=te,
+                      rtol=1e-10, atol=1e-12)
+    dev = np.abs(run.x[:, 0] - tor.evaluate(te)[:, 0])
+    assert dev[:20].max() < 1e-3 and dev[-200:].max() > 0.5  # starts on it (HB error 8e-5), leaves it
+    te = np.linspace(0.0, 250.0, 501)
+    s = int(np.flatnonzero(br.stable & (br.peak_to_peak[:, 0] > np.median(br.peak_to_peak[:, 0])))[-1])
+    tor = br.torus(s)
+    run = mn.simulate(pr, (0, 250.0), tor.evaluate(0.0)[0], params={"Omega0": br.parameter[s]}, t_eval=te,
+                      rtol=1e-10, atol=1e-12)
+    dev = np.max(np.abs(run.x[:, 0] - tor.evaluate(te)[:, 0]))
+    assert dev < 20 * tor.error_estimate * np.max(np.abs(run.x[:, 0]))  # stays, within the HB error
+
+
+def test_branch_outputs(one_tone_limit, tmp_path):
+    br, _ = one_tone_limit
+    d = br.to_dict()
+    frc_keys = {"parameter_name", "method", "status", "message", "parameter", "peak_to_peak", "stable",
+                "state_names", "floquet_exponents", "special_points"}
+    assert frc_keys <= set(d)
+    assert {"frequencies", "lines", "line_amplitudes"} <= set(d)
+    assert d["special_points"][0]["type"] == "fold"
+    back = QuasiPeriodicBranch.from_dict(json.loads(br.to_json()))
+    assert_allclose(back.coefficients, br.coefficients)
+    assert_allclose(back.torus(3).evaluate(np.linspace(0, 5, 7)), br.torus(3).evaluate(np.linspace(0, 5, 7)))
+    df = br.to_frame()
+    assert {"Omega0", "q0_peak_to_peak", "q0_rms", "q0_Omega0", "q0_Omega1", "stable", "special",
+            "max_real_exponent"} <= set(df.columns)
+    assert (df["special"] == "fold").sum() == 2
+    assert "fold at" in br.summary()
+    br.plot(tmp_path / "b.png", amplitude="Omega0")
+    assert (tmp_path / "b.png").stat().st_size > 1000
+    p = br.save(tmp_path / "b.json")
+    with pytest.raises(FileExistsError):
+        br.save(p)
+    assert QuasiPeriodicBranch.load(p).status == br.status
+
+
+def test_inaccurate_branch_says_so():
+    br = continue_torus(duffing_two_tone(0.4, alpha=1.0), "Omega0", (0.9, 1.0),
+                        options=TorusContinuationOptions(harmonics=1, stability=False, error_tolerance=1e-6))
+    assert br.status == "inaccurate" and "raise harmonics" in br.message
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"harmonics": 0}, "harmonics = 0"),
+    ({"step": 1.0, "max_step": 0.5}, "min_step <= step <= max_step"),
+    ({"max_points": 1}, "max_points = 1"),
+])
+def test_bad_options(kw, message):
+    with pytest.raises(DesignError, match=message):
+        TorusContinuationOptions(**kw)
+
+
+def test_bad_range_and_parameter():
+    pr = linear_two_tone()
+    with pytest.raises(DesignError, match="lam_range"):
+        continue_torus(pr, "Omega0", (1.0, 1.0))
+    with pytest.raises(DesignError, match="must stay > 0"):
+        continue_torus(pr, "Omega0", (-1.0, 1.0))
+    with pytest.raises(DesignError, match="'nope' is not a parameter"):
+        continue_torus(pr, "nope", (0.0, 1.0))
+
+
+# ---------------------------------------------------------------- oscillator files and CLI
+def test_torus_problem_from_file_has_both_forms():
+    pr = torus_problem_from_oscillator_file(TWO_TONE)
+    assert pr.torus_frequencies == ("Omega0", "Omega1")
+    x = np.array([0.3, -0.2])
+    p = pr.param_vector()
+    t = 1.7
+    th = [p[pr.index("Omega0")] * t, p[pr.index("Omega1")] * t]
+    assert_allclose(np.asarray(pr.torus_rhs(th, x, p)).ravel(), np.asarray(pr.rhs(t, x, p)).ravel(), atol=1e-14)
+
+
+def test_combination_arguments_and_bad_files(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text('[system]\ncoordinates = ["u"]\nequations = ["u\'\' + u = cos((W0 - 2*W1)*t + 0.3)"]\n'
+                 '[parameters]\nW0 = 1.0\nW1 = 0.7\n')
+    pr = torus_problem_from_oscillator_file(f)
+    p = pr.param_vector()
+    assert_allclose(np.asarray(pr.torus_rhs([0.4, 1.1], [0.0, 0.0], p)).ravel()[1], np.cos(0.4 - 2.2 + 0.3))
+    g = tmp_path / "g.toml"
+    g.write_text('[system]\ncoordinates = ["u"]\nequations = ["u\'\' + u = cos(W0*t/2) + cos(W1*t)"]\n'
+                 '[parameters]\nW0 = 1.0\nW1 = 0.7\n')
+    with pytest.raises(DesignError, match="integers k0, k1"):
+        torus_problem_from_oscillator_file(g)
+    with pytest.raises(DesignError, match="exactly two frequency parameters"):
+        torus_problem_from_oscillator_file("examples/oscillators/duffing_primary.toml")
+    with pytest.raises(DesignError, match="not parameters"):
+        torus_problem_from_oscillator_file(TWO_TONE, frequencies="Omega0,W9")
+
+
+def test_cli_frc_quasi_periodic(capsys):
+    rc = main(["frc", TWO_TONE, "--quasi-periodic", "--parameter", "Omega0", "--range", "0.6:0.7",
+               "--harmonics", "3", "--json"])
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["method"] == "quasi_periodic_harmonic_balance" and d["parameter"][-1] == 0.7
+    assert d["frequency_names"] == ["Omega0", "Omega1"] and all(d["stable"])
+    rc = main(["frc", TWO_TONE, "--quasi-periodic", "Omega0,Omega1", "--range", "0.6:0.65", "--harmonics", "3"])
+    assert rc == 0 and "QuasiPeriodicBranch" in capsys.readouterr().out
+    assert main(["frc", "paper-1links", "--quasi-periodic", "--range", "1:2"]) == 1
+    assert "magnetic path" in capsys.readouterr().err
+    assert main(["frc", TWO_TONE, "--quasi-periodic", "--range", "0.6:0.7", "--collocation", "10,3"]) == 1
+    assert "not --collocation" in capsys.readouterr().err
