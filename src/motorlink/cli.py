@@ -131,8 +131,11 @@ def _parse_floats(text: str | None, name: str) -> list[float] | None:
 
 
 def _cmd_check(args: argparse.Namespace) -> str:
+    from .limits import check_kmax
     from .reports.summary import check_design_command
 
+    if args.kmax is not None:  # before the design's frequency bands are computed
+        check_kmax(args.kmax)
     return check_design_command(
         args.design,
         frequencies=_parse_floats(args.frequencies, "--frequencies"),
