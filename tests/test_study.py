@@ -17,7 +17,7 @@ import xarray as xr
 from motorlink.errors import DesignError
 from motorlink.study import STATUS, evaluate_design, evaluate_point, load_study, open_results, run, study_from_dict
 from motorlink.study import to_netcdf
-from motorlink.study.quantities import QuantityOptions, _margins, forced_factors, _factor_table
+from motorlink.study.quantities import QuantityOptions, _factor_table, _margins, forcing_filter
 
 FAST = {"modes": 2, "crank_angles": 8}
 
@@ -131,18 +131,22 @@ def test_resonance_margin_against_hand_computed_detuning():
     z = np.zeros((3, 1, 1))
     c = ModalCoefficients((1,), w, np.array([0.02]), F0D, np.zeros(1), np.zeros(1), z, z, 2 * math.pi, 2 * math.pi * 50)
     tab = _factor_table(1, N)
-    active = forced_factors(c, N, forcing_tolerance=1e-3)
-    assert [tab.names[i] for i in np.flatnonzero(active[:, 0])] == ["10*Omega1"]
+    forced = forcing_filter(c, 1e-3)
+    assert [tab.names[i] for i in range(len(tab.names)) if forced(tab.C[i].astype(int), 0)] == ["10*Omega1"]
     freq = np.full((8, 1), 10.5)
-    out = _margins(freq, 50.0, 1.0, tab.C, tab.names, active, 0.05, np.arange(8) * 45.0)
+    out = _margins(freq, 50.0, 1.0, tab, forced, 0.05, np.arange(8) * 45.0)
     assert out["resonance_margin"][0] == pytest.approx(0.5 / 10.5, rel=1e-14)
     assert out["margin_factor"][0] == "10*Omega1"
     assert out["in_band_fraction"][0] == 1.0  # 4.8 % < 5 % at every angle
     # a frequency that crosses 10 Hz between two angles: margin 0, in band where within 5 %
     freq2 = np.array([[9.0], [9.6], [10.4], [11.0]])
-    out2 = _margins(freq2, 50.0, 1.0, tab.C, tab.names, active, 0.05, np.arange(4) * 90.0)
+    out2 = _margins(freq2, 50.0, 1.0, tab, forced, 0.05, np.arange(4) * 90.0)
     assert out2["resonance_margin"][0] == 0.0
     assert out2["in_band_fraction"][0] == pytest.approx(0.5)  # 9.6 and 10.4 Hz are within 5 % of 10
+    # no forcing at all: no forced factor, an infinite margin (not NaN)
+    c0 = ModalCoefficients((1,), w, np.array([0.02]), 0 * F0D, np.zeros(1), np.zeros(1), z, z, 2 * math.pi, 100.0)
+    out3 = _margins(freq, 50.0, 1.0, tab, forcing_filter(c0, 1e-3), 0.05, np.arange(8) * 45.0)
+    assert out3["resonance_margin"][0] == math.inf and out3["margin_factor"][0] == ""
 
 
 def test_response_linear_solve_equals_harmonic_balance_and_modal_rhs():
