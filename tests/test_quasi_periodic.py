@@ -203,3 +203,15 @@ def test_response_output(two_tone_run, tmp_path):
     assert "stable torus" in s and "(1, 0)" in s
     tor.plot(tmp_path / "torus.png")
     assert (tmp_path / "torus.png").stat().st_size > 1000
+
+
+def test_exponents_split_at_a_combination_resonance_are_kept_apart():
+    """duffing_two_tone at Omega0 = 0.7966: Omega1 - Omega0 ~ 2 x 1.016 (twice the response frequency),
+    a combination resonance where the exponent pair has split into two real parts 3.6e-3 apart, each
+    with eigenvectors weighted 50/50 on k = 0 and k = (1, -1).  A loose copy tolerance would merge them;
+    the exact reference is Liouville's identity sum Re = <tr J> = -2 zeta = -0.1."""
+    pr = torus_problem_from_oscillator_file(TWO_TONE)
+    r = mn.solve_quasi_periodic(pr, params={"Omega0": 0.7965553}, harmonics=7, stability=True)
+    re = np.sort(r.exponents.real)
+    assert_allclose(re.sum(), -0.1, atol=1e-10)
+    assert 2e-3 < re[1] - re[0] < 6e-3

@@ -21,7 +21,7 @@ from motorlink.errors import DesignError
 __all__ = ["torus_problem_from_oscillator_file", "qp_frc_command", "DEFAULT_HARMONICS"]
 
 #: Default truncation |k0| + |k1| <= H of the CLI.
-DEFAULT_HARMONICS = 6
+DEFAULT_HARMONICS = 7
 
 
 def _trig_arguments(exprs, t) -> list:

@@ -38,7 +38,7 @@ import scipy.linalg as sla
 
 from motorlink.errors import ConvergenceError, DesignError
 
-__all__ = ["TorusExponents", "torus_exponents", "lyapunov_exponents", "LyapunovResult"]
+__all__ = ["TorusExponents", "torus_exponents", "lyapunov_exponents", "LyapunovResult", "COPY_TOLERANCES"]
 
 
 @dataclass(frozen=True)
@@ -109,48 +109,73 @@ def _is_copy(z: complex, cz: np.ndarray, chosen: list, Om: np.ndarray, tol: floa
     return False
 
 
-def torus_exponents(hb, c: np.ndarray, pv: np.ndarray, *, copy_tolerance: float = 1e-3) -> TorusExponents:
+#: Copy tolerances tried in turn by :func:`torus_exponents` (relative; the first whose selection
+#: satisfies the trace identity wins, else the one with the smallest defect).
+COPY_TOLERANCES = (1e-7, 1e-5, 1e-3, 1e-2)
+
+
+def _select(ev, w, cen, order, Om, nx, tol_rel):
+    chosen: list = []
+    cw: list[float] = []
+    left_out = -np.inf
+    for i in order:
+        z = complex(ev[i])
+        tol = tol_rel * (1.0 + abs(z) + float(np.max(np.abs(Om))))
+        if _is_copy(z, cen[i], chosen, Om, tol):
+            continue
+        if len(chosen) < nx:
+            chosen.append((z, cen[i]))
+            cw.append(float(w[i]))
+        else:
+            left_out = float(w[i])
+            break
+    return np.array([z for z, _ in chosen]), np.array(cw), left_out
+
+
+def torus_exponents(hb, c: np.ndarray, pv: np.ndarray, *,
+                    copy_tolerances: tuple[float, ...] = COPY_TOLERANCES) -> TorusExponents:
     """Floquet exponents of the torus with coefficients c (Hill's method, see module docstring).
 
     Parameters
     ----------
     hb : TorusHarmonicBalance
     c, pv : coefficients and parameter vector of a converged torus.
-    copy_tolerance : float
+    copy_tolerances : tuple of float
         An eigenvalue z is a copy ``w - i k . Omega`` of a chosen exponent w when the centroids of
         their eigenvectors' spectra differ by the integer vector k (rounded) and the real parts and
-        ``Im z - Im w - k . Omega`` agree within ``copy_tolerance * (1 + |w| + |Omega|)``.  k comes
-        from the eigenvectors, not from a search of the dense lattice, so the tolerance can absorb
-        the truncation error of the exponents without matching unrelated ones.
+        ``Im z - Im w + k . Omega`` agree within ``tol * (1 + |z| + |Omega|)``.  k comes from the
+        eigenvectors, not from a search of the dense lattice.  The tolerances are tried from the
+        tightest: a tight one keeps two distinct exponents with close real parts apart (just after
+        they split at a combination resonance), a looser one absorbs the truncation error of the
+        copies of an under-resolved torus.  The first selection whose trace defect is below
+        ``1e-8 (1 + |<tr J>|)`` is kept, else the one with the smallest defect.
     """
     _, Jc = hb.jacobian(c, pv, sparse=False)
     ev, V = sla.eig(-Jc, check_finite=False)
     w, cen = _spectral_weights(V, hb)
     order = np.argsort(-w, kind="stable")
     Om = hb.frequencies(pv)
-    chosen: list = []
-    cw: list[float] = []
-    left_out = -np.inf
-    for i in order:
-        z = complex(ev[i])
-        tol = copy_tolerance * (1.0 + abs(z) + float(np.max(np.abs(Om))))
-        if _is_copy(z, cen[i], chosen, Om, tol):
-            continue
-        if len(chosen) < hb.nx:
-            chosen.append((z, cen[i]))
-            cw.append(float(w[i]))
-        else:
-            left_out = float(w[i])
-            break
-    ex = np.array([z for z, _ in chosen])
-    srt = np.argsort(-ex.real, kind="stable")
-    ex, cw_arr = ex[srt], np.array(cw)[srt]
     # Liouville on the torus: sum of the exponents = torus average of tr J
     X = hb.states(c)
     _, J = hb._fj(hb.grid, X.T, pv)
     J = np.asarray(J).reshape(hb.nx, hb.M, hb.nx)
     trJ = float(np.mean(np.einsum("aia->i", J)))
-    defect = abs(float(np.sum(ex.real)) - trJ)
+    best = None
+    for tol in copy_tolerances:
+        ex, cw_arr, left_out = _select(ev, w, cen, order, Om, hb.nx, tol)
+        if ex.size < hb.nx:
+            continue
+        defect = abs(float(np.sum(ex.real)) - trJ)
+        if best is None or defect < best[0]:
+            best = (defect, ex, cw_arr, left_out)
+        if defect < 1e-8 * (1 + abs(trJ)):
+            break
+    if best is None:
+        raise ConvergenceError(f"torus_exponents: fewer than nx = {hb.nx} distinct exponents in the Hill spectrum",
+                               reason="exponent selection", hint="raise harmonics")
+    defect, ex, cw_arr, left_out = best
+    srt = np.argsort(-ex.real, kind="stable")
+    ex, cw_arr = ex[srt], cw_arr[srt]
     margin = float(np.min(cw_arr) - left_out) if np.isfinite(left_out) else float(np.min(cw_arr))
     return TorusExponents(ex, cw_arr, margin, defect)
 
