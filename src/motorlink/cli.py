@@ -168,28 +168,29 @@ def _is_design(source: str) -> bool:
 
 
 def _cmd_mms(args: argparse.Namespace) -> str:
+    if args.latex:  # refused before the derivation, not after it
+        from .reports.output_folder import check_new_file
+
+        check_new_file(args.latex, force=args.force, what="--latex file")
     if _is_design(args.file):
         from pathlib import Path
 
-        from .analysis.design_modal import paper_resonance_analysis
+        from .reports.latex import design_mms_latex
+        from .reports.summary import design_mms_analysis
 
         if args.order not in (None, 1):
             from .errors import DesignError
 
             raise DesignError(f"--order = {args.order}: the design analysis is first order (use an oscillator file "
                               "for second order)")
-        analysis = paper_resonance_analysis(_load(args.file))
+        analysis = design_mms_analysis(_load(args.file), args.case)
         if args.latex:
             from .reports.output_folder import write_new_file
 
-            write_new_file(Path(args.latex), analysis.latex(), force=args.force, what="--latex file")
+            write_new_file(Path(args.latex), design_mms_latex(analysis), force=args.force, what="--latex file")
         return analysis.to_json() if args.json else analysis.summary()
     from .perturbation import mms_command
 
-    if args.latex:  # refuse before the derivation: mms_command writes the file itself
-        from .reports.output_folder import check_new_file
-
-        check_new_file(args.latex, force=args.force, what="--latex file")
     return mms_command(args.file, order=args.order, case=args.case, as_json=args.json, latex_path=args.latex)
 
 

@@ -377,6 +377,8 @@ def load_design(name_or_path: str | Path) -> Design:
     if isinstance(name_or_path, str) and text in presets.PRESETS:
         return presets.load_preset(text)
     path = Path(name_or_path)
+    if path.is_dir():
+        raise DesignError(f"design {text!r}: is a folder, not a design file (a .toml file or a preset name)")
     if not path.is_file():
         known = ", ".join(presets.PRESETS)
         raise DesignError(f"design {text!r}: no such file and not a preset name (presets: {known})")
