@@ -356,7 +356,7 @@ def test_frequency_equal_to_omega_only_in_value_is_an_error():
         with pytest.raises(UnsupportedTermError) as exc:
             solvability_conditions(soft, case, order=order)
         msg = str(exc.value)
-        assert "'u'" in msg and "O(eps) term 0.25*E0" in msg and "sqrt(2)" in msg and "in value but not in form" in msg
+        assert "'u'" in msg and "O(eps) term E0/4" in msg and "sqrt(2)" in msg and "in value but not in form" in msg
     hard = one("u'' + 2.0*u + eps*0.2*u' = 0.5*cos(Omega*t)", "Omega = 1.4\neps = 0.1")
     with pytest.raises(UnsupportedTermError, match="hard forcing term .* in value but not in form"):
         solvability_conditions(hard, case, order=1)

@@ -441,7 +441,8 @@ def test_mathieu_second_order_transition_curves():
     res = solvability_conditions(s, order=2)
     sb = stability_boundaries(res, parameters={"mu": 0.0, "eps": 0.1})
     eps, mu = R("eps"), R("mu")
-    assert len(sb["roots"]) == 2 and len(sb["notes"]) == 2  # the two 1/eps roots are dropped
+    assert len(sb["roots"]) == 2  # the two 1/eps roots are dropped, with a note each
+    assert sum("grows like 1/eps" in n for n in sb["notes"]) == 2
     series = sorted((sp.series(r.subs(mu, 0), eps, 0, 2).removeO() for r in sb["roots"]), key=lambda e: float(e.subs(eps, 0)))
     assert sp.simplify(series[0] - (-1 - eps / 8)) == 0 and sp.simplify(series[1] - (1 - eps / 8)) == 0
     got = sorted(v["excitation"] for v in sb["values"])

@@ -30,8 +30,8 @@ from typing import Any
 
 import sympy as sp
 
-from ..errors import DerivationError, UnsupportedTermError
-from .oscillators import OrderedSystem, WeaklyNonlinearSystem, equal_in_value
+from ..errors import DerivationError, DesignError, UnsupportedTermError
+from .oscillators import OrderedSystem, WeaklyNonlinearSystem, equal_in_value, fresh_name
 
 __all__ = ["SolvabilityResult", "solvability_conditions", "T1"]
 
@@ -220,6 +220,12 @@ class SolvabilityResult:
     autonomous : bool
         Whether the slow flow is autonomous (steady states exist).
     notes : tuple of str
+    T1 : Symbol
+        The slow time ``eps t`` (named ``T1`` unless a user name takes it).
+    requested_order : int or None
+        The order asked for (None: automatic); ``case`` the resonance case asked for.
+    hard_excitation : str
+        Where Lambda of a hard forcing is evaluated (see :func:`solvability_conditions`).
     """
 
     system: WeaklyNonlinearSystem
@@ -243,6 +249,10 @@ class SolvabilityResult:
     cartesian: tuple
     autonomous: bool
     notes: tuple = ()
+    T1: sp.Symbol = T1
+    requested_order: int | None = None
+    case: Any = None
+    hard_excitation: str = "resonance"
     _cache: dict = field(default_factory=dict, repr=False)
 
     # ------------------------------------------------------------- derived forms
@@ -281,6 +291,67 @@ class SolvabilityResult:
             out.append(sp.expand(sp.numer(sp.together(e))))
         return out
 
+    def first_order_solution(self, parameters: dict | None = None) -> dict[str, Any]:
+        """The O(eps) correction ``u1`` of every coordinate (the particular solution of O(eps)).
+
+        ``u = u0 + eps*u1 + ...`` with ``u0 = a cos(theta) + (hard-forcing particular solution)``,
+        ``theta = omega t + beta``; ``u1`` holds every non-secular term of O(eps), including the
+        constant (mean drift) of quadratic terms: for ``u'' + w0**2 u + eps alpha2 u**2 = 0``,
+        ``u1 = -alpha2 a**2/(2 w0**2) + alpha2 a**2/(6 w0**2) cos(2 theta)`` (Nayfeh & Mook 1979,
+        Sec. 4.3). The homogeneous part of ``u1`` is taken as zero (it renormalises ``a``, ``beta``).
+
+        Returns ``{"u1": {coordinate: text}, "mean": {coordinate: text}, "expressions": {coordinate:
+        Expr}, "form": text}``, in ``a``, ``beta``, ``t`` (and the parameters, or their values with
+        ``parameters`` given as overrides, ``{}`` for the file's values; None keeps them symbolic).
+        """
+        from ..equations import TIME
+
+        o = self.ordered
+        key = ("u1", self.hard_excitation)
+        if key not in self._cache:
+            D, R1, u0, up = self._cache.get("parts", (None, [], None, None))
+            if D is None:
+                raise DerivationError("internal: the first-order parts of the derivation are not available")
+            if not R1:
+                lam: dict = {}
+                _, R1, _, _, _ = _first_order(o, D, full=True, hard_excitation=self.hard_excitation, lambdas=lam)
+                R1 = [{k: c.xreplace(lam) for k, c in r1.items()} for r1 in R1]
+            exprs, means = {}, {}
+            sub = {}
+            for r in range(o.n):
+                sub[self.A[r]] = self.a[r] / 2 * sp.exp(sp.I * self.beta[r])
+                sub[self.Abar[r]] = self.a[r] / 2 * sp.exp(-sp.I * self.beta[r])
+            for E, s_ in self.slow.items():
+                sub[E] = sp.exp(sp.I * s_ * o.eps * TIME)
+            for r, c in enumerate(o.coordinates):
+                w = _key(o.omegas[r])
+                tot, mean = sp.Integer(0), sp.Integer(0)
+                for k, coef in R1[r].items():
+                    if k == w or k == _key(-w):
+                        continue
+                    term = sp.expand(coef / (o.omegas[r] ** 2 - k ** 2)).xreplace(sub)
+                    if k == 0:
+                        mean += term
+                    tot += term * sp.exp(sp.I * k * TIME)
+                exprs[c] = _real_form(tot)
+                means[c] = _real_form(mean)
+            self._cache[key] = (exprs, means)
+        exprs, means = self._cache[key]
+        if parameters is not None:
+            from .oscillators import to_exact
+
+            vals = dict(self.system.parameters)
+            vals.update({sp.Symbol(k, real=True): float(v) for k, v in parameters.items()})
+            vals.pop(o.eps, None)
+            vals = {k: to_exact(v) for k, v in vals.items()}
+            exprs = {c: e.xreplace(vals) for c, e in exprs.items()}
+            means = {c: e.xreplace(vals) for c, e in means.items()}
+        form = (f"u = a*cos(omega*t + beta) + (hard-forcing part) + {o.eps}*u1; the homogeneous part of u1 is zero"
+                if len(o.coordinates) == 1 else
+                f"u_r = a_r*cos(omega_r*t + beta_r) + (hard-forcing part) + {o.eps}*u_r1; homogeneous parts zero")
+        return {"u1": {c: sp.sstr(e) for c, e in exprs.items()}, "mean": {c: sp.sstr(e) for c, e in means.items()},
+                "expressions": exprs, "form": form}
+
     def frequency_response(self, mode: int | None = None):
         """The steady-state amplitude-frequency relation (see :mod:`.response`)."""
         from .response import FrequencyResponseRelation
@@ -295,10 +366,11 @@ class SolvabilityResult:
         """
         r = mode
         rate = self.phase_rates[r]
-        rate = rate.xreplace({g: sp.Symbol("_gzero") for g in self.gamma})
+        gz = sp.Dummy("gzero")
+        rate = rate.xreplace({g: gz for g in self.gamma})
         free = sp.Integer(0)
         for term in sp.Add.make_args(sp.expand(rate)):
-            if term.has(sp.Symbol("_gzero")) or any(term.has(aj) for j, aj in enumerate(self.a) if j != r):
+            if term.has(gz) or any(term.has(aj) for j, aj in enumerate(self.a) if j != r):
                 continue
             free += term
         return sp.expand(self.ordered.omegas[r] + self.ordered.eps * free)
@@ -310,14 +382,16 @@ class SolvabilityResult:
             "order": self.order,
             "case": [f"{s} = {e}" for s, e in self.ordered.relations],
             "omegas": [sp.sstr(w) for w in self.ordered.omegas],
-            "slow_exponentials": {str(E): f"exp(I*({sp.sstr(s)})*T1)" for E, s in self.slow.items()},
-            "solvability": {f"d{A}/dT1": sp.sstr(c) for A, c in zip(self.A, self.conditions)},
+            "slow_time": f"{self.T1} = {self.ordered.eps}*t",
+            "slow_exponentials": {str(E): f"exp(I*({sp.sstr(s)})*{self.T1})" for E, s in self.slow.items()},
+            "solvability": {f"d{A}/d{self.T1}": sp.sstr(c) for A, c in zip(self.A, self.conditions)},
             "gamma": {str(g): sp.sstr(d) for g, d in zip(self.gamma, self.gamma_definitions)},
-            "polar": {f"d{s}/dT1": sp.sstr(e) for s, e in zip(self.polar_state, self.polar)},
-            "phase_rates": {f"d{b}/dT1": sp.sstr(e) for b, e in zip(self.beta, self.phase_rates)},
+            "polar": {f"d{s}/d{self.T1}": sp.sstr(e) for s, e in zip(self.polar_state, self.polar)},
+            "phase_rates": {f"d{b}/d{self.T1}": sp.sstr(e) for b, e in zip(self.beta, self.phase_rates)},
             "cartesian_rotation": {str(p): sp.sstr(n) for p, n in zip(self.p, self.nu)},
-            "cartesian": {f"d{s}/dT1": sp.sstr(e) for s, e in zip(self.cartesian_state, self.cartesian)},
+            "cartesian": {f"d{s}/d{self.T1}": sp.sstr(e) for s, e in zip(self.cartesian_state, self.cartesian)},
             "autonomous": self.autonomous,
+            "hard_excitation": self.hard_excitation,
             "notes": list(self.notes),
         }
 
@@ -353,10 +427,10 @@ class SolvabilityResult:
         lines = [f"Multiple scales, order {self.order}, case: {case}",
                  "  omegas: " + ", ".join(f"{c}: {sp.sstr(w)}" for c, w in zip(o.coordinates, o.omegas))]
         for E, s in self.slow.items():
-            lines.append(f"  {E} = exp(I*({sp.sstr(s)})*T1)")
-        lines.append("  solvability conditions (T1 = eps*t):")
+            lines.append(f"  {E} = exp(I*({sp.sstr(s)})*{self.T1})")
+        lines.append(f"  solvability conditions ({self.T1} = {self.ordered.eps}*t):")
         for A, c in zip(self.A, self.conditions):
-            lines.append(f"    d{A}/dT1 = {sp.sstr(c)}")
+            lines.append(f"    d{A}/d{self.T1} = {sp.sstr(c)}")
         if self.gamma:
             lines.append("  phases: " + ", ".join(f"{g} = {sp.sstr(d)}" for g, d in zip(self.gamma, self.gamma_definitions)))
         lines.append("  polar modulation equations:")
@@ -364,12 +438,12 @@ class SolvabilityResult:
             lines.append(f"    {s}' = {sp.sstr(e)}")
         for b, e in zip(self.beta, self.phase_rates):
             lines.append(f"    {b}' = {sp.sstr(e)}")
-        lines.append("  Cartesian modulation equations (A = (p - I*q)/2*exp(I*nu*T1), nu = "
+        lines.append(f"  Cartesian modulation equations (A = (p - I*q)/2*exp(I*nu*{self.T1}), nu = "
                      + ", ".join(sp.sstr(n) for n in self.nu) + "):")
         for s, e in zip(self.cartesian_state, self.cartesian):
             lines.append(f"    {s}' = {sp.sstr(e)}")
         if not self.autonomous:
-            lines.append("  the slow flow is NOT autonomous (explicit T1): no steady states")
+            lines.append(f"  the slow flow is NOT autonomous (explicit {self.T1}): no steady states")
         for n in self.notes:
             lines.append(f"  note: {n}")
         return "\n".join(lines)
@@ -390,7 +464,7 @@ def _guard_frequencies(o: OrderedSystem, r: int, keys, term_at, what: str) -> No
     keys = sorted((k for k in keys if k != w and k != _key(-w)), key=sp.default_sort_key)
     for target in (w, _key(-w)):  # deterministic: report the term at +omega first
         for k in keys:
-            if equal_in_value(k, target):
+            if equal_in_value(k, target, values=o.values):
                 _refuse_frequency(o, r, k, w, term_at, what)
 
 
@@ -398,12 +472,22 @@ def _refuse_frequency(o: OrderedSystem, r: int, k, w, term_at, what: str) -> Non
     """Raise the guard's :class:`UnsupportedTermError`, naming the term."""
     raise UnsupportedTermError(
         f"equation of {o.coordinates[r]!r}: the {what} term {sp.sstr(term_at(k))}*exp(I*({sp.sstr(k)})*T0) "
-        f"has frequency {sp.sstr(k)} equal to omega = {sp.sstr(w)} in value but not in form; it is "
+        f"has frequency {sp.sstr(k)} equal to omega = {sp.sstr(w)} in value{_at_values(o, k, w)} but not in form; "
+        "it is "
         "neither resonant (secular) nor accounted for as non-resonant. Write the frequencies in one "
         "form (e.g. the same symbol, exact numbers) or state the resonance as a detuning relation")
 
 
-def _first_order(o: OrderedSystem, D: _Derivation, full: bool):
+def _at_values(o: OrderedSystem, k, w) -> str:
+    """`` at the parameter values {...}`` when the two frequencies differ in their symbols."""
+    syms = sorted((sp.sympify(k).free_symbols | sp.sympify(w).free_symbols) & set(o.values), key=lambda z: z.name)
+    if not syms or sp.expand(sp.sympify(k) - w).is_number:
+        return ""
+    return " at the parameter values {" + ", ".join(f"{z.name}: {float(o.values[z]):g}" for z in syms) + "}"
+
+
+def _first_order(o: OrderedSystem, D: _Derivation, full: bool, hard_excitation: str = "resonance",
+                 lambdas: dict | None = None):
     n = o.n
     states = list(o.x) + list(o.v)
     u0, v0, up = [], [], []
@@ -415,7 +499,24 @@ def _first_order(o: OrderedSystem, D: _Derivation, full: bool):
             den = sp.expand(o.omegas[r] ** 2 - k ** 2)
             if den == 0:
                 raise DerivationError(f"internal: resonant hard forcing of {o.coordinates[r]} at {k}")
-            part[k] = sp.expand(c / den)
+            if hard_excitation == "excitation":
+                # Nayfeh & Mook: Lambda at the actual excitation frequency k + eps*s of each term; the
+                # factor 1/(omega**2 - (k + eps*s)**2) is a placeholder symbol until the conditions are
+                # derived (expand would otherwise push the slow exponentials into its denominator)
+                lambdas = {} if lambdas is None else lambdas
+                tot = sp.Integer(0)
+                for term in sp.Add.make_args(sp.expand(c)):
+                    S = sum((s_ * p for E, p in term.as_powers_dict().items() for E2, s_ in o.slow.items()
+                             if E == E2), sp.Integer(0))
+                    value = 1 / sp.expand(o.omegas[r] ** 2 - (k + o.eps * S) ** 2)
+                    L = next((z for z, v in lambdas.items() if v == value), None)
+                    if L is None:
+                        L = sp.Dummy(f"Lam{len(lambdas)}")
+                        lambdas[L] = value
+                    tot += term * L
+                part[k] = sp.expand(tot)
+            else:
+                part[k] = sp.expand(c / den)
         up.append(part)
         hom = {w: D.A[r], _key(-w): D.B[r]}
         u0.append(_ep_add(hom, part))
@@ -481,6 +582,18 @@ def _second_order(o: OrderedSystem, D: _Derivation, R1, u0, v0, up):
     return H
 
 
+def _real_form(expr: sp.Expr) -> sp.Expr:
+    """A real expression written with exponentials ``exp(I*x)`` as cos/sin (imaginary parts cancel)."""
+    e = sp.expand(sp.expand(expr).rewrite(sp.cos), trig=False)
+    re_, im_ = e.as_real_imag()
+    if sp.simplify(im_) != 0:
+        raise DerivationError(f"internal: the first-order solution is not real (imaginary part {sp.sstr(im_)})")
+    if re_ == 0:
+        return sp.Integer(0)
+    re_ = sp.expand(sp.trigsimp(re_))
+    return sp.collect(re_, sorted(re_.atoms(sp.cos, sp.sin), key=sp.default_sort_key))
+
+
 def _has_phase(expr: sp.Expr, phase_syms: set) -> bool:
     return any(e.args[0].free_symbols & phase_syms for e in expr.atoms(sp.exp))
 
@@ -542,10 +655,11 @@ def _re_im(e: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     return sp.expand((e + ec) / 2), sp.expand((e - ec) / (2 * sp.I))
 
 
-def _polar(o, G, A, B, slow):
+def _polar(o, G, A, B, slow, T1=T1, taken: set | None = None):
     n = o.n
-    a = tuple(sp.Symbol(f"a{r + 1}" if n > 1 else "a", positive=True) for r in range(n))
-    beta = tuple(sp.Symbol(f"beta{r + 1}" if n > 1 else "beta", real=True) for r in range(n))
+    taken = set(o.taken) if taken is None else taken
+    a = tuple(sp.Symbol(fresh_name(f"a{r + 1}" if n > 1 else "a", taken), positive=True) for r in range(n))
+    beta = tuple(sp.Symbol(fresh_name(f"beta{r + 1}" if n > 1 else "beta", taken), real=True) for r in range(n))
     sub = {}
     for r in range(n):
         sub[A[r]] = a[r] / 2 * sp.exp(sp.I * beta[r])
@@ -562,7 +676,7 @@ def _polar(o, G, A, B, slow):
             c, ph = _exp_split(term, psyms)
             tl.append((c, ph))
             if ph != 0:
-                canon = -ph if _neg(ph, beta) else ph
+                canon = -ph if _neg(ph, beta, T1) else ph
                 if canon not in phases:
                     phases.append(canon)
         terms.append(tl)
@@ -577,7 +691,7 @@ def _polar(o, G, A, B, slow):
         if M.rank() > len(basis):
             basis.append(ph)
     K = len(basis)
-    gamma = tuple(sp.Symbol(f"gamma{k + 1}" if K > 1 else "gamma", real=True) for k in range(K))
+    gamma = tuple(sp.Symbol(fresh_name(f"gamma{k + 1}" if K > 1 else "gamma", taken), real=True) for k in range(K))
     Bm = sp.Matrix([bvec(b) for b in basis]) if K else sp.zeros(0, n)
     autonomous = True
 
@@ -588,7 +702,7 @@ def _polar(o, G, A, B, slow):
         if K == 0:
             autonomous = False
             return ph
-        lam = sp.symbols(f"_l0:{K}")
+        lam = sp.symbols(f"l0:{K}", cls=sp.Dummy)
         sol = sp.solve([sp.Eq(sum(l * Bm[k, j] for k, l in enumerate(lam)), bvec(ph)[j]) for j in range(n)], lam, dict=True)
         if not sol:
             autonomous = False
@@ -619,7 +733,7 @@ def _polar(o, G, A, B, slow):
     return a, beta, gamma, tuple(basis), tuple(polar), phase_rates, autonomous
 
 
-def _neg(ph, beta):
+def _neg(ph, beta, T1=T1):
     """Canonical sign of a phase: T1 coefficient not negative, else the last beta positive."""
     s = sp.expand(ph).coeff(T1)
     if s != 0:
@@ -631,9 +745,9 @@ def _neg(ph, beta):
     return False
 
 
-def _cartesian(o, G, A, B, slow):
+def _cartesian(o, G, A, B, slow, T1=T1, taken: set | None = None):
     n = o.n
-    nus = sp.symbols(f"_nu0:{n}")
+    taken = set(o.taken) if taken is None else taken
     rows, rhs = [], []
     for r in range(n):
         for term in sp.Add.make_args(sp.expand(G[r])):
@@ -656,8 +770,8 @@ def _cartesian(o, G, A, B, slow):
             autonomous = False
     else:
         nu = [sp.Integer(0)] * n
-    p = tuple(sp.Symbol(f"p{r + 1}" if n > 1 else "p", real=True) for r in range(n))
-    q = tuple(sp.Symbol(f"q{r + 1}" if n > 1 else "q", real=True) for r in range(n))
+    p = tuple(sp.Symbol(fresh_name(f"p{r + 1}" if n > 1 else "p", taken), real=True) for r in range(n))
+    q = tuple(sp.Symbol(fresh_name(f"q{r + 1}" if n > 1 else "q", taken), real=True) for r in range(n))
     sub = {}
     for r in range(n):
         sub[A[r]] = (p[r] - sp.I * q[r]) / 2 * sp.exp(sp.I * nu[r] * T1)
@@ -695,7 +809,11 @@ def _auto_order(o: OrderedSystem, G: list[sp.Expr], A, B, slow) -> int:
     return 2
 
 
-def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, order: int | None = None) -> SolvabilityResult:
+HARD_EXCITATION = ("resonance", "excitation")
+
+
+def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, order: int | None = None,
+                           hard_excitation: str = "resonance") -> SolvabilityResult:
     """Derive the solvability conditions and modulation equations of one resonance case.
 
     Parameters
@@ -709,6 +827,13 @@ def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, o
         Perturbation order. ``None`` chooses 2 when the first-order conditions have no
         secular nonlinear term and no resonant excitation (a quadratic nonlinearity's
         backbone needs it), else 1.
+    hard_excitation : {"resonance", "excitation"}
+        Where the amplitude ``Lambda = F/(omega**2 - Omega**2)`` of the particular solution of
+        a hard (O(1)) forcing is evaluated: ``"resonance"`` (default) at the exactly resonant
+        frequency (``Omega = w0/3`` for ``3 Omega = w0 + eps sigma``: consistent in eps);
+        ``"excitation"`` at the actual excitation frequency ``Omega = w0/3 + eps sigma/3``
+        (Nayfeh & Mook 1979, Sec. 4.1.2: closer to the numerics away from the centre of the
+        resonance). First order only.
 
     Returns
     -------
@@ -716,17 +841,32 @@ def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, o
     """
     if order not in (None, 1, 2):
         raise UnsupportedTermError(f"order = {order!r}; allowed are 1, 2 or None (automatic)")
+    if hard_excitation not in HARD_EXCITATION:
+        raise DesignError(f"hard_excitation = {hard_excitation!r}; allowed are {list(HARD_EXCITATION)}")
+    requested = order
     o = system.ordered(case)
     n = o.n
-    A = tuple(sp.Symbol(f"A{r + 1}" if n > 1 else "A") for r in range(n))
-    B = tuple(sp.Symbol(f"Abar{r + 1}" if n > 1 else "Abar") for r in range(n))
+    taken = set(o.taken)
+    A = tuple(sp.Symbol(fresh_name(f"A{r + 1}" if n > 1 else "A", taken)) for r in range(n))
+    B = tuple(sp.Symbol(fresh_name(f"Abar{r + 1}" if n > 1 else "Abar", taken)) for r in range(n))
+    slow_time = T1 if "T1" not in taken else sp.Symbol(fresh_name("T1", taken), real=True)
+    taken.add("T1")
     D = _Derivation(A, B, o.slow)
+    if hard_excitation == "excitation" and order == 2:
+        raise DesignError("hard_excitation = 'excitation' (Lambda at the actual excitation frequency) is a "
+                          "first-order convention; use order=1, or hard_excitation='resonance' at second order")
     need_full = order == 2 or order is None
-    G, R1, u0, v0, up = _first_order(o, D, full=need_full)
+    lambdas: dict = {}
+    G, R1, u0, v0, up = _first_order(o, D, full=need_full, hard_excitation=hard_excitation, lambdas=lambdas)
+    if lambdas:
+        G = [g.xreplace(lambdas) for g in G]
+        R1 = [{k: c.xreplace(lambdas) for k, c in r1.items()} for r1 in R1]
     D.G = G
     D.Gc = [D.conj(g) for g in G]
     if order is None:
         order = _auto_order(o, G, A, B, o.slow)
+        if hard_excitation == "excitation":
+            order = 1
     H: list[sp.Expr] = []
     notes = list(o.notes)
     if order == 2:
@@ -735,11 +875,17 @@ def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, o
         notes.append("second order: dA/dT1 = D1 A + eps D2 A (reconstitution); u1 without homogeneous part")
     else:
         cond = tuple(G)
-    a, beta, gamma, gdef, polar, rates, aut1 = _polar(o, list(cond), A, B, o.slow)
-    p, q, nu, cart, aut2 = _cartesian(o, list(cond), A, B, o.slow)
+    if any(_to_ep(h, o.fast) for h in o.hard):
+        notes.append("hard excitation: Lambda = F/(omega**2 - Omega**2) at " + (
+            "the actual excitation frequency (Nayfeh & Mook convention)" if hard_excitation == "excitation"
+            else "the exactly resonant frequency (eps*sigma = 0; option hard_excitation='excitation' for the "
+                 "Nayfeh & Mook convention)"))
+    a, beta, gamma, gdef, polar, rates, aut1 = _polar(o, list(cond), A, B, o.slow, slow_time, taken)
+    p, q, nu, cart, aut2 = _cartesian(o, list(cond), A, B, o.slow, slow_time, taken)
     return SolvabilityResult(
         system=system, ordered=o, order=order, A=A, Abar=B, conditions=cond, first_order=tuple(G),
         second_order=tuple(H), slow=dict(o.slow), a=a, beta=beta, gamma=gamma, gamma_definitions=gdef,
         polar=polar, phase_rates=rates, p=p, q=q, nu=nu, cartesian=cart, autonomous=aut1 and aut2,
-        notes=tuple(notes),
+        notes=tuple(notes), T1=slow_time, requested_order=requested, case=case, hard_excitation=hard_excitation,
+        _cache={"parts": (D, R1, u0, up)},
     )

@@ -34,10 +34,32 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import sympy as sp
 
-from ..equations import TIME, OscillatorFile, load_oscillator_file, parse_relation
+from ..equations import (
+    TIME,
+    OscillatorFile,
+    check_relation_names,
+    load_oscillator_file,
+    parse_relation,
+    resolve_relations,
+)
 from ..errors import DesignError, UnsupportedTermError
 
-__all__ = ["WeaklyNonlinearSystem", "OrderedSystem", "to_exact", "exact_numbers", "equal_in_value"]
+__all__ = ["WeaklyNonlinearSystem", "OrderedSystem", "to_exact", "exact_numbers", "equal_in_value", "fresh_name"]
+
+
+def fresh_name(base: str, taken: set[str]) -> str:
+    """``base``, or ``base_``, ``base__`` ... : the first not in ``taken`` (which is updated).
+
+    The engine's own symbols (amplitudes ``a``, phases ``gamma``, Cartesian ``p``, ``q``,
+    slow time ``T1``, exponentials ``W0``, ``E0`` ...) take names that no user name has, so that
+    every identifier a user writes keeps its meaning (issue 10, defect 1) and printed results are
+    unambiguous.
+    """
+    name = base
+    while name in taken:
+        name += "_"
+    taken.add(name)
+    return name
 
 
 def to_exact(x: Any) -> sp.Expr:
@@ -89,18 +111,28 @@ _PROBE = ((0.7316, 1.2741, 0.9137, 1.6623, 0.5519, 1.1093, 1.4471, 0.8358),
           (1.3871, 0.6129, 1.7302, 0.8817, 1.2269, 0.6633, 0.9911, 1.5207))
 
 
-def equal_in_value(nu: sp.Expr, w: sp.Expr, rtol: float = 1e-9) -> bool:
+def equal_in_value(nu: sp.Expr, w: sp.Expr, rtol: float = 1e-9, values: dict | None = None) -> bool:
     """Whether two frequencies are equal in value (to ``rtol``), whatever their form.
 
     Pure numbers are compared numerically; symbolic ones at two sets of positive probe values
-    of their symbols (frequencies and parameters are positive). Used by the guards that refuse
-    a term whose frequency equals ``omega_r`` in value but not in form: such a term would be
-    neither secular (dictionary lookup by form) nor a valid particular solution (small divisor).
+    of their symbols (frequencies and parameters are positive) and, with ``values`` (the
+    parameter values), also at those values: ``1`` and ``sqrt(k)`` are equal at ``k = 1``.
+    Used by the guards that refuse a term whose frequency equals ``omega_r`` in value but not
+    in form: such a term would be neither secular (dictionary lookup by form) nor a valid
+    particular solution (small divisor).
     """
     w = sp.sympify(w)
     d = sp.expand(sp.sympify(nu) - w)
     if d == 0:
         return True
+    if values and not d.is_number:
+        dv, wv = d.xreplace(values), w.xreplace(values)
+        if not (dv.free_symbols or wv.free_symbols):
+            try:
+                if abs(complex(sp.N(dv))) <= rtol * (1.0 + abs(complex(sp.N(wv)))):
+                    return True
+            except (TypeError, ValueError):
+                pass
     if d.is_number:  # fast path: pure numbers
         try:
             dv, wv = complex(d), complex(w) if w.is_number else 1.0
@@ -151,6 +183,11 @@ class OrderedSystem:
         Detuning parameters (symbols of the relations without a value).
     notes : tuple of str
         What the ordering did (terms moved to O(eps), terms of O(eps**3) neglected ...).
+    values : dict
+        Parameter values (exact rationals), for the guards that compare frequencies in value.
+    taken : frozenset of str
+        Every name of the system and its case (user names and W/E): the engine's own symbols
+        are named apart from them (:func:`fresh_name`).
     """
 
     coordinates: tuple[str, ...]
@@ -166,6 +203,8 @@ class OrderedSystem:
     relations: tuple[tuple[sp.Symbol, sp.Expr], ...]
     detunings: tuple[sp.Symbol, ...]
     notes: tuple[str, ...] = ()
+    values: dict = field(default_factory=dict)
+    taken: frozenset = frozenset()
 
     @property
     def n(self) -> int:
@@ -466,10 +505,15 @@ class WeaklyNonlinearSystem:
 
     def ordered(self, case: Any = None) -> OrderedSystem:
         """Apply the resonance case and order the terms (see the module docstring)."""
-        # exact numbers in the relations: "Omega = 1.0 + eps*sigma" resonates with omega = 1
-        rels = [(s_, sp.expand(exact_numbers(e_))) for s_, e_ in self.relations(case)]
+        # exact numbers in the relations: "Omega = 1.0 + eps*sigma" resonates with omega = 1;
+        # relations that use other relations are substituted recursively (cycles refused)
         eps = self.eps
+        rels = resolve_relations([(s_, sp.expand(exact_numbers(e_))) for s_, e_ in self.relations(case)],
+                                 key=f"resonance case {case!r}" if case is not None else "resonance")
         rep = {s: e for s, e in rels}
+        eq_syms = set().union(*(eq.free_symbols for eq in self.equations))
+        known = {z.name for z in self.parameters} | {s.name for s in rep} | {z.name for z in eq_syms}
+        check_relation_names(rels, eps, known)
         detunings = []
         for s, e in rels:
             for d in sorted(e.free_symbols, key=lambda z: z.name):
@@ -477,7 +521,12 @@ class WeaklyNonlinearSystem:
                     detunings.append(d)
         x, v, acc = self.x, self.v, self.acc
         states = list(x) + list(v)
-        eqs = [sp.expand(eq.xreplace(rep)) for eq in self.equations]
+        taken = {z.name for z in eq_syms} | {z.name for z in self.parameters} | set(self.coordinates)
+        taken |= {n for s, e in rels for n in [s.name] + [z.name for z in e.free_symbols]}
+        taken |= {"t", str(eps)}
+        user_names = frozenset(taken)
+        # exact rationals everywhere (floats would leave 1e-8 where the algebra gives 0: issue 10, defect 5)
+        eqs = [sp.expand(exact_numbers(eq.xreplace(rep))) for eq in self.equations]
         # trig functions of time -> fast (W) and slow (E) exponential symbols
         fast: dict[sp.Expr, sp.Symbol] = {}
         slow: dict[sp.Expr, sp.Symbol] = {}
@@ -489,7 +538,7 @@ class WeaklyNonlinearSystem:
             if nu == 0:
                 return sp.Integer(1)
             if nu not in fast:
-                fast[nu] = sp.Symbol(f"W{len(fast)}", positive=True)
+                fast[nu] = sp.Symbol(fresh_name(f"W{len(fast)}", taken), positive=True)
             return fast[nu]
 
         def esym(s):
@@ -499,7 +548,7 @@ class WeaklyNonlinearSystem:
             if s.could_extract_minus_sign():
                 return 1 / esym(-s)
             if s not in slow:
-                slow[s] = sp.Symbol(f"E{len(slow)}", positive=True)
+                slow[s] = sp.Symbol(fresh_name(f"E{len(slow)}", taken), positive=True)
             return slow[s]
 
         def trig_rep(expr, k):
@@ -571,6 +620,7 @@ class WeaklyNonlinearSystem:
         # O(1): eta_r'' = -omega_r**2 eta_r + H_r(t)
         omegas, hard, f1, f2 = [], [], [], []
         wfreq = {w: nu for nu, w in fast.items()}
+        values = {k: to_exact(v) for k, v in self.parameters.items() if k not in rep}
         for k, (g0, g1, g2) in enumerate(orders):
             name = self.coordinates[k]
             H = sp.Integer(0)
@@ -596,12 +646,16 @@ class WeaklyNonlinearSystem:
                 nu = sum((wfreq[s] * p for s, p in term.as_powers_dict().items() if s in wfreq), sp.Integer(0))
                 if sp.expand(nu - w) == 0 or sp.expand(nu + w) == 0:
                     Hmove += term
-                elif equal_in_value(nu, w) or equal_in_value(nu, -w):
+                elif equal_in_value(nu, w, values=values) or equal_in_value(nu, -w, values=values):
+                    at = {z.name: float(values[z]) for z in sorted(w.free_symbols | nu.free_symbols,
+                                                                    key=lambda z: z.name) if z in values}
                     raise UnsupportedTermError(
                         f"equation of {name!r}: hard forcing term {sp.sstr(self._trig_back(term, fast, slow))} has "
-                        f"frequency {sp.sstr(nu)} equal to omega = {sp.sstr(w)} in value but not in form; it is "
+                        f"frequency {sp.sstr(nu)} equal to omega = {sp.sstr(w)} in value"
+                        + (f" at the parameter values {at}" if at else "") + " but not in form; it is "
                         "neither resonant (soft) nor a valid particular solution (zero divisor). Write the "
-                        "frequency in the same form as omega (or through a detuning relation)")
+                        f"frequency in the same form as omega (e.g. through the relation "
+                        f"'X = {sp.sstr(w)} + {eps}*sigma'), or the stiffness as a number")
                 else:
                     Hkeep += term
             if Hmove != 0:
@@ -623,7 +677,7 @@ class WeaklyNonlinearSystem:
             coordinates=self.coordinates, x=tuple(x), v=tuple(v), omegas=tuple(omegas), hard=tuple(hard),
             f1=tuple(f1), f2=tuple(f2), fast={w: nu for nu, w in fast.items()},
             slow={e_: s for s, e_ in slow.items()}, eps=eps, relations=tuple(rels), detunings=tuple(detunings),
-            notes=tuple(notes),
+            notes=tuple(notes), values=values, taken=frozenset(taken | user_names),
         )
 
     def _trig_back(self, expr, fast, slow):

@@ -51,6 +51,7 @@ import sympy as sp
 
 from ..errors import DerivationError, DesignError
 from .mms import SolvabilityResult, solvability_conditions
+from .oscillators import to_exact
 
 __all__ = [
     "FrequencyResponseRelation",
@@ -58,6 +59,7 @@ __all__ = [
     "MMSResponse",
     "steady_states",
     "stability_boundaries",
+    "slow_flow_eigenvalues",
     "evaluate_request",
     "mms_command",
 ]
@@ -89,7 +91,7 @@ def _excitation(res: SolvabilityResult, sigma: sp.Symbol | None, vals: dict):
             f = e.subs({k: v for k, v in vals.items() if k != sigma})
             if f.free_symbols - {sigma}:
                 return s, None
-            return s, sp.lambdify(sigma, f, "numpy")
+            return s, sp.lambdify(sigma, f, "numpy", dummify=True)
     return None, None
 
 
@@ -150,7 +152,7 @@ class FrequencyResponseRelation:
         a = res.a[mode]
         e1 = eqs[mode].subs({aj: 0 for aj in others})
         e2 = eqs[len(res.a)].subs({aj: 0 for aj in others})
-        X, Y = sp.Symbol("_X"), sp.Symbol("_Y")
+        X, Y = sp.Dummy("X"), sp.Dummy("Y")
         e1, e2 = (sp.expand(e.subs({sp.cos(g): X, sp.sin(g): Y})) for e in (e1, e2))
         if e1.has(g) or e2.has(g):
             raise DerivationError("steady-state equations are not linear in cos(gamma), sin(gamma)")
@@ -188,7 +190,8 @@ class FrequencyResponseRelation:
         if key not in self._fn:
             e = sp.sympify(expr)
             params = sorted(e.free_symbols - set(args), key=lambda z: z.name)
-            self._fn[key] = (sp.lambdify(list(args) + params, e, "numpy"), params)
+            # dummify: a user name such as "numpy" or "exp" cannot shadow the generated code's names
+            self._fn[key] = (sp.lambdify(list(args) + params, e, "numpy", dummify=True), params)
         f, params = self._fn[key]
         missing = [p.name for p in params if p not in vals]
         if missing:
@@ -288,11 +291,12 @@ class FrequencyResponseRelation:
         vals = _values(res, parameters)
         for s_, e in res.ordered.relations:
             if e.has(self.detuning):
-                X = sp.Symbol("_X")
+                X = sp.Dummy("X")
                 sol = sp.solve(sp.Eq(X, e), self.detuning)
                 if len(sol) != 1:
                     break
-                f = sp.lambdify(X, sol[0].subs({k: v for k, v in vals.items() if k != self.detuning}), "numpy")
+                f = sp.lambdify(X, sol[0].subs({k: v for k, v in vals.items() if k != self.detuning}), "numpy",
+                                dummify=True)
                 return self.amplitudes(np.asarray(f(np.asarray(values, float)), float) * np.ones(np.shape(values)),
                                        parameters)
         raise DerivationError(f"cannot express the detuning {self.detuning} through an excitation value")
@@ -304,15 +308,12 @@ class FrequencyResponseRelation:
             raise DerivationError("the peak needs a relation quadratic in the detuning (two branches)")
         poly = sp.Poly(self.relation, self.detuning)
         c2, c1, c0 = [sp.expand(c) for c in poly.all_coeffs()]
-        disc = sp.expand((c1 ** 2 - 4 * c2 * c0).subs({k: v for k, v in vals.items()}))
-        left = disc.free_symbols - {self.amplitude}
-        if left:
-            raise DesignError(f"peak: no value for {sorted(s.name for s in left)}")
+        disc = self._discriminant(vals)
         real = self._junctions(vals)
         if real.size == 0:
             raise DerivationError("the frequency response has no peak (the branches never meet)")
         ap = float(real.max())
-        dfun = sp.lambdify(self.amplitude, disc)
+        dfun = sp.lambdify(self.amplitude, disc, dummify=True)
         if float(dfun(ap * (1 + 1e-6))) > 0:
             raise DerivationError(
                 f"the frequency response has no peak: the branches meet at a = {ap:.6g} and open towards "
@@ -361,7 +362,10 @@ class FrequencyResponseRelation:
         if poly.degree() != 2:
             return None
         c2, c1, c0 = (sp.expand(c) for c in poly.all_coeffs())
-        disc = sp.expand((c1 ** 2 - 4 * c2 * c0).subs({k: v for k, v in vals.items() if k != self.amplitude}))
+        # exact rationals: float values would leave ~1e-8 where the leading coefficient is 0, a false
+        # junction at an absurd amplitude (issue 10, defect 5)
+        exact = {k: to_exact(v) for k, v in vals.items() if k != self.amplitude}
+        disc = sp.expand((c1 ** 2 - 4 * c2 * c0).xreplace(exact))
         left = disc.free_symbols - {self.amplitude}
         if left:
             raise DesignError(f"no value for parameter(s) {sorted(s.name for s in left)}; "
@@ -373,14 +377,24 @@ class FrequencyResponseRelation:
         disc = self._discriminant(vals)
         if disc is None or not disc.has(self.amplitude):
             return np.zeros(0)
-        c = np.array([float(x) for x in sp.Poly(disc, self.amplitude).all_coeffs()])
-        if c.size < 2 or not np.all(np.isfinite(c)):
+        P = sp.Poly(disc, self.amplitude)
+        if P.degree() < 1:
             return np.zeros(0)
-        r = np.roots(c)
-        if r.size == 0:
-            return np.zeros(0)
-        r = r[(np.abs(r.imag) < 1e-9 * (np.abs(r).max() + 1e-300)) & (r.real > 0)].real
-        return np.unique(r)
+        try:
+            rts = [complex(z) for z in P.nroots(n=20, maxsteps=200)]
+        except (sp.polys.polyerrors.PolynomialError, TypeError, ValueError, sp.core.sympify.SympifyError):
+            rts = [complex(z) for z in np.roots([float(x) for x in P.all_coeffs()])]
+        big = max((abs(z) for z in rts), default=0.0) + 1e-300
+        r = np.array(sorted({z.real for z in rts if abs(z.imag) < 1e-9 * big and z.real > 0}))
+        # sanity check of every root: the discriminant vanishes there relative to the size of its terms
+        terms = [(float(c), m[0]) for m, c in P.terms()]
+        keep = []
+        for x in r:
+            size = sum(abs(c) * x ** k for c, k in terms)
+            val = sum(c * x ** k for c, k in terms)
+            if size > 0 and abs(val) <= 1e-8 * size:
+                keep.append(x)
+        return np.unique(np.asarray(keep, float))
 
     def _a_max(self, a_max: float | None, parameters: dict | None) -> float:
         """Amplitude range of the curve: given, else the peak, else 3x where the branches meet."""
@@ -501,8 +515,8 @@ def _cart_functions(res: SolvabilityResult, sig: sp.Symbol | None, vals: dict):
     left = (F.free_symbols | J.free_symbols) - set(args)
     if left:
         raise DesignError(f"steady states: no value for parameter(s) {sorted(s.name for s in left)}")
-    f = sp.lambdify(args, list(F), "numpy")
-    j = sp.lambdify(args, J, "numpy")
+    f = sp.lambdify(args, list(F), "numpy", dummify=True)
+    j = sp.lambdify(args, J, "numpy", dummify=True)
     return f, j
 
 
@@ -560,13 +574,49 @@ def steady_states(res: SolvabilityResult, detuning_values: Sequence[float], *, d
     return out
 
 
+def _hurwitz(coeffs: list[sp.Expr], k: int) -> sp.Expr:
+    """Hurwitz determinant ``Delta_k`` of ``lambda**n + c1 lambda**(n-1) + ... + cn``
+    (``coeffs = [1, c1, ..., cn]``): ``H[i, j] = c_(2j - i + 1)`` (1-based), ``c_m = 0`` outside 0..n."""
+    n = len(coeffs) - 1
+
+    def c(m):
+        return coeffs[m] if 0 <= m <= n else sp.Integer(0)
+
+    H = sp.Matrix(k, k, lambda i, j: c(2 * (j + 1) - (i + 1)))
+    return sp.expand(H.det())
+
+
+def _truncate_in_eps(root: sp.Expr, eps: sp.Symbol, order: int) -> sp.Expr:
+    """A detuning root of a reconstituted order-``order`` slow flow, kept to the order solved.
+
+    The detuning is already divided by eps (``delta = 1 + eps*delta1``), so an order-2 result
+    is right to O(eps) in the detuning and is truncated there (issue 10, defect 6: the eps**2
+    term of a reconstituted root is not the one of the true series, DLMF §28.6).
+    """
+    if order < 2 or not root.has(eps):
+        return root
+    return sp.expand(sp.series(root, eps, 0, order).removeO())
+
+
 def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
                          parameters: dict | None = None) -> dict[str, Any]:
     """Detunings where the trivial solution changes stability (transition curves).
 
-    The condition is ``det J(0) = 0`` of the Cartesian slow flow at ``p = q = 0`` (a real
-    eigenvalue crossing zero). Returns the symbolic roots and their values at the
-    parameters (the excitation value too, e.g. ``delta = 1 + eps*delta1``).
+    The trivial state ``p = q = 0`` of the Cartesian slow flow has the constant Jacobian
+    ``J(sigma)``. Its stability changes where an eigenvalue crosses the imaginary axis
+    (Routh-Hurwitz): a real eigenvalue through zero, ``det J = 0`` (the characteristic
+    polynomial's last coefficient ``c_n``), or a complex pair through ``+-i w``, the Hurwitz
+    determinant ``Delta_(n-1) = 0`` with ``c_n > 0`` (for two modes with unequal damping in a
+    combination parametric resonance, trace J = 0 with det J > 0 in the 2x2 blocks; N&M Sec. 5.7).
+    Every candidate is checked at the parameter values: the eigenvalues there have a largest real
+    part ~0, and the largest real part changes sign across it (else it is listed as not
+    changing stability, e.g. a double root of a degenerate first order: go to second order).
+
+    Returns a dict: ``detuning`` (its symbol), ``determinant``, ``roots`` (symbolic roots of
+    ``det J`` that are crossings, truncated to the order solved), ``values`` (one dict per
+    boundary at the parameter values: ``{<detuning name>: value, "excitation": ..., "kind":
+    "real" | "complex pair", "changes_stability": bool}``), ``hurwitz`` (``Delta_(n-1)``),
+    ``degenerate`` (a root where stability does not change), ``notes``.
     """
     sig = _detuning_symbol(res, detuning)
     if sig is None:
@@ -576,12 +626,12 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
     if any(e != 0 for e in rhs0):
         raise DerivationError("the trivial solution p = q = 0 is not a steady state of this case (forced)")
     J0 = res.cartesian_jacobian().subs(z0)
+    eps = res.ordered.eps
     det = sp.factor(sp.expand(J0.det()))
-    roots = [sp.simplify(r) for r in sp.solve(det, sig)]
-    notes = []
+    notes: list[str] = []
+    roots = [sp.simplify(r) for r in sp.solve(det, sig)] if det.has(sig) else []
     if res.order == 2:
         # reconstitution gives extra roots of size 1/eps, outside the validity of the expansion
-        eps = res.ordered.eps
         kept = []
         for r in roots:
             lim = sp.limit(r, eps, 0, "+")
@@ -590,21 +640,102 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
                 continue
             kept.append(r)
         roots = kept
+        trunc = [_truncate_in_eps(r, eps, res.order) for r in roots]
+        if any(sp.expand(t - r) != 0 for t, r in zip(trunc, roots)):
+            notes.append(f"roots truncated to O({eps}**{res.order - 1}) in the detuning (the order solved)")
+        roots = trunc
     vals = _values(res, parameters)
-    numeric = []
+    exact = {k: to_exact(v) for k, v in vals.items() if k != sig}
     exc_sym, exc = _excitation(res, sig, vals)
+    n = J0.shape[0]
+    lam = sp.Dummy("lam")
+    cp = sp.Poly(sp.expand((lam * sp.eye(n) - J0).det()), lam)
+    coeffs = cp.all_coeffs()
+    hurwitz = _hurwitz(coeffs, n - 1) if n >= 2 else sp.Integer(1)
+    Jnum = J0.xreplace(exact)
+    left = Jnum.free_symbols - {sig}
+    candidates: list[tuple[float, str, sp.Expr | None]] = []
+    if not left:
+        for kind, poly_expr in (("real", sp.numer(sp.together(coeffs[-1]))),
+                                ("complex pair", sp.numer(sp.together(hurwitz)))):
+            pe = sp.expand(poly_expr.xreplace(exact))
+            if not pe.has(sig):
+                continue
+            try:
+                P = sp.Poly(pe, sig)
+            except sp.PolynomialError:
+                notes.append(f"{kind} crossings: the condition is not polynomial in {sig}; not searched")
+                continue
+            for rt in P.nroots(n=30, maxsteps=200):
+                rc = complex(rt)
+                if abs(rc.imag) <= 1e-10 * (1 + abs(rc.real)):
+                    candidates.append((rc.real, kind, None))
+    else:
+        notes.append(f"no value for {sorted(z.name for z in left)}: boundaries not evaluated")
+    Jf = sp.lambdify(sig, Jnum, "numpy", dummify=True) if not left else None
+
+    def max_re(x: float) -> tuple[float, np.ndarray]:
+        ev = np.linalg.eigvals(np.asarray(Jf(x), dtype=float).reshape(n, n))
+        return float(ev.real.max()), ev
+
+    numeric: list[dict | None] = []
+    found: list[dict] = []
+    degenerate = False
+    scale = 1.0 + float(np.abs(np.asarray(Jf(0.0), dtype=float)).max()) if Jf else 1.0
+    eps_val = abs(float(vals.get(eps, 0.0)))
+    for x, kind, _ in sorted(candidates, key=lambda c: c[0]):
+        if any(abs(x - f[sig.name]) <= 1e-9 * (1 + abs(x)) for f in found):
+            continue
+        if res.order >= 2 and eps_val > 0 and abs(x) * eps_val > 0.5:
+            notes.append(f"{sig.name} = {x:.6g} dropped: eps*{sig.name} = {eps_val * x:.3g} is O(1), outside the "
+                         "expansion (an artefact of reconstitution)")
+            continue
+        m0, ev = max_re(x)
+        if abs(m0) > 1e-7 * scale:
+            continue  # the condition holds, but other eigenvalues keep the trivial state unstable/stable
+        if kind == "complex pair" and np.min(np.abs(ev)) <= 1e-7 * scale and np.all(np.abs(ev.imag) <= 1e-9):
+            continue  # Delta_(n-1) = 0 at a real zero eigenvalue: already a real crossing
+        h = 1e-5 * (1 + abs(x))
+        ml, mr = max_re(x - h)[0], max_re(x + h)[0]
+        tiny = 1e-10 * scale  # neutral (a centre, undamped) counts as not unstable
+        change = (ml > tiny) != (mr > tiny)
+        entry = {sig.name: x, "excitation": float(exc(x)) if exc else None, "kind": kind,
+                 "changes_stability": bool(change)}
+        if sig.name != "sigma":
+            entry["detuning"] = sig.name
+        if not change:
+            degenerate = True
+            notes.append(f"{sig.name} = {x:.6g}: a {kind} crossing where the stability of the trivial state does not "
+                         f"change (a double root: the first order is degenerate here; use order=2)"
+                         if res.order == 1 else f"{sig.name} = {x:.6g}: no change of stability")
+        found.append(entry)
+    # symbolic roots of det J that are crossings, with their values in order
+    sym_vals = []
     for r in roots:
         rv = r.subs({k: v for k, v in vals.items() if k != sig})
-        if rv.free_symbols:
-            numeric.append(None)
-            continue
-        c = complex(rv)
-        if abs(c.imag) > 1e-12:
-            numeric.append(None)
-            continue
-        numeric.append({"sigma": c.real, "excitation": float(exc(c.real)) if exc else None})
-    return {"detuning": sig, "determinant": det, "roots": roots, "values": numeric,
-            "excitation_symbol": exc_sym, "notes": notes}
+        c = complex(rv) if not rv.free_symbols else None
+        sym_vals.append(c)
+    if res.order >= 2 and not left:
+        # report the truncated symbolic root's value (the reconstituted J carries higher-order junk)
+        ev_eps = abs(float(vals.get(eps, 0.0)))
+        tol = max(1e-7, 10 * ev_eps ** res.order)
+        for f in found:
+            near = [c.real for c in sym_vals if c is not None and abs(c.imag) <= 1e-9
+                    and abs(c.real - f[sig.name]) <= tol * (1 + abs(f[sig.name]))]
+            if f["kind"] == "real" and near:
+                x = min(near, key=lambda z: abs(z - f[sig.name]))
+                f[sig.name] = x
+                f["excitation"] = float(exc(x)) if exc else None
+    kept_roots = []
+    for r, c in zip(roots, sym_vals):
+        # a symbolic root is reported when it is one of the crossings found (or cannot be evaluated)
+        if c is None or left or any(f["kind"] == "real" and abs(f[sig.name] - c.real) <= 1e-7 * (1 + abs(c.real))
+                                    and abs(c.imag) <= 1e-9 for f in found):
+            kept_roots.append(r)
+    numeric = found
+    return {"detuning": sig, "determinant": det, "roots": kept_roots, "values": numeric,
+            "excitation_symbol": exc_sym, "notes": notes, "hurwitz": hurwitz, "degenerate": degenerate,
+            "order": res.order}
 
 
 # ---------------------------------------------------------------- results
@@ -653,6 +784,16 @@ class MMSResponse:
             return pd.DataFrame(d["folds"])
         if self.what == "stability_boundaries":
             return pd.DataFrame([v for v in d["values"] if v is not None])
+        if self.what == "eigenvalues":
+            rows = []
+            for st in d["states"]:
+                row = {"detuning": st["detuning"], "growth_rate": st["growth_rate"], "stable": st["stable"]}
+                row.update({f"a{r + 1}": a for r, a in enumerate(st["amplitudes"])})
+                row.update({f"lambda{k + 1}": complex(z) for k, z in enumerate(st["eigenvalues"])})
+                rows.append(row)
+            return pd.DataFrame(rows)
+        if self.what == "first_order_solution":
+            return pd.DataFrame([{"coordinate": c, "u1": d["u1"][c], "mean": d["mean"][c]} for c in d["u1"]])
         return pd.DataFrame([{k: v for k, v in d.items()}])
 
     def plot(self, path: str | Path | None = None, **kw):
@@ -664,7 +805,11 @@ class MMSResponse:
     def to_jsonable(self) -> dict:
         def conv(v):
             if isinstance(v, np.ndarray):
+                if np.iscomplexobj(v):
+                    return [{"re": float(z.real), "im": float(z.imag)} for z in v.ravel()]
                 return v.tolist()
+            if isinstance(v, (complex, np.complexfloating)):
+                return {"re": float(v.real), "im": float(v.imag)}
             if isinstance(v, (np.floating, np.integer, np.bool_)):
                 return v.item()
             if isinstance(v, sp.Basic):
@@ -697,9 +842,29 @@ class MMSResponse:
             rows = [f"  a = {p['a']:.8g} at detuning {p['sigma']:.8g} (excitation {p['excitation']:.8g})" for p in d["folds"]]
             return "\n".join([f"{head} {len(rows)} fold point(s)"] + rows)
         if self.what == "stability_boundaries":
-            rows = [f"  {d['detuning']} = {sp.sstr(r)}" + (f"  = {v['sigma']:.8g} (excitation {v['excitation']})" if v else "")
-                    for r, v in zip(d["roots"], d["values"])]
+            name = str(d["detuning"])
+            rows = [f"  {name} = {sp.sstr(r)}  (det J = 0)" for r in d["roots"]]
+            for v in d["values"]:
+                exc = f" (excitation {v['excitation']:.10g})" if v.get("excitation") is not None else ""
+                rows.append(f"  {v['kind']} crossing at {name} = {v[name]:.10g}{exc}"
+                            + ("" if v["changes_stability"] else ": stability does not change"))
+            if not d["values"]:
+                rows.append("  none found at the parameter values")
+            rows += [f"  note: {n}" for n in d.get("notes", ())]
             return "\n".join([head] + rows)
+        if self.what == "eigenvalues":
+            rows = []
+            for st in d["states"][:20]:
+                ev = ", ".join(f"{z.real:.6g}{z.imag:+.6g}j" for z in np.asarray(st["eigenvalues"]))
+                rows.append(f"  {d['detuning']} = {st['detuning']:.6g}, amplitudes "
+                            f"{', '.join(f'{a:.6g}' for a in st['amplitudes'])}: growth rate "
+                            f"{st['growth_rate']:.6g} per unit t ({st['stability']}); "
+                            f"eigenvalues [{ev}]")
+            more = ["  ..."] if len(d["states"]) > 20 else []
+            return "\n".join([f"{head} {len(d['states'])} state(s); {d['time_unit']}"] + rows + more)
+        if self.what == "first_order_solution":
+            rows = [f"  {c}1 = {d['u1'][c]}   (mean {d['mean'][c]})" for c in d["u1"]]
+            return "\n".join([f"{head} {d['form']}"] + rows)
         if self.what == "steady_states":
             st = d["states"]
             rows = [f"  detuning {s.detuning:.6g}: amplitudes {', '.join(f'{a:.6g}' for a in s.amplitudes)} "
@@ -726,31 +891,133 @@ def _grid(spec: Any, key: str) -> np.ndarray:
     raise DesignError(f"evaluate.{key} = {spec!r} must be a number, a list or {{from, to, points}}")
 
 
-_KNOWN = {"frequency_response", "steady_states", "backbone", "peak", "folds", "stability_boundaries"}
+#: Keys each ``[[evaluate]]`` kind accepts besides ``what``, ``parameters`` and the detuning sweep.
+_KEYS: dict[str, set[str]] = {
+    "frequency_response": {"mode", "plot", "a_max", "search_points"},
+    "steady_states": {"starts", "radius", "seed"},
+    "backbone": {"mode", "a", "amplitudes"},
+    "peak": {"mode", "a_max"},
+    "folds": {"mode", "a_max", "search_points"},
+    "stability_boundaries": {"detuning"},
+    "eigenvalues": {"state", "starts", "radius", "seed"},
+    "first_order_solution": set(),
+}
+_KNOWN = set(_KEYS)
+#: Kinds that sweep a detuning (the sweep key is the detuning's own name).
+_SWEEPS = {"frequency_response", "steady_states", "eigenvalues"}
+
+
+def _positive_number(request: dict, key: str, integer: bool = False, lo: float = 0.0, hi: float = np.inf):
+    v = request[key]
+    ok = isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) and lo < v <= hi
+    if integer:
+        ok = ok and float(v).is_integer()
+    if not ok:
+        kind = "an integer" if integer else "a number"
+        raise DesignError(f"evaluate.{key} = {v!r} must be {kind} in ({lo:g}, {hi:g}]")
+    return int(v) if integer else float(v)
+
+
+def _check_overrides(res: SolvabilityResult, params: dict) -> None:
+    """Refuse an override of a name the case does not have (it would be ignored silently)."""
+    known = {z.name for z in res.system.parameters} | {z.name for z in res.detunings} | {res.ordered.eps.name}
+    for k, v in params.items():
+        if k not in known:
+            raise DesignError(f"evaluate.parameters.{k}: {k!r} is not a parameter or detuning of the case; "
+                              f"known are {sorted(known)}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            raise DesignError(f"evaluate.parameters.{k} = {v!r} must be a finite number")
+
+
+def slow_flow_eigenvalues(res: SolvabilityResult, detuning_values: Sequence[float], *, state: str = "steady",
+                          detuning: str | None = None, parameters: dict | None = None, **search) -> list[dict]:
+    """Eigenvalues of the slow flow (Cartesian Jacobian) and growth rates at states of the case.
+
+    ``state = "trivial"``: the state ``p = q = 0`` at each detuning (unforced cases: parametric
+    resonances); ``"steady"``: every fixed point found by :func:`steady_states` (``search``:
+    ``starts``, ``radius``, ``seed``). The eigenvalues ``lambda`` are per unit slow time
+    ``T1 = eps t``; the growth rate per unit time ``t`` is ``eps * max Re(lambda)`` (the
+    perturbation grows like ``exp(eps Re(lambda) t)``; for the Mathieu equation
+    ``u'' + (delta + 2 eps cos 2t) u = 0`` at ``delta = 1 + eps delta1``, ``eps/2 sqrt(1 - delta1**2)``,
+    Nayfeh & Mook 1979, Sec. 5.2).
+    """
+    if state not in ("steady", "trivial"):
+        raise DesignError(f"evaluate.state = {state!r}; allowed are 'steady' and 'trivial'")
+    vals = _values(res, parameters)
+    eps_v = vals.get(res.ordered.eps)
+    if eps_v is None:
+        raise DesignError(f"eigenvalues: no value for the small parameter {res.ordered.eps} (growth rate per unit t)")
+    out: list[dict] = []
+    if state == "steady":
+        for st in steady_states(res, detuning_values, detuning=detuning, parameters=parameters, **search):
+            ev = np.asarray(st.eigenvalues, complex)
+            out.append({"detuning": st.detuning, "amplitudes": list(st.amplitudes), "eigenvalues": ev,
+                        "growth_rate": float(eps_v * ev.real.max()), "stable": st.stable,
+                        "stability": _stability_word(ev)})
+        return out
+    sig = _detuning_symbol(res, detuning)
+    z0 = {z: 0 for z in res.cartesian_state}
+    if any(sp.expand(e.subs(z0)) != 0 for e in res.cartesian):
+        raise DerivationError("the trivial state p = q = 0 is not a fixed point of this case (forced): use state = 'steady'")
+    f, j = _cart_functions(res, sig, vals)
+    n = len(res.cartesian_state)
+    for sv in np.atleast_1d(np.asarray(detuning_values, float)):
+        extra = (sv,) if sig is not None else ()
+        ev = np.linalg.eigvals(np.asarray(j(*np.zeros(n), *extra), float).reshape(n, n))
+        out.append({"detuning": float(sv), "amplitudes": [0.0] * (n // 2), "eigenvalues": ev,
+                    "growth_rate": float(eps_v * ev.real.max()), "stable": bool(ev.real.max() < 0),
+                    "stability": _stability_word(ev)})
+    return out
+
+
+def _stability_word(ev: np.ndarray) -> str:
+    """"stable", "unstable", or "neutral" (largest real part zero to 1e-10 of the spectrum: a centre,
+    whose stability the order solved cannot decide)."""
+    m = float(np.max(ev.real))
+    tol = 1e-10 * (1.0 + float(np.max(np.abs(ev))))
+    return "neutral" if abs(m) <= tol else ("stable" if m < 0 else "unstable")
 
 
 def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
-    """Carry out one ``[[evaluate]]`` request (vocabulary in the module docstring)."""
+    """Carry out one ``[[evaluate]]`` request (vocabulary in the module docstring and in
+    ``docs/oscillator_files.md``)."""
     what = request.get("what")
     if what not in _KNOWN:
         raise DesignError(f"evaluate.what = {what!r}; allowed are {sorted(_KNOWN)}")
     params = request.get("parameters", {})
     if not isinstance(params, dict):
         raise DesignError(f"evaluate.parameters = {params!r} must be a table name = value")
+    _check_overrides(res, params)
     mode = request.get("mode")
+    if mode is not None and (isinstance(mode, bool) or not isinstance(mode, int) or not 0 <= mode < len(res.a)):
+        raise DesignError(f"evaluate.mode = {mode!r} must be a mode index in 0..{len(res.a) - 1}")
     dets = [s.name for s in res.detunings]
-    sweep_key = next((k for k in request if k in dets), None)
-    allowed = {"what", "parameters", "mode", "plot", "a", "amplitudes", "detuning", "starts", "radius"} | set(dets)
+    sweeps = [k for k in request if k in dets]
+    if len(sweeps) > 1:
+        raise DesignError(f"evaluate: sweeps of several detunings {sweeps}; sweep one, give the others in parameters")
+    sweep_key = sweeps[0] if sweeps else None
+    allowed = {"what", "parameters"} | _KEYS[what] | (set(dets) if what in _SWEEPS else set())
     extra = sorted(set(request) - allowed)
     if extra:
         raise DesignError(f"evaluate: unknown key(s) {extra} for what = {what!r}; allowed are {sorted(allowed)}")
+    a_max = _positive_number(request, "a_max") if "a_max" in request else None
+    search_points = _positive_number(request, "search_points", True, 1, 1e6) if "search_points" in request else 2000
+    search = {}
+    if "starts" in request:
+        search["starts"] = _positive_number(request, "starts", True, 0, 10000)
+    if "radius" in request:
+        search["radius"] = _positive_number(request, "radius")
+    if "seed" in request:
+        search["seed"] = _positive_number(request, "seed", True, -1, 2**32)
     rel = None
     if what in ("frequency_response", "peak", "folds") or (what == "backbone" and res.gamma):
         rel = FrequencyResponseRelation.from_solvability(res, mode=mode)
+    if what in _SWEEPS and sweep_key is None:
+        example = dets[0] if dets else "sigma"
+        raise DesignError(f"evaluate: {what} needs a sweep of the detuning {dets}, e.g. "
+                          f"{example} = {{from = -1, to = 1, points = 201}} (or a list of values)")
     data: dict[str, Any] = {}
     if what == "frequency_response":
-        if sweep_key is None:
-            raise DesignError(f"evaluate: frequency_response needs a sweep of the detuning {dets}, e.g. {dets[0] if dets else 'sigma'} = {{from = -1, to = 1, points = 201}}")
         grid = _grid(request[sweep_key], sweep_key)
         data = rel.amplitudes(grid, params)
         data["sigma_grid"] = grid
@@ -761,16 +1028,19 @@ def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
             pass
         if len(rel.branches) == 2:
             try:
-                data["fold_points"] = rel.folds(params)
+                data["fold_points"] = rel.folds(params, points=search_points, a_max=a_max)
                 data["peak"] = rel.peak(params)
             except DerivationError:
                 pass
     elif what == "steady_states":
-        if sweep_key is None:
-            raise DesignError(f"evaluate: steady_states needs detuning values {dets}")
         grid = _grid(request[sweep_key], sweep_key)
-        kw = {k: request[k] for k in ("starts", "radius") if k in request}
-        data = {"states": steady_states(res, grid, detuning=sweep_key, parameters=params, **kw), "sigma_grid": grid}
+        data = {"states": steady_states(res, grid, detuning=sweep_key, parameters=params, **search), "sigma_grid": grid}
+    elif what == "eigenvalues":
+        grid = _grid(request[sweep_key], sweep_key)
+        data = {"states": slow_flow_eigenvalues(res, grid, state=request.get("state", "steady"), detuning=sweep_key,
+                                                parameters=params, **search),
+                "detuning": sweep_key, "time_unit": f"growth_rate per unit t; eigenvalues per unit {res.T1} = "
+                                                   f"{res.ordered.eps}*t"}
     elif what == "backbone":
         if "a" in request:
             a = _grid(request["a"], "a")
@@ -784,16 +1054,26 @@ def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
         left = expr.free_symbols - {res.a[r]}
         if left:
             raise DesignError(f"backbone: no value for {sorted(s.name for s in left)}")
-        f = sp.lambdify(res.a[r], expr, "numpy")
+        f = sp.lambdify(res.a[r], expr, "numpy", dummify=True)
         data = {"a": a, "frequency": np.asarray(f(a), float) * np.ones_like(a)}
         if rel is not None:
             data["sigma"] = rel.backbone_sigma(a, params)
     elif what == "peak":
         data = rel.peak(params)
+        if a_max is not None and data["a"] > a_max:
+            raise DerivationError(f"the peak amplitude {data['a']:.6g} is above a_max = {a_max:g}")
     elif what == "folds":
-        data = {"folds": rel.folds(params)}
+        data = {"folds": rel.folds(params, points=search_points, a_max=a_max)}
     elif what == "stability_boundaries":
         data = stability_boundaries(res, detuning=request.get("detuning"), parameters=params)
+        if data["degenerate"] and res.order == 1 and res.requested_order is None:
+            # automatic order met a double root where stability does not change: go to second order
+            res2 = solvability_conditions(res.system, res.case, order=2, hard_excitation=res.hard_excitation)
+            data = stability_boundaries(res2, detuning=request.get("detuning"), parameters=params)
+            data["notes"].insert(0, "first order degenerate (a double root where the stability does not change): "
+                                    "derived again at second order")
+    elif what == "first_order_solution":
+        data = res.first_order_solution(parameters=params)
     out = MMSResponse(res, what, dict(request), data, rel)
     if "plot" in request:
         out.plot(request["plot"])
