@@ -156,11 +156,11 @@ def test_configuration_equations_at_rest(system):
 
 
 def test_frozen_equations_against_numpy_eq34(system):
-    """The frozen Eq. (34) Function against the same equation assembled in numpy."""
+    """The frozen ideal-drive Eq. (34) Function against the same equation assembled in numpy
+    (an ideal drive holds θ̈ = 0: no rotor term)."""
     f = system.equations("frozen", angle=0.4)
     M, K = system.matrices(0.4, independent=False)
     T = system.T
-    Ue = system.kinematic_coefficients(0.4)[1][0]
     F = system.self_excitation(theta0=0.4)
     C, _ = system.damping(T.T @ M @ T, T.T @ K @ T)
     rng = np.random.default_rng(3)
@@ -169,9 +169,37 @@ def test_frozen_equations_against_numpy_eq34(system):
         q = rng.normal(size=T.shape[1]) * 1e-6
         dq = rng.normal(size=T.shape[1]) * 1e-4
         U, dU = T @ q, T @ dq
-        rhs = F.evaluate(np.array(t), include_mean=False) - M @ Ue * c.crank_acceleration(t, U) - K @ U - c.K01(t) @ U
+        rhs = F.evaluate(np.array(t), include_mean=False) - K @ U - c.K01(t) @ U
         ddq = np.linalg.solve(T.T @ M @ T, T.T @ rhs - C @ dq)
         np.testing.assert_allclose(np.array(f(t, U, dU)).ravel(), T @ ddq, rtol=1e-8, atol=1e-10 * np.abs(T @ ddq).max())
+
+
+def test_coupled_frozen_equations_against_numpy(system):
+    """The coupled Eq. (34) (rotor angle a state) against the same equations in numpy:
+    [[M, m], [mᵀ, J]] [q̈, δ̈] = [Tᵀ(F_U − K01 U) − K q, F_θ + T_d + J₀UᵀK_ε(t)U] − C [q̇, δ̇]."""
+    from motorlink.model.coupled_motion import coupled_damping
+
+    f = system.coupled_equations("frozen", angle=0.4)
+    op = system.coupled(0.4)
+    o = system.design.options
+    C = coupled_damping(op, o.damping_kind, o.damping_ratio)
+    F = system.self_excitation(theta0=0.4)
+    R = system.rotor_inertia_torque(theta0=0.4)
+    c, k = system.coupling, system.kloss
+    T = system.T
+    nq = T.shape[1]
+    rng = np.random.default_rng(5)
+    for t in (0.01, 0.2):
+        x = rng.normal(size=2 * (nq + 1) + 1) * 1e-5
+        q, dl, dq, ddl, Td = x[:nq], x[nq], x[nq + 1:2 * nq + 1], x[2 * nq + 1], x[-1]
+        U = T @ q
+        w = c.magnetic_frequency * t
+        Tm = c.J0 * (U @ c.K_eps[0] @ U + U @ c.K_eps[1] @ U * math.cos(w) + U @ c.K_eps[2] @ U * math.sin(w))
+        rhs = np.r_[T.T @ (F.evaluate(np.array(t), include_mean=False) - c.K01(t) @ U) - op.Kq @ q,
+                    R.evaluate(np.array(t), include_mean=False)[0] + Td + Tm] - C @ np.r_[dq, ddl]
+        acc = np.linalg.solve(op.full_mass(), rhs)
+        want = np.r_[dq, ddl, acc, (-k.damping * ddl - Td) / k.rotor_time_constant]
+        np.testing.assert_allclose(np.array(f(t, x)).ravel(), want, rtol=1e-8, atol=1e-10 * np.abs(want).max())
 
 
 def test_frozen_mass_force_and_spectrum_plot(system, tmp_path):

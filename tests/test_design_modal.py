@@ -8,9 +8,12 @@ numerical method); the eigenvalues of the linearised Eq. (34) in q-space.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import math
 
 import numpy as np
+import scipy.linalg as sl
 import pytest
 import sympy as sp
 
@@ -46,22 +49,40 @@ def analysis1():
 
 @pytest.mark.parametrize("name,motor", [("paper-1links", True), ("paper-2links", False)])
 def test_modal_rhs_is_projected_eq34(name, motor):
-    """Eq. (36) from the modal arrays == φᵀ M (Eq. 34 right-hand side at U = φη), all modes."""
+    """Eq. (36) from the modal arrays == the projection of Eq. (34), all modes.
+
+    Ideal drive (no motor): φᵀM (Eq. 34 at U = φη). With the motor: Ψᵀ M_c (coupled Eq. 34
+    with the rotor angle as a state, model/coupled_motion.py, at q = φ_q η, δ = ψ_θ η), at
+    rest in velocity (the full model's electromechanical torque is a lag state, the modal one
+    its frequency-domain damping c(ω_r); velocities are compared in test_design_response)."""
     s = build_system(name, include_motor=motor)
     n = s.dofmap.n_independent
     ms = s.modal(n)
-    eq34 = s.equations("frozen")
-    M = s.matrices(0.0, independent=False)[0]
     f36 = modal_rhs(ms)
     p = [s.design.operating.crank_speed, s.design.magnetic_frequency]
     rng = np.random.default_rng(3)
+    if motor:
+        eq = s.coupled_equations("frozen")
+        op = s.coupled(0.0)
+        phi_q = np.linalg.pinv(s.T) @ ms.phi
+        Psi = np.vstack([phi_q, ms.rotor_participation[None, :]])
+        nq = s.T.shape[1]
+    else:
+        eq34 = s.equations("frozen")
+        M = s.matrices(0.0, independent=False)[0]
     for _ in range(5):
         eta = rng.normal(size=n) * 1e-3
-        deta = rng.normal(size=n) * 1e-1
+        deta = np.zeros(n) if motor else rng.normal(size=n) * 1e-1
         t = float(rng.uniform(0, 1))
         lhs = np.asarray(f36(t, eta, deta, p)).ravel()
-        ddU = np.asarray(eq34(t, ms.phi @ eta, ms.phi @ deta)).ravel()
-        rhs = ms.phi.T @ M @ ddU
+        if motor:
+            x = np.zeros(2 * (nq + 1) + 1)
+            x[:nq + 1] = Psi @ eta
+            acc = np.asarray(eq(t, x)).ravel()[nq + 1: 2 * nq + 2]
+            rhs = Psi.T @ op.full_mass() @ acc
+        else:
+            ddU = np.asarray(eq34(t, ms.phi @ eta, ms.phi @ deta)).ravel()
+            rhs = ms.phi.T @ M @ ddU
         np.testing.assert_allclose(lhs, rhs, rtol=0, atol=1e-10 * np.abs(rhs).max())
 
 
@@ -70,7 +91,7 @@ def test_oscillators_are_eq36_term_by_term(modal1):
     retained so that every ε-group (K011..K013, K0ε1..K0ε3, rotor feedback, damping) is non-zero."""
     rot = [m + 1 for m in range(modal1.count) if np.abs(modal1.phi[:2, m]).max() > 1e-9]
     modes = (1, 2, rot[0], rot[1])
-    co = modal_coefficients(modal1, modes)
+    co = replace(modal_coefficients(modal1, modes), damping_matrix=None)  # the engine's damping is diagonal
     sz = co.sizes()
     assert all(sz[k] > 0 for k in ("max|K011|", "max|K012|", "max|K013|", "max|K0eps1|", "max|K0eps2|",
                                     "max|K0eps3|"))
@@ -95,18 +116,20 @@ def test_oscillators_are_eq36_term_by_term(modal1):
 
 def test_effective_frequencies_match_linearised_eq34(sys1, modal1):
     """Eigenfrequencies of the constant linear part of Eq. (36) (all modes) equal those of the
-    linearised Eq. (34) in q-space: Mq⁻¹ Tᵀ(K + K11 + M U_ε U_ε1ᵀ)T (independent assembly)."""
-    M, K = sys1.matrices(0.0, independent=False)
-    Ue = sys1.kinematic_coefficients(0.0)[1][0]
-    c = sys1.coupling
+    linearised coupled Eq. (34): K_c + K11 against [[M, m], [mᵀ, J]] (independent assembly of the
+    full symmetric pencil, its zero rigid mode dropped)."""
+    op = sys1.coupled(0.0)
     T = sys1.T
-    A = np.linalg.solve(T.T @ M @ T, T.T @ (K + c.K1[0] + M @ np.outer(Ue, c.U_eps1)) @ T)
-    ref = np.sort(np.sqrt(np.linalg.eigvals(A).real)) / (2 * math.pi)
+    Kc = op.full_stiffness()
+    Kc[:-1, :-1] += T.T @ sys1.coupling.K1[0] @ T
+    lam = np.sort(sl.eigh(Kc, op.full_mass(), eigvals_only=True))
+    ref = np.sqrt(np.maximum(lam[1:], 0)) / (2 * math.pi)
     got = effective_frequencies(modal1)
-    np.testing.assert_allclose(got, ref, rtol=1e-8)
-    # the rotor feedback softens mode 1 by far more than a "small" term: ~12 %
-    assert got[0] < 0.92 * modal1.frequencies_hz[0]
-
+    np.testing.assert_allclose(got, ref, rtol=1e-7)
+    assert abs(lam[0]) < 1e-6 * lam[1]
+    # the finite rotor inertia RAISES ω1 (a constraint released): 31.67 Hz against 28.67 Hz
+    ideal = sys1.natural_frequencies(0.0, 1, drive="ideal")[0]
+    assert got[0] > 1.08 * ideal
 
 def test_textbook_linear_resonance_damping_only(modal1):
     """Damping as the only ε-term: the MMS peak of kΩ1 ≈ ω1 is the textbook f/(2 ω μ) at σ = 0
@@ -157,26 +180,24 @@ def test_analysis_plot(analysis1, tmp_path):
 
 
 def test_mms_against_harmonic_balance():
-    """MMS relation vs HB continuation of the same Eq. (36) (1-links, 6Ω1 ≈ ω1).
+    """MMS relation vs HB continuation of the same Eq. (36) (1-links, 6Ω1 ≈ ω1, coupled modes).
 
-    Damping only: first-order MMS is exact to O(ξ²): 0.3 % in the peak frequency (the HB
-    points are ~0.16 % apart), 1 % in amplitude.  All ε-terms: the rotor feedback is
-    |b1 u1|/ω1² ≈ 0.22, not small; first order then misses the peak frequency by O(ε²/8)
-    and the amplitude by the factor ω1/ω1,eff (the exact resonance is at ω1,eff) - checked
-    to 3 % against that ratio, and to 1.5 % in frequency.  H = 8 harmonics of Ω1 suffice: the
-    linkage-mode equations are linear in η, so harmonic 6 does not mix with the others.
+    With the rotor coupling exact in the O(1) operator the remaining ε-terms on the linkage
+    modes are the damping (K011-K013 and K0ε vanish there in the paper's model), so first-order
+    MMS is exact to O(ξ²): measured 0.011 % in the peak frequency and 0.032 % in amplitude (all
+    ε-terms), where the old O(ε) rotor feedback gave +0.8 % / −12 %. Allowed 0.1 % / 0.3 %.
+    H = 8 harmonics of Ω1 suffice: the linkage-mode equations are linear in η.
     """
     from motorlink.analysis.design_response import paper_frequency_response
 
     a = paper_frequency_response("paper-1links", "6*Omega1 - omega1", epsilon_terms=("damping",), harmonics=8, span=0.06)
-    assert abs(a.agreement["peak_frequency_rel_diff"]) < 3e-3
-    assert abs(a.agreement["peak_amplitude_rel_diff"]) < 1e-2
+    assert abs(a.agreement["peak_frequency_rel_diff"]) < 1e-3
+    assert abs(a.agreement["peak_amplitude_rel_diff"]) < 3e-3
     b = paper_frequency_response("paper-1links", "6*Omega1 - omega1", harmonics=8, span=0.06)
-    assert abs(b.agreement["peak_frequency_rel_diff"]) < 1.5e-2
+    assert abs(b.agreement["peak_frequency_rel_diff"]) < 1e-3
+    assert abs(b.agreement["peak_amplitude_rel_diff"]) < 3e-3
     ms = build_system("paper-1links").modal(23)
-    ratio = ms.frequencies_hz[0] / effective_frequencies(ms)[0]
-    got = b.agreement["numeric_peak_amplitude"] / b.agreement["mms_peak_amplitude"]
-    assert got == pytest.approx(ratio, rel=3e-2)
+    assert effective_frequencies(ms)[0] == pytest.approx(ms.frequencies_hz[0], rel=1e-9)  # no O(ε) linear term left
     assert "harmonic balance" in b.summary() and len(b.to_frame()) == len(b.excitation)
 
 

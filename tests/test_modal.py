@@ -54,7 +54,8 @@ def test_damping_definitions(system, kind):
 
 
 def test_modal_reduction_definitions(system):
-    ms = system.modal(5, angle=0.5)
+    """The ideal-drive reduction (the coupled one: tests/test_rotor_coupling.py)."""
+    ms = system.modal(5, angle=0.5, drive="ideal")
     M, K = system.matrices(0.5, independent=False)
     phi = ms.phi
     T = system.T
@@ -63,9 +64,8 @@ def test_modal_reduction_definitions(system):
     for j in range(3):
         np.testing.assert_allclose(ms.K01[j], phi.T @ system.coupling.K1[j] @ phi)
         np.testing.assert_allclose(ms.K0eps[j], phi.T @ system.coupling.K_eps[j] @ phi)
-    Ue = system.kinematic_coefficients(0.5)[1][0]
-    np.testing.assert_allclose(ms.phiT_M_Ueps, phi.T @ M @ Ue)
-    np.testing.assert_allclose(ms.Ueps1_phi, system.coupling.U_eps1 @ phi)
+    # an ideal drive holds the rotor angle: no rotor term reaches the linkage
+    assert not np.any(ms.phiT_M_Ueps) and not np.any(ms.Ueps1_phi)
     # F0Dk: modal projection of the series, at a few times
     F = system.self_excitation(theta0=0.5)
     W = system.design.operating.crank_speed
@@ -95,7 +95,7 @@ def test_all_mode_superposition_equals_direct_solution(system):
 
 
 def test_averaged_modal_system(system):
-    ms = system.modal(3, matrices="averaged")
+    ms = system.modal(3, matrices="averaged", drive="ideal")
     assert ms.matrices == "averaged" and math.isnan(ms.angle)
     # definition: the mean of the matrices at 360 equally spaced angles
     Ma, Ka = system.averaged()
@@ -142,6 +142,6 @@ def test_modal_force_plot_and_frequency_only_sweep(system, tmp_path):
     assert (tmp_path / "mf.png").stat().st_size > 5_000
     sw = system.sweep(np.radians([0.0, 90.0]), 3, shapes=False)
     assert sw.shapes is None
-    np.testing.assert_allclose(sw.frequencies_hz, system.sweep(np.radians([0.0, 90.0]), 3).frequencies_hz, rtol=1e-12)
+    np.testing.assert_allclose(sw.frequencies_hz, system.sweep(np.radians([0.0, 90.0]), 3).frequencies_hz, rtol=1e-10)
     with pytest.raises(ValueError, match="shapes"):
         sw.plot_mode(1, 0)

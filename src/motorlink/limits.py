@@ -140,16 +140,19 @@ def check_kmax(kmax: Any, n_modes: int = 3) -> None:
         "(harmonics of the crank speed above 200 are beyond options.fourier_terms <= 200 of Eq. 31)", hint=_HINT)
 
 
-def check_simulation(duration: float, sample_rate: float, crank_speed: float, n_states: int) -> None:
+def check_simulation(duration: float, sample_rate: float, crank_speed: float, n_states: int, *,
+                     min_revolutions: float = 1.0) -> None:
     """Refuse a simulation shorter than one crank revolution or with more than :data:`MAX_SAMPLES` samples.
 
     Parameters
     ----------
     duration : simulated time [s].   sample_rate : output samples per second [Hz].
     crank_speed : Ω1 [rad/s].   n_states : states integrated (2 × DOFs or modes).
+    min_revolutions : the shortest duration in crank revolutions (0: any; the Python API
+        integrates short spans, the CLI's spectrum needs a revolution).
     """
     period = 2 * math.pi / crank_speed
-    if duration < period * (1 - 1e-9):
+    if min_revolutions > 0 and duration < min_revolutions * period * (1 - 1e-9):
         raise DesignError(
             f"duration = {duration:.4g} s: shorter than one crank revolution 2 pi/Omega1 = {period:.4g} s "
             f"({crank_speed * 30 / math.pi:.4g} rpm); the response and its spectrum need at least one revolution "

@@ -238,7 +238,9 @@ class DesignTimeResponse:
         elastic modes of the coupled rotor–linkage operator).
     effective_hz : the lowest 5 frequencies of Eq. (36)'s constant linear part (with the
         mean magnetic stiffness K011; :func:`effective_frequencies`).
-    rotor_angle : (nt,) δ = θ − (θ0 + Ω1t), the rotor angle from steady rotation [rad] (motor only).
+    rotor_angle : (nt,) δ = θ − (θ0 + Ω1t), the rotor angle from steady rotation [rad] (motor only):
+        the full model's includes the rigid mode (the speed ripple driven by ½J'(θ)Ω1²), the modal
+        model's is the elastic part Σ ψ_θr η_r only.
     omega0_active : whether an Ω0 term (K012, K013, or φᵀMU_ε with K0ε2, K0ε3) reaches a mode
         the self-excitation forces; if not, Ω0 factors are not used as peak labels.
     omega0_hz, omega1_hz : Ω0, Ω1 [Hz].   labels : DOF labels.
@@ -460,7 +462,7 @@ def simulate_design(
     W1 = float(d.operating.crank_speed)
     W0 = float(d.magnetic_frequency)
     T = float(duration) if duration is not None else 10 * 2 * math.pi / W1
-    check_simulation(T, sample_rate, W1, 2 * system.T.shape[1])  # bounded work, >= 1 revolution (issue 12 §5)
+    check_simulation(T, sample_rate, W1, 2 * system.T.shape[1], min_revolutions=0)  # bounded work (issue 12 §5)
     nt = int(round(T * sample_rate)) + 1
     tgrid = np.linspace(0.0, T, nt)
     ix, iy, link = _node_dofs(system, node)
@@ -543,6 +545,11 @@ def simulate_command(design: Any, *, duration: float | None = None, no_motor: bo
     labelled spectrum to ``plot`` when given and returns the summary (or JSON with the peaks
     and the decimated coupler-midpoint response).
     """
+    if duration is not None:
+        from ..design import load_design
+
+        d = design if hasattr(design, "operating") else load_design(str(design))
+        check_simulation(float(duration), 2000.0, float(d.operating.crank_speed), 0)  # >= 1 revolution
     if model == "modal" and modes is None:
         from ..model import build_system
 

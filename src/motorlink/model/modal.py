@@ -236,9 +236,10 @@ class ModeSweep:
     def __str__(self) -> str:
         lo, hi = self.frequencies_hz.min(axis=0), self.frequencies_hz.max(axis=0)
         rng = ", ".join(f"f{r + 1} {lo[r]:.2f}-{hi[r]:.2f}" for r in range(self.count))
-        how = {"coupled": "with the motor, rotor angle free", "ideal": "ideal constant-speed drive"}[self.drive]
-        if self.drive == "ideal" and self.include_motor:
-            how += ", motor element"
+        if self.drive == "coupled":
+            how = "with the motor, rotor angle free"
+        else:
+            how = ("motor element, " if self.include_motor else "without the motor: ") + "ideal constant-speed drive"
         text = f"ModeSweep {self.design_name!r} ({how}), {self.angles.size} crank angles: {rng} Hz"
         if self.rigid_mode is not None:
             text += f"\n  {self.rigid_mode}"
