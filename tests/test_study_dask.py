@@ -87,3 +87,32 @@ def test_a_worker_killed_during_a_task(client, tmp_path):
     assert killed, "no worker was killed"
     assert (ds["status"].values == STATUS["ok"]).all()  # the lost task was run again elsewhere
     check_serial(ds, st)
+
+
+def test_cli_against_a_scheduler_address_with_resume(client, tmp_path, capsys):
+    """``motorlink study FILE --scheduler ADDRESS --out DIR``, then ``--resume`` (nothing left)."""
+    from motorlink.cli import main
+    from motorlink.study import open_results
+
+    f = tmp_path / "s.toml"
+    f.write_text('name = "sched"\ndesign = "paper-1links"\nquantities = ["frequencies"]\n'
+                 '[[grid]]\nfield = "links.coupler.thickness"\nvalues = ["4 mm", "6 mm"]\n'
+                 '[options]\nmodes = 2\ncrank_angles = 8\n')
+    address = client.scheduler.address
+    out = tmp_path / "out"
+    assert main(["study", str(f), "--scheduler", address, "--out", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "2 designs (pending 0, ok 2" in text and "2 worker(s)" in text
+    first = open_results(out)
+    assert main(["study", str(f), "--scheduler", address, "--out", str(out), "--resume", "--no-progress"]) == 0
+    again = open_results(out)
+    np.testing.assert_array_equal(first["frequency_min"].values, again["frequency_min"].values)
+    st = load_study_for_check(f)
+    for i in range(2):
+        np.testing.assert_array_equal(first["frequency_min"].values[i], evaluate_point(st, i)["values"]["frequency_min"])
+
+
+def load_study_for_check(path):
+    from motorlink.study import load_study
+
+    return load_study(path)

@@ -86,6 +86,7 @@ class StudyAccessor:
                     if a.size:
                         lines.append(f"  {name}: {a.min():.4g} .. {a.max():.4g} {v.attrs.get('units', '')}")
         if "wall_seconds" in ds.attrs:
-            lines.append(f"  this run: {ds.attrs['wall_seconds']:.1f} s wall, {ds.attrs['compute_seconds']:.1f} s of "
-                         f"compute on {ds.attrs['workers']} worker(s), overhead {100 * ds.attrs['overhead_fraction']:.0f} %")
+            lines.append(f"  this run: {ds.attrs.get('startup_seconds', 0.0):.1f} s startup, {ds.attrs['wall_seconds']:.1f} s "
+                         f"wall, {ds.attrs['compute_seconds']:.1f} s of compute on {ds.attrs['workers']} worker(s), "
+                         f"overhead {100 * ds.attrs['overhead_fraction']:.0f} % of the compute")
         return "\n".join(lines)

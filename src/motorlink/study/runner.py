@@ -364,8 +364,10 @@ def run(study: Study | str | Path, client: Any = None, *, out: str | Path | None
     -------
     xarray.Dataset
         Dimensions: the grid axes (file order) and ``sample``, then ``mode``; coordinates
-        carry ``units``; ``status`` (flag_meanings) and ``reason`` per point; attrs
-        ``wall_seconds``, ``compute_seconds``, ``workers`` and ``overhead_fraction`` of this run.
+        carry ``units``; ``status`` (flag_meanings) and ``reason`` per point; attrs of this
+        run: ``startup_seconds`` (cluster start and worker warm-up), ``wall_seconds`` (from the
+        first task on), ``compute_seconds`` (sum over the points), ``workers`` and
+        ``overhead_fraction`` = (wall_seconds x workers - compute_seconds) / compute_seconds.
     """
     st = study if isinstance(study, Study) else load_study(study)
     if resume and out is None:
@@ -393,7 +395,8 @@ def run(study: Study | str | Path, client: Any = None, *, out: str | Path | None
     pending = np.flatnonzero(results.arrays["status"] == STATUS["pending"])
     show = sys.stderr.isatty() if progress is None else bool(progress)
     bar = _Progress(st.size, st.size - pending.size, show)
-    t0 = time.perf_counter()
+    t_start = time.perf_counter()
+    t0 = t_start  # reset once the workers are up (startup is reported apart)
     compute = 0.0
     n_workers = 0
 
@@ -422,6 +425,8 @@ def run(study: Study | str | Path, client: Any = None, *, out: str | Path | None
             else:
                 client.register_plugin(StudyWorkerPlugin(st), name=StudyWorkerPlugin.name)
             n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+            t0 = time.perf_counter()
+            bar.t0 = t0
             size = batch_size or int(min(64, max(1, math.ceil(pending.size / (8 * n_workers)))))
             _distributed(client, st, pending, size, store_items)
     except KeyboardInterrupt:
@@ -440,7 +445,8 @@ def run(study: Study | str | Path, client: Any = None, *, out: str | Path | None
     wall = time.perf_counter() - t0
     flat = results.flat_dataset()
     ds = _nd_dataset(flat)
-    ds.attrs.update({"wall_seconds": wall, "compute_seconds": compute, "workers": n_workers,
+    ds.attrs.update({"wall_seconds": wall, "startup_seconds": t0 - t_start, "compute_seconds": compute,
+                     "workers": n_workers,
                      "overhead_fraction": (wall * n_workers - compute) / compute if compute > 0 else 0.0})
     return ds
 

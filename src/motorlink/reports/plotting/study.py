@@ -219,12 +219,15 @@ def plot_sample_histograms(ds: Any, *, path: Any = None, bins: int = 30) -> Any:
                 ax.set_title(f"mode {m}: median {p50:.4g}\n5-95 %: {p5:.4g} .. {p95:.4g}", fontsize=7)
             if name == "resonance_margin":
                 ax.axvspan(0, float(ds.attrs.get("tolerance", 0.05)), color=COLORS[1], alpha=0.15, linewidth=0)
+                ax.set_xlim(left=0.0)
             ax.set_xlabel(("cycle-mean frequency" if name == "frequency_mean" else "resonance margin")
                           + (f" [{unit}]" if unit and unit != "1" else ""), fontsize=7)
             if c == 0:
                 ax.set_ylabel("samples")
+    pooled = [f"{d} ({ds.sizes[d]} values)" for d in _grid_dims(ds)]
     fig.suptitle(f"{ds.attrs.get('study_name', 'study')}: {ds.sizes['sample']} samples "
-                 f"(seed {ds.attrs.get('seed')}); lines: 5 / 50 / 95 %, shaded: margin below the tolerance", fontsize=8)
+                 f"(seed {ds.attrs.get('seed')})" + (f", pooled over {', '.join(pooled)}" if pooled else "")
+                 + "; lines: 5 / 50 / 95 %, shaded: margin below the tolerance", fontsize=8)
     if path is not None:
         save_figure(fig, path)
     return fig
