@@ -260,6 +260,8 @@ def _to_expr(text: str, key: str, coordinates: list[str], names: set[str],
         local[n] = _symbol(n)
     if extra_ok:
         for n in expression_names(text):
+            if n.startswith("__") or n.endswith("__"):
+                continue  # refused by the parser, with its column
             if n not in local and n not in coordinates:
                 _check_name(n, key)
                 local[n] = _symbol(n)

@@ -430,7 +430,8 @@ SREPR_CALLS: dict[str, Callable] = {
         "Add", "Mul", "Pow", "Symbol", "Dummy", "Integer", "Rational", "Float", "Function", "Derivative",
         "Integral", "Tuple", "MutableDenseMatrix", "ImmutableDenseMatrix", "Abs", "sign", "Piecewise",
         "Eq", "Ne", "Lt", "Le", "Gt", "Ge", "And", "Or", "Not", "Max", "Min", "re", "im",
-        "conjugate", "Heaviside", "DiracDelta", "KroneckerDelta")
+        "conjugate", "Heaviside", "DiracDelta", "KroneckerDelta", "StrictGreaterThan", "StrictLessThan",
+        "GreaterThan", "LessThan", "Equality", "Unequality")
 }
 SREPR_CALLS.update(FUNCTIONS)
 SREPR_CALLS["ExprCondPair"] = sp.functions.elementary.piecewise.ExprCondPair
