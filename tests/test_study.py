@@ -277,3 +277,21 @@ def test_figures_of_a_map_and_a_sampled_study(tmp_path):
         ds.study.plot_all(tmp_path)
     with pytest.raises(DesignError, match="two distinct grid axes"):
         ds.study.margin_map("braid_angle", "braid_angle")
+
+
+def test_frc_peak_equals_the_response_of_designs_at_those_speeds():
+    """frc_peak scales the self-excitation with (Omega1/Omega1_ref)^2 (Eq. 29-30, inertia force at
+    constant speed); recomputing the whole design at each crank speed is the independent path."""
+    from dataclasses import replace
+
+    from motorlink.design import paper_design
+
+    d = paper_design("1-links")
+    sp = np.array([270.0, 285.0, 300.0]) * 2 * math.pi / 60
+    v, _, p = evaluate_design(d, QuantityOptions(quantities=("frc_peak",), modes=3, frc_band=(sp[0], sp[-1]),
+                                                 frc_points=3))
+    assert not p
+    peaks = [evaluate_design(replace(d, operating=replace(d.operating, crank_speed=float(s))),
+                             QuantityOptions(quantities=("response",), modes=3))[0]["response_peak"] for s in sp]
+    np.testing.assert_allclose(v["frc_peak"], max(peaks), rtol=1e-10)
+    assert v["frc_peak_speed"] == sp[int(np.argmax(peaks))]
