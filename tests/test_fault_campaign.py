@@ -99,7 +99,9 @@ def run_cli(argv: list[str], timeout: int) -> tuple[int | None, str, str, float]
 
 
 def outcome(case: Case, tmp: Path) -> str:
-    """``"clean error"``, ``"correct result"`` or ``"defect: <why>"``."""
+    """``"clean error"``, ``"correct result"`` or ``"defect: <why>"``.
+
+    ``expect="either"``: a correct result, or a clean error that names a design field."""
     tmp.mkdir(parents=True, exist_ok=True)
     for name, content in case.files.items():
         p = tmp / name
@@ -123,6 +125,10 @@ def outcome(case: Case, tmp: Path) -> str:
     side = case.after(tmp) if case.after else None
     if side:
         return f"defect: side effect: {side}"
+    if case.expect == "either" and rc != 0:  # a correct result, or an error naming a design field
+        if rc == 1 and "error:" in err and any(f in err for f in DESIGN_FIELDS):
+            return "clean error"
+        return f"defect: exit {rc}, the error names no design field: {err.strip()[:300]!r}"
     if case.expect == "error":
         if rc == 0:
             return "defect: bad input accepted (exit 0)"
@@ -217,6 +223,23 @@ def json_frequencies(out: str, err: str, tmp: Path) -> str | None:
     return None
 
 
+def _design_fields() -> list[str]:
+    from motorlink.design.io import SCHEMA
+
+    out = []
+
+    def walk(node, prefix):
+        for k, v in node.items():
+            if isinstance(v, dict):
+                walk(v, prefix + k + ".")
+            else:
+                out.append(prefix + k)
+
+    walk(SCHEMA, "")
+    return out
+
+
+DESIGN_FIELDS = _design_fields()
 _REFERENCE: dict[str, list] = {}
 
 
@@ -305,6 +328,36 @@ def physics_default_cases() -> list[Case]:
              files={"d.toml": design_text({"mesh.crank": 50, "mesh.coupler": 50, "mesh.rocker": 50})}),
         Case("mesh 201 (out of range)", ["material", "{tmp}/d.toml"], names=("mesh.crank",),
              files={"d.toml": design_text({"mesh.crank": 201})}),
+        Case("stiff short shaft, soft long links (ill-conditioned)", ["modes", "{tmp}/d.toml"],
+             names=("motor.shaft.l13", "links.coupler.thickness", "double precision"),
+             files={"d.toml": design_text({"links.crank.length": "1 m", "links.coupler.length": "3 m",
+                                           "links.rocker.length": "2.5 m", "linkage.frame_length": "3 m",
+                                           **{f"links.{k}.{s}": "0.1 mm" for k in ("crank", "coupler", "rocker")
+                                              for s in ("width", "thickness")},
+                                           "motor.shaft.l13": "1 mm", "motor.shaft.diameter": "500 mm"})}),
+        Case("stubby links on a hair-thin shaft (was: 'destabilising magnetic stiffness')", ["modes", "{tmp}/d.toml"],
+             names=("links.crank.thickness", "motor.shaft.diameter", "double precision"),
+             files={"d.toml": design_text({"links.crank.length": "1 mm", "links.coupler.length": "3 mm",
+                                           "links.rocker.length": "2.5 mm", "linkage.frame_length": "3 mm",
+                                           **{f"links.{k}.thickness": "500 mm" for k in ("crank", "coupler", "rocker")},
+                                           "motor.shaft.l11": "2 m", "motor.shaft.l12": "2 m", "motor.shaft.l13": "2 m",
+                                           "motor.shaft.diameter": "1 mm"})}),
+        Case("thin section 1e-6 mm (was: 'destabilising magnetic stiffness')", ["modes", "{tmp}/d.toml"],
+             names=("links.crank.thickness",), files={"d.toml": design_text({"links.crank.thickness": "1e-6 mm"})}),
+        Case("shaft.l12 = 1.9e-273 (was: 'Eigenvalues did not converge')", ["modes", "{tmp}/d.toml"],
+             names=("motor.shaft.l12",), files={"d.toml": design_text({"motor.shaft.l12": 1.9e-273})}),
+        Case("fibre modulus 401 Pa (was: lamina K < 0, no field)", ["modes", "{tmp}/d.toml"],
+             names=("material.fibre.longitudinal_modulus",),
+             files={"d.toml": design_text({"material.fibre.longitudinal_modulus": 401})}),
+        Case("matrix shear modulus 2e-270 Pa (was: negative eigenvalue)", ["modes", "{tmp}/d.toml"],
+             names=("material.matrix.shear_modulus",),
+             files={"d.toml": design_text({"material.matrix.shear_modulus": 2.08859904214937e-270})}),
+        Case("shaft density 9e237 (was: mass matrix not positive definite)", ["modes", "{tmp}/d.toml"],
+             names=("motor.shaft.density",), files={"d.toml": design_text({"motor.shaft.density": 9.07e237})}),
+        Case("mmf_pole_pairs 1e30 (was: unnamed)", ["modes", "{tmp}/d.toml"], names=("motor.mmf_pole_pairs",),
+             files={"d.toml": design_text({"motor.mmf_pole_pairs": 10**30})}),
+        Case("crank too long (Grashof) names the lengths", ["modes", "{tmp}/d.toml"],
+             names=("links.crank.length", "linkage.frame_length"), files={"d.toml": design_text({"links.crank.length": 10.0})}),
         Case("unknown key with suggestion", ["material", "{tmp}/d.toml"], names=("links.crank.lenght", "length"),
              files={"d.toml": design_text({"links.crank.lenght": "210 mm"})}),
     ]
@@ -635,7 +688,7 @@ def _plausible_model_cases() -> list[Case]:
             if path == "linkage.crank_root_stiffness":
                 changes["linkage.crank_root"] = "spring"
             cases.append(Case(f"{path}={v}", ["modes", "{tmp}/d.toml", "--angles", "0:360:60", "--count", "5", "--json"],
-                              "ok", files={"d.toml": design_text(changes)}, check=json_frequencies, timeout=120))
+                              "either", files={"d.toml": design_text(changes)}, check=json_frequencies, timeout=120))
     return cases
 
 

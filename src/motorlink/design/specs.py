@@ -101,9 +101,17 @@ class Fibre:
             nu23 = self.poisson_23
             if not (-1.0 < nu23 < 1.0):
                 p.append(
-                    f"{prefix}.shear_modulus_23 = {self.shear_modulus_23!r}: gives ν_f23 = E_f2/(2 G_f23) - 1 = "
+                    f"{prefix}.shear_modulus_23 = {self.shear_modulus_23!r} with {prefix}.transverse_modulus = "
+                    f"{self.transverse_modulus!r}: gives ν_f23 = E_f2/(2 G_f23) - 1 = "
                     f"{nu23:.3g}, must lie in (-1, 1), i.e. G_f23 in ({self.transverse_modulus / 4:.3g}, inf) Pa"
                 )
+            else:  # a positive definite transversely isotropic compliance: (1 + ν23)(1 - ν23 - 2 ν12² E2/E1) > 0
+                k = 1.0 - nu23 - 2.0 * self.poisson_12**2 * self.transverse_modulus / self.longitudinal_modulus
+                if k <= 0:
+                    p.append(
+                        f"{prefix}.longitudinal_modulus = {self.longitudinal_modulus!r} with transverse_modulus = "
+                        f"{self.transverse_modulus!r}, poisson_12 = {self.poisson_12!r}: 1 - ν23 - 2 ν12² E2/E1 = "
+                        f"{k:.3g}, must be > 0 (the fibre's elastic constants are not positive definite)")
         return p
 
 
@@ -369,10 +377,10 @@ class MotorSpec:
             "rated_current",
         ):
             _positive(p, f"{prefix}.{f}", getattr(self, f))
-        for f in ("pole_pairs", "mmf_pole_pairs"):
+        for f, top in (("pole_pairs", 50), ("mmf_pole_pairs", 8)):  # mmf_pole_pairs: the symbolic model's range
             v = getattr(self, f)
-            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-                p.append(f"{prefix}.{f} = {v!r}: must be an integer >= 1")
+            if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= top):
+                p.append(f"{prefix}.{f} = {v!r}: must be an integer in [1, {top}]")
         if not (isinstance(self.slip, (int, float)) and 0.0 <= self.slip < 1.0):
             p.append(f"{prefix}.slip = {self.slip!r}: must lie in [0, 1)")
         r = self.breakdown_torque_ratio
@@ -582,6 +590,8 @@ class Design:
         )
         p += _linkage_geometry_problems(self.linkage)
         p += _plausibility_problems(self)
+        if not p:
+            p += _conditioning_problems(self)
         return p
 
     @property
@@ -642,12 +652,14 @@ def _linkage_geometry_problems(lk: Linkage) -> list[str]:
     #   |b - c| <= |d - a|  and  a + d <= b + c.
     if a + d > b + c:
         p.append(
-            f"linkage: crank + frame = {a + d:.6g} m > coupler + rocker = {b + c:.6g} m: "
+            f"links.crank.length + linkage.frame_length (crank + frame) = {a + d:.6g} m > links.coupler.length + "
+            f"links.rocker.length (coupler + rocker) = {b + c:.6g} m: "
             "the loop cannot close at crank angle 180 deg (the crank cannot turn a full revolution)"
         )
     if abs(b - c) > abs(d - a):
         p.append(
-            f"linkage: |coupler - rocker| = {abs(b - c):.6g} m > |frame - crank| = {abs(d - a):.6g} m: "
+            f"links.coupler.length, links.rocker.length: |coupler - rocker| = {abs(b - c):.6g} m > "
+            f"|frame - crank| = {abs(d - a):.6g} m (linkage.frame_length, links.crank.length): "
             "the loop cannot close at crank angle 0 deg (the crank cannot turn a full revolution)"
         )
     return p
@@ -694,6 +706,42 @@ def _length_range(p: list[str], name: str, value: float, kind: str, what: str) -
     p.append(msg)
 
 
+# field (below the design) -> (lowest, highest, shown unit, SI per shown unit): values outside are
+# typing or unit mistakes (e.g. a modulus in GPa written as a plain number of Pa).
+_RANGES: dict[str, tuple[float, float, str, float]] = {
+    **{f"fibre.{f}": (0.1e9, 1200e9, "GPa", 1e9) for f in
+       ("longitudinal_modulus", "transverse_modulus", "shear_modulus_12", "shear_modulus_23")},
+    "fibre.density": (100.0, 25000.0, "kg/m^3", 1.0),
+    "matrix.shear_modulus": (1e6, 100e9, "GPa", 1e9),
+    "matrix.density": (100.0, 25000.0, "kg/m^3", 1.0),
+}
+_MOTOR_RANGES: dict[str, tuple[float, float, str, float]] = {
+    "shaft.youngs_modulus": (1e9, 1200e9, "GPa", 1e9), "shaft.shear_modulus": (0.4e9, 500e9, "GPa", 1e9),
+    "shaft.density": (100.0, 25000.0, "kg/m^3", 1.0),
+    "rotor_mass": (1e-3, 1e5, "kg", 1.0), "rotor_inertia": (1e-8, 1e5, "kg*m^2", 1.0),
+    "permeability": (1e-7, 1e-4, "H/m", 1.0), "saturation": (0.5, 10.0, "", 1.0),
+    "rated_power": (1.0, 1e8, "W", 1.0), "rated_voltage": (1.0, 1e5, "V", 1.0), "rated_current": (1e-3, 1e5, "A", 1.0),
+    "stator_mmf": (0.0, 1e7, "A", 1.0), "rotor_mmf": (0.0, 1e7, "A", 1.0),
+}
+
+
+def _get(obj: object, dotted: str) -> object:
+    for part in dotted.split("."):
+        obj = getattr(obj, part, None)
+    return obj
+
+
+def _range_problems(p: list[str], obj: object, prefix: str, ranges: dict) -> None:
+    for path, (lo, hi, unit, scale) in ranges.items():
+        v = _get(obj, path)
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0 \
+                and not lo <= v <= hi:
+            shown = f"{v / scale:.6g} {unit}".strip()
+            p.append(f"{prefix}.{path} = {shown}: implausible (plausible {lo / scale:.6g} to {hi / scale:.6g} {unit}); "
+                     "a plain number is SI" + (f" (Pa: write e.g. \"{v:.6g} {unit}\" if {unit} was meant)"
+                                               if unit == "GPa" and v < lo else ""))
+
+
 def _plausibility_problems(d: "Design") -> list[str]:
     """Values no motor-driven linkage has: unit mistakes (issue 12 §4), named in readable units."""
     p: list[str] = []
@@ -702,6 +750,21 @@ def _plausibility_problems(d: "Design") -> list[str]:
         links = {"crank": lk.crank, "coupler": lk.coupler, "rocker": lk.rocker}
     except AttributeError:
         return p
+    seen: set[int] = set()
+    for name, link in links.items():
+        if id(link.material) not in seen:  # a material shared by links is reported once
+            seen.add(id(link.material))
+            _range_problems(p, link.material, f"linkage.{name}.material", _RANGES)
+    _range_problems(p, m, "motor", _MOTOR_RANGES)
+    cs = op.crank_speed
+    if _finite(cs) and cs < 1e-3 * math.pi / 30:
+        p.append(f"operating.crank_speed = {cs * 30 / math.pi:.3g} rpm: implausible (plausible from 0.001 rpm)")
+    k = lk.crank_root_stiffness
+    if lk.crank_root == "spring" and _finite(k) and not 1e-3 <= k <= 1e12:
+        p.append(f"linkage.crank_root_stiffness = {k:.6g} N*m/rad: implausible (plausible 0.001 to 1e12 N*m/rad, "
+                 "or inf for a rigid root)")
+    if _finite(lk.pin_mass) and lk.pin_mass > 1e3:
+        p.append(f"linkage.pin_mass = {lk.pin_mass:.6g} kg: implausible (plausible up to 1000 kg)")
     for name, link in links.items():
         _length_range(p, f"linkage.{name}.length", link.length, "link_length", "link length")
         for f in ("width", "thickness"):
@@ -755,3 +818,78 @@ def _plausibility_doubts(d: "Design") -> list[str]:
         out.append(f"motor.air_gap = {_length_text(m.air_gap)} is more than a tenth of the stator inner radius "
                    f"{_length_text(m.stator_inner_radius)} (small induction motors have 0.2-1 mm)")
     return out
+
+
+# ------------------------------------------------------------------------- conditioning
+MAX_EIGENVALUE_SPREAD = 1e14
+"""Largest ratio of the highest to the lowest eigenvalue scale (ω²) of the parts of a design.
+
+The generalized eigenproblem is solved in double precision: its eigenvalues carry an
+absolute round-off of about ε·λ_max (ε = 2.2e-16), so a spread above 1e14 leaves the lowest
+eigenvalue with more than 2 % relative error (1 % in frequency), and far above it with none at
+all (the "negative eigenvalue" or "did not converge" failures of issue 12 §5, seen at 1e21 and
+more).  The paper's design has 6e6; a 1 mm shaft segment 2.5e13.  The scales are those
+of the parts alone (order of magnitude, from the design's numbers):
+
+* a link, lowest: the first cantilever mode 12.36 EI/(ρA L⁴); highest: its stiffest element,
+  axial 12 E/(ρ ℓe²) or bending 720 EI/(ρA ℓe⁴) with ℓe = L / elements;
+* a shaft segment l: bending 720 E I1/(ρ A1 l⁴), torsion 12 G/(ρ l²); the rotor between the
+  bearings, 3 E I1 (l11 + l12)/(l11² l12² m10) (a point mass on a simply supported beam);
+with E the rule-of-mixtures axial modulus of the braided link (an upper bound, within a
+factor of 3 of the braided value at the paper's angles).
+"""
+
+
+def _part_scales(d: "Design") -> list[tuple[float, str, str]]:
+    """(ω² scale [1/s²], field that sets it, what) of each part of the design."""
+    out: list[tuple[float, str, str]] = []
+    lk, m = d.linkage, d.motor
+    for name in ("crank", "coupler", "rocker"):
+        link = getattr(lk, name)
+        mat = link.material
+        vf = mat.fibre_volume_fraction
+        E = vf * mat.fibre.longitudinal_modulus + (1 - vf) * mat.matrix.youngs_modulus
+        rho = mat.density
+        EI_rhoA = E * link.second_moment / (rho * link.area)
+        le = link.length / getattr(d.mesh, name)
+        side = "thickness" if link.bending_side == "thickness" else "width"
+        out.append((12.36 * EI_rhoA / link.length**4, f"links.{name}.{side}",
+                    f"the {name}'s first bending mode ({side} {_length_text(getattr(link, side))}, length "
+                    f"{_length_text(link.length)})"))
+        out.append((12 * E / (rho * le**2), f"links.{name}.length",
+                    f"the {name}'s axial element stiffness (element length {_length_text(le)})"))
+        out.append((720 * EI_rhoA / le**4, f"links.{name}.{side}",
+                    f"the {name}'s element bending ({side} {_length_text(getattr(link, side))}, element "
+                    f"{_length_text(le)})"))
+    sh = m.shaft
+    EI_rhoA = sh.youngs_modulus * sh.second_moment / (sh.density * sh.area)
+    for f in ("l11", "l12", "l13"):
+        l = getattr(sh, f)
+        out.append((720 * EI_rhoA / l**4, f"motor.shaft.{f}",
+                    f"the shaft segment {f} = {_length_text(l)} in bending (diameter {_length_text(sh.diameter)})"))
+        out.append((12 * sh.shear_modulus / (sh.density * l**2), f"motor.shaft.{f}",
+                    f"the shaft segment {f} = {_length_text(l)} in torsion"))
+    k_rotor = 3 * sh.youngs_modulus * sh.second_moment * (sh.l11 + sh.l12) / (sh.l11**2 * sh.l12**2)  # between bearings
+    out.append((k_rotor / m.rotor_mass, "motor.shaft.diameter",
+                f"the rotor ({m.rotor_mass:.4g} kg) on the shaft (diameter {_length_text(sh.diameter)}, length "
+                f"{_length_text(sh.length)})"))
+    return out
+
+
+def _conditioning_problems(d: "Design") -> list[str]:
+    """Refuse a design whose parts differ so much in stiffness that double precision cannot
+    resolve its lowest modes, naming the fields (issue 12 §5)."""
+    try:
+        scales = [x for x in _part_scales(d) if math.isfinite(x[0]) and x[0] > 0]
+    except (AttributeError, ArithmeticError, TypeError, ZeroDivisionError):
+        return []
+    if len(scales) < 2:
+        return []
+    lo, hi = min(scales), max(scales)
+    spread = hi[0] / lo[0]
+    if spread <= MAX_EIGENVALUE_SPREAD:
+        return []
+    return [f"{hi[1]}, {lo[1]}: {hi[2]} and {lo[2]} differ by {spread:.2g} in stiffness over mass (ω², "
+            f"about {math.sqrt(hi[0]) / (2 * math.pi):.3g} Hz against {math.sqrt(lo[0]) / (2 * math.pi):.3g} Hz); "
+            f"above {MAX_EIGENVALUE_SPREAD:.0e} double precision cannot resolve the lowest modes (eigenvalue "
+            f"round-off ε·λ_max = {2.2e-16 * spread:.2g} of the lowest): make the parts less disparate"]
