@@ -57,6 +57,9 @@ __all__ = [
     "analyse_case",
     "PaperResonanceAnalysis",
     "paper_resonance_analysis",
+    "design_case",
+    "case_relation",
+    "symbolic_modal_oscillators",
 ]
 
 #: The groups of ε-terms of Eq. (36) (see the module docstring).
@@ -493,7 +496,7 @@ def _relation(vector: Sequence[int], sigma: sp.Symbol, substitute: dict | None =
     return var, sp.expand(sol)
 
 
-def _make_case(name, vectors, source, type_, detuning_names=None) -> PaperCase:
+def design_case(name, vectors, source, type_, detuning_names=None) -> PaperCase:
     sig = tuple(sp.Symbol(nm, real=True) for nm in (detuning_names or (
         ["sigma"] if len(vectors) == 1 else [f"sigma{i + 1}" for i in range(len(vectors))])))
     rels = []
@@ -522,19 +525,19 @@ def paper_cases(design_name: str, n_modes: int, *, include_motor: bool = True) -
     cases: list[PaperCase] = []
     if "1links" in design_name:
         sup = _vector(0, 10, {1: -1}, n)
-        cases.append(_make_case("10*Omega1 ≈ omega1", [sup], "paper", "super-harmonic"))
+        cases.append(design_case("10*Omega1 ≈ omega1", [sup], "paper", "super-harmonic"))
         if include_motor:
             comb = _vector(1, -1, {1: -1}, n)
-            cases.append(_make_case("Omega0 - Omega1 ≈ omega1", [comb], "paper", "combination"))
-            cases.append(_make_case("10*Omega1 ≈ omega1 & Omega0 - Omega1 ≈ omega1", [sup, comb], "paper",
+            cases.append(design_case("Omega0 - Omega1 ≈ omega1", [comb], "paper", "combination"))
+            cases.append(design_case("10*Omega1 ≈ omega1 & Omega0 - Omega1 ≈ omega1", [sup, comb], "paper",
                                     "multiple"))
     elif "2links" in design_name:
         sup = _vector(0, 11, {1: -1}, n)
         comb = _vector(1, 1, {1: -1}, n)
-        cases.append(_make_case("11*Omega1 ≈ omega1", [sup], "paper", "super-harmonic"))
+        cases.append(design_case("11*Omega1 ≈ omega1", [sup], "paper", "super-harmonic"))
         if include_motor:
-            cases.append(_make_case("Omega0 + Omega1 ≈ omega1", [comb], "paper", "combination"))
-            cases.append(_make_case("11*Omega1 ≈ omega1 & Omega0 + Omega1 ≈ omega1", [sup, comb], "paper",
+            cases.append(design_case("Omega0 + Omega1 ≈ omega1", [comb], "paper", "combination"))
+            cases.append(design_case("11*Omega1 ≈ omega1 & Omega0 + Omega1 ≈ omega1", [sup, comb], "paper",
                                     "multiple"))
     return cases
 
@@ -936,7 +939,7 @@ def _check_cases(report: Any, modes: tuple[int, ...], n_checked: int, max_cases:
         if key in known:
             continue
         known.add(key)
-        out.append(_make_case(f"{cond.expression} ≈ 0", [key], "check", cond.type))
+        out.append(design_case(f"{cond.expression} ≈ 0", [key], "check", cond.type))
     return out
 
 
@@ -1015,3 +1018,141 @@ def paper_resonance_analysis(
     analyses = [analyse_case(coeffs, pc, epsilon_terms=terms, tolerance=tolerance, span=span) for pc in cs]
     return PaperResonanceAnalysis(d, system.include_motor, ms, coeffs, report, analyses, full, rot, tolerance, terms,
                                   frozen)
+
+
+# ----------------------------------------------------------------- symbolic coefficients (the report)
+def case_relation(coefficients: Sequence[int], n_modes: int) -> tuple[str, str, int]:
+    """The detuning relation handed to the multiple-scales engine for a resonance relation.
+
+    ``coefficients`` are over ``(Omega0, Omega1, omega_1..omega_n)`` with
+    ``c . (Omega0, Omega1, omega) = eps*sigma`` defining the detuning ``sigma`` (so that
+    ``sigma`` is the paper's "factor - omega_j"). The relation is solved for ``Omega0`` if it
+    appears, else ``Omega1``, else the highest mode frequency (internal resonance).
+
+    Returns ``(relation, solved_for, coefficient)``, e.g.
+    ``("Omega1 = eps*sigma/10 + omega1/10", "Omega1", 10)``.
+    """
+    names = ["Omega0", "Omega1"] + [f"omega{r + 1}" for r in range(n_modes)]
+    c = list(coefficients)
+    if len(c) != len(names) or not any(c):
+        raise DesignError(f"case coefficients {coefficients!r}: need {len(names)} integers, not all zero")
+    if c[0]:
+        j = 0
+    elif c[1]:
+        j = 1
+    else:
+        j = max(i for i, x in enumerate(c) if x)
+    syms = [sp.Symbol(n, real=True) for n in names]
+    eps, sigma = sp.Symbol("eps", real=True), sp.Symbol("sigma", real=True)
+    rest = sum(ci * s for i, (ci, s) in enumerate(zip(c, syms)) if i != j)
+    rhs = sp.expand((eps * sigma - rest) / c[j])
+    return f"{names[j]} = {sp.sstr(rhs)}", names[j], int(c[j])
+
+
+def symbolic_modal_oscillators(modal: Any, modes: Sequence[int], harmonics: Sequence[int], *,
+                      relative_cutoff: float = 1e-9) -> tuple[Any, list]:
+    """The modal equations (Eq. 36) of ``modes`` as a weakly nonlinear system with SYMBOLIC
+    coefficients, for the closed-form solvability conditions the report prints; the same terms,
+    signs and ε-groups as :func:`modal_oscillators`, which maps them with the design's numbers
+    (both read :func:`modal_coefficients`).
+
+    Every coefficient becomes a symbol with its value from the :class:`ModalSystem`
+    (so that the solvability conditions come out in closed form and are evaluated
+    with the design's numbers):
+
+    ``eta_r'' + omega_r^2 eta_r = sum_k F_rk cos(k Omega1 t + phi_rk)
+    + eps [ -c_r eta_r' - sum_j kappa_rj eta_j - sum_j (kc_rj cos Omega0 t + ks_rj sin Omega0 t) eta_j
+    - b_r (eta^T Q eta + eta^T Qc eta cos Omega0 t + eta^T Qs eta sin Omega0 t) ]``
+
+    with ``c_r = 2 xi_r omega_r`` (the diagonal of C0), ``kappa = K011 − b uᵀ`` (on the coupled
+    modes u = 0: the rotor coupling is exact in omega_r), ``kc, ks = K012, K013``, ``b`` the
+    rotor participation (φᵀMU_ε for the paper's form; −J₀ψ_θ on the coupled modes),
+    ``Q, Qc, Qs = K0eps1..3`` restricted to ``modes``, and the self-excitation harmonics ``k`` in
+    ``harmonics`` (Eq. 32).
+    Coefficients smaller than ``relative_cutoff`` times the largest of their group are
+    dropped (they are rounding noise of the projection).
+
+    Returns
+    -------
+    (WeaklyNonlinearSystem, symbols) with ``symbols = [(name, latex, value, meaning)]``.
+    """
+    idx = [int(m) - 1 for m in modes]
+    if not idx or min(idx) < 0 or max(idx) >= modal.count:
+        raise DesignError(f"modes = {list(modes)!r}: must lie in [1, {modal.count}] (the retained modes)")
+    n = len(idx)
+    table: list = []
+    params: dict[str, float] = {}
+
+    def S(name: str, latex: str, value: float, meaning: str) -> Any:
+        s = sp.Symbol(name, real=True)
+        params[name] = float(value)
+        table.append((name, latex, float(value), meaning))
+        return s
+
+    omegas = [S(f"omega{m}", rf"\omega_{{{m}}}", modal.omega[i], f"natural frequency of mode {m} [rad/s]")
+              for m, i in zip(modes, idx)]
+    damping = [S(f"c{m}", rf"c_{{{m}}}", 2 * modal.xi[i] * modal.omega[i], f"2 xi omega of mode {m} [1/s]")
+               for m, i in zip(modes, idx)]
+    O1 = S("Omega1", r"\Omega_{1}", modal.crank_speed, "crank speed [rad/s]")
+    O0 = S("Omega0", r"\Omega_{0}", modal.magnetic_frequency, "magnetic pulsation [rad/s]")
+    forcing = []
+    for k in harmonics:
+        if not 1 <= k <= modal.F0D.shape[0]:
+            continue
+        F = modal.F0D[k - 1]
+        scale = max(np.abs(F[idx]).max(), 1e-300)
+        for j, (m, i) in enumerate(zip(modes, idx)):
+            if abs(F[i]) <= relative_cutoff * scale:
+                continue
+            vec = [0] * n
+            vec[j] = S(f"F{m}_{k}", rf"F_{{{m},{k}}}", abs(F[i]), f"|F0D{k}| of mode {m} (Eq. 32)")
+            phase = S(f"phi{m}_{k}", rf"\varphi_{{{m},{k}}}", float(np.angle(F[i])), f"phase of F0D{k}, mode {m} [rad]")
+            forcing.append((vec, k * O1, phase))
+
+    def mat(A: np.ndarray, stem: str, tex: str, meaning: str, sym_upper: bool = False) -> Any:
+        A = np.asarray(A, float)[np.ix_(idx, idx)]
+        if sym_upper:
+            A = np.triu(A + A.T) - np.diag(np.diag(A))
+        scale = np.abs(A).max()
+        if scale == 0:
+            return None
+        out = np.zeros((n, n), dtype=object)
+        any_ = False
+        for a in range(n):
+            for b in range(n):
+                if abs(A[a, b]) > relative_cutoff * scale:
+                    out[a, b] = -S(f"{stem}{modes[a]}{modes[b]}", rf"{tex}_{{{modes[a]}{modes[b]}}}", A[a, b], meaning)
+                    any_ = True
+        return out if any_ else None
+
+    linear = []
+    L = mat(modal.K01[0] + np.outer(modal.phiT_M_Ueps, modal.Ueps1_phi), "kappa", r"\kappa",
+            "K011 - b u^T (u = 0 on the coupled modes)")
+    if L is not None:
+        linear.append(L)
+    lin_par = []
+    for A, nm, tex, kind in ((modal.K01[1], "kc", r"k^{c}", "cos"), (modal.K01[2], "ks", r"k^{s}", "sin")):
+        Lp = mat(A, nm, tex, f"K01{2 if kind == 'cos' else 3} (Eq. 33)")
+        if Lp is not None:
+            lin_par.append((Lp, O0, kind))
+    bvals = np.asarray(modal.phiT_M_Ueps, float)[idx]
+    quad, quad_par = [], []
+    if np.abs(bvals).max() > 0:
+        b = [S(f"b{m}", rf"b_{{{m}}}", bvals[j], f"rotor participation of mode {m} (-J0 psi_theta)") if bvals[j] != 0
+             else 0
+             for j, m in enumerate(modes)]
+        for A, nm, tex, kind in ((modal.K0eps[0], "q", "q", None), (modal.K0eps[1], "qc", r"q^{c}", "cos"),
+                                 (modal.K0eps[2], "qs", r"q^{s}", "sin")):
+            Q = mat(A, nm, tex, "K0eps (Eq. 36), symmetric part, upper triangle", sym_upper=True)
+            if Q is None:
+                continue
+            Q = -Q  # mat() returns minus the symbols; the minus sign goes on b
+            negb = [-x for x in b]
+            if kind is None:
+                quad.append((negb, Q))
+            else:
+                quad_par.append((negb, Q, O0, kind))
+    system = WeaklyNonlinearSystem.from_modal(
+        omegas, damping, forcing=forcing, linear=linear, linear_parametric=lin_par, quadratic=quad,
+        quadratic_parametric=quad_par, parameters=params, names=[f"eta{m}" for m in modes])
+    return system, table

@@ -393,7 +393,7 @@ def equations_of_motion(
     T = ca.DM(dofmap.T)
     Tp = ca.DM(np.linalg.pinv(dofmap.T))
     q, dq = Tp @ U, Tp @ dU
-    Ufull, dUfull = T @ q, T @ dq
+    Ufull = T @ q
     w0 = coupling.magnetic_frequency * t
     K01 = ca.DM(coupling.K1[0]) + ca.DM(coupling.K1[1]) * ca.cos(w0) + ca.DM(coupling.K1[2]) * ca.sin(w0)
     if kind == "frozen":

@@ -44,9 +44,6 @@ __all__ = [
     "AnalysisResult",
     "run_analysis",
     "analyze_command",
-    "symbolic_modal_oscillators",
-    "case_relation",
-    "slow_flow_response",
     "default_output_dir",
 ]
 
@@ -233,6 +230,7 @@ class AnalysisResult:
     tables: dict[str, Path] = field(default_factory=dict)
     report_tex: Path | None = None
     report_pdf: Path | None = None
+    report_html: Path | None = None
     pdf_reason: str = ""
     latex_log: str = ""
     seconds: float = 0.0
@@ -267,6 +265,7 @@ class AnalysisResult:
             "out_dir": str(self.out_dir),
             "report_tex": str(self.report_tex) if self.report_tex else None,
             "report_pdf": str(self.report_pdf) if self.report_pdf else None,
+            "report_html": str(self.report_html) if self.report_html else None,
             "pdf_reason": self.pdf_reason or None,
             "figures": sorted(str(p.relative_to(self.out_dir)) for p in self.figures.values()),
             "tables": sorted(str(p.relative_to(self.out_dir)) for p in self.tables.values()),
@@ -293,9 +292,13 @@ class AnalysisResult:
         res = h.get("resonance", {})
         if res:
             lines.append(f"  resonance conditions: {res.get('count', 0)} "
-                         f"({', '.join(f'{k} {v}' for k, v in res.get('by_type', {}).items())}); "
-                         f"{res.get('multiple_groups', 0)} multiple group(s)")
-        lines.append(f"  outputs in {self.out_dir}/: report.tex"
+                         f"({', '.join(f'{k} {v}' for k, v in res.get('by_type', {}).items())}), "
+                         f"{res.get('count', 0) - res.get('not_excited', 0)} excited by Eq. (36)")
+            top = [c for c in res.get("top", []) if c.get("risk")][:3]
+            if top:
+                lines.append("  highest risk: " + "; ".join(
+                    f"{c['expression']} (dwell {100 * c['dwell_fraction']:.0f} %)" for c in top))
+        lines.append(f"  outputs in {self.out_dir}/: " + ("report.html, " if self.report_html else "") + "report.tex"
                      + (", report.pdf" if self.report_pdf else f" (no PDF: {self.pdf_reason})")
                      + f", {len(self.figures)} figures, {len(self.tables)} tables, summary.json")
         return "\n".join(lines)
@@ -375,7 +378,7 @@ def _save_fig(result: AnalysisResult, name: str, fig: Any) -> Path:
     from .plotting.style import save_figure
 
     stem = result.out_dir / "figures" / name
-    save_figure(fig, stem)
+    save_figure(fig, stem, formats=("pdf", "png", "svg"))  # svg: inlined in report.html
     result.figures[name] = stem
     return stem
 
@@ -513,6 +516,11 @@ def _stage_modes(result: AnalysisResult, st: _Settings) -> str:
         head[kind] = {f"mode{r + 1}": {"min": float(f[:, r].min()), "max": float(f[:, r].max()),
                                        "at_0_deg": float(f[0, r])} for r in range(sw.count)}
     result.headline["frequencies_hz"] = head
+    rm = sweeps["with_motor"].rigid_mode
+    if rm is not None:  # the rigid rotation of rotor and mechanism, reported apart (model/rotor.py)
+        result.headline["rigid_mode"] = {**rm.to_dict(), "reflected_inertia_fraction":
+                                         [float(rm.reflected_inertia_fraction.min()),
+                                          float(rm.reflected_inertia_fraction.max())]}
     # figures: both sweeps on one figure, the paper's values as reference lines
     from .plotting.frequencies import plot_frequency_sweep, plot_mode_shape
     from .plotting.style import new_figure
@@ -528,9 +536,8 @@ def _stage_modes(result: AnalysisResult, st: _Settings) -> str:
     fig, axes = new_figure(1, 3, width=7.2, height=2.9)
     for r, ax in enumerate(np.atleast_1d(axes)[: min(3, sw.count)]):
         plot_mode_shape(s, sw.angles[0], sw.shapes[0][:, r], mode=r + 1, frequency_hz=sw.frequencies_hz[0, r], ax=ax)
-        ax.set_title(f"mode {r + 1}: {sw.frequencies_hz[0, r]:.1f} Hz")
-        if ax.get_legend():
-            ax.get_legend().remove()
+        ax.set_title(f"mode {r + 1}: {sw.frequencies_hz[0, r]:.1f} Hz\n" + ax.get_title().split(" at ")[-1]
+                     if " at " in ax.get_title() else f"mode {r + 1}: {sw.frequencies_hz[0, r]:.1f} Hz")
     _save_fig(result, "mode_shapes", fig)
     # structure of the assembled matrices at crank angle 0 (Eq. 19)
     M, K = s.matrices(0.0, independent=False)
@@ -587,7 +594,7 @@ def _stage_modal(result: AnalysisResult, st: _Settings) -> str:
 
 
 def _stage_resonance(result: AnalysisResult, st: _Settings) -> str:
-    from ..perturbation.resonance import RESONANCE_TYPES, check_resonances
+    from ..perturbation.resonance import RESONANCE_TYPES, RISK_DEFINITION, check_resonances
 
     d = result.design
     sw = result.data["sweeps"]["with_motor"]
@@ -596,8 +603,10 @@ def _stage_resonance(result: AnalysisResult, st: _Settings) -> str:
     omega0_hz = d.magnetic_frequency / (2 * math.pi)
     omega1_hz = d.operating.crank_speed / (2 * math.pi)
     kmax = d.options.fourier_terms
-    rep = check_resonances(sw.frequencies_hz[:, :nm], omega0_hz, omega1_hz, kmax=kmax, tolerance=0.05,
-                           crank_angles_deg=angles)
+    from .summary import CHECK_ANGLE_STEP_DEG, design_resonance_report
+
+    # the same check as `motorlink check` (5 deg grid, ranked by risk), whatever the settings
+    rep = design_resonance_report(d, kmax=kmax, tolerance=0.05, angle_step_deg=CHECK_ANGLE_STEP_DEG, count=nm)
     result.data["resonance"] = rep
     _write_csv(result, "resonance_conditions", rep.to_frame())
     import pandas as pd
@@ -620,8 +629,8 @@ def _stage_resonance(result: AnalysisResult, st: _Settings) -> str:
         from ..perturbation.interference import interference_diagram
 
         rpm = np.linspace(0.25, 2.0, 241) * d.operating.crank_speed * 60 / (2 * math.pi)
-        diag = interference_diagram(sw.frequencies_hz[:, :nm], rpm, omega0_hz=omega0_hz, kmax=kmax,
-                                    operating_rpm=d.operating.crank_speed * 60 / (2 * math.pi))
+        diag = interference_diagram(rep.natural_hz, rpm, omega0_hz=omega0_hz, kmax=kmax,
+                                    operating_rpm=d.operating.crank_speed * 60 / (2 * math.pi), forcing=rep.forcing)
         result.data["interference"] = diag
         _save_fig(result, "interference_diagram", _as_figure(diag.plot()))
     except Exception as exc:  # noqa: BLE001
@@ -640,7 +649,11 @@ def _stage_resonance(result: AnalysisResult, st: _Settings) -> str:
     by_type = {t: len(rep.of_type(t)) for t in RESONANCE_TYPES[:-1] if rep.of_type(t)}
     result.headline["resonance"] = {
         "omega0_hz": omega0_hz, "omega1_hz": omega1_hz, "kmax": kmax, "tolerance": 0.05,
+        "angle_step_deg": CHECK_ANGLE_STEP_DEG, "risk_definition": RISK_DEFINITION,
         "count": len(rep.conditions), "by_type": by_type, "multiple_groups": len(rep.multiple),
+        "not_excited": sum(1 for c in rep.conditions if not c.excited),
+        "ranking": [int(i) for i in rep.ranked()],
+        "top": [dict(rep.conditions[i].to_dict(), rank=r + 1) for r, i in enumerate(rep.ranked()[:10])],
         "conditions": [c.to_dict() for c in rep.conditions],
         "multiple": [[int(i) for i in g] for g in rep.multiple],
     }
@@ -653,200 +666,6 @@ def _stage_resonance(result: AnalysisResult, st: _Settings) -> str:
 
 
 # ----------------------------------------------------------------------------- multiple scales
-def case_relation(coefficients: Sequence[int], n_modes: int) -> tuple[str, str, int]:
-    """The detuning relation handed to the multiple-scales engine for a resonance relation.
-
-    ``coefficients`` are over ``(Omega0, Omega1, omega_1..omega_n)`` with
-    ``c . (Omega0, Omega1, omega) = eps*sigma`` defining the detuning ``sigma`` (so that
-    ``sigma`` is the paper's "factor - omega_j"). The relation is solved for ``Omega0`` if it
-    appears, else ``Omega1``, else the highest mode frequency (internal resonance).
-
-    Returns ``(relation, solved_for, coefficient)``, e.g.
-    ``("Omega1 = eps*sigma/10 + omega1/10", "Omega1", 10)``.
-    """
-    import sympy as sp
-
-    names = ["Omega0", "Omega1"] + [f"omega{r + 1}" for r in range(n_modes)]
-    c = list(coefficients)
-    if len(c) != len(names) or not any(c):
-        raise DesignError(f"case coefficients {coefficients!r}: need {len(names)} integers, not all zero")
-    if c[0]:
-        j = 0
-    elif c[1]:
-        j = 1
-    else:
-        j = max(i for i, x in enumerate(c) if x)
-    syms = [sp.Symbol(n, real=True) for n in names]
-    eps, sigma = sp.Symbol("eps", real=True), sp.Symbol("sigma", real=True)
-    rest = sum(ci * s for i, (ci, s) in enumerate(zip(c, syms)) if i != j)
-    rhs = sp.expand((eps * sigma - rest) / c[j])
-    return f"{names[j]} = {sp.sstr(rhs)}", names[j], int(c[j])
-
-
-def symbolic_modal_oscillators(modal: Any, modes: Sequence[int], harmonics: Sequence[int], *,
-                      relative_cutoff: float = 1e-9) -> tuple[Any, list]:
-    """The modal equations (Eq. 36) of ``modes`` as a weakly nonlinear system with SYMBOLIC
-    coefficients, for the closed-form solvability conditions the report prints (the numeric
-    analysis uses :func:`motorlink.analysis.design_modal.modal_oscillators`, which maps
-    the same terms with the design's numbers).
-
-    Every coefficient becomes a symbol with its value from the :class:`ModalSystem`
-    (so that the solvability conditions come out in closed form and are evaluated
-    with the design's numbers):
-
-    ``eta_r'' + omega_r^2 eta_r = sum_k F_rk cos(k Omega1 t + phi_rk)
-    + eps [ -c_r eta_r' - sum_j kappa_rj eta_j - sum_j (kc_rj cos Omega0 t + ks_rj sin Omega0 t) eta_j
-    - b_r (eta^T Q eta + eta^T Qc eta cos Omega0 t + eta^T Qs eta sin Omega0 t) ]``
-
-    with ``c_r = 2 xi_r omega_r``, ``kappa = K011 + (phi^T M U_eps)(U_eps1^T phi)``,
-    ``kc, ks = K012, K013``, ``b = phi^T M U_eps``, ``Q, Qc, Qs = K0eps1..3`` restricted to
-    ``modes``, and the self-excitation harmonics ``k`` in ``harmonics`` (Eq. 32).
-    Coefficients smaller than ``relative_cutoff`` times the largest of their group are
-    dropped (they are rounding noise of the projection).
-
-    Returns
-    -------
-    (WeaklyNonlinearSystem, symbols) with ``symbols = [(name, latex, value, meaning)]``.
-    """
-    import sympy as sp
-
-    from ..perturbation.oscillators import WeaklyNonlinearSystem
-
-    idx = [int(m) - 1 for m in modes]
-    if not idx or min(idx) < 0 or max(idx) >= modal.count:
-        raise DesignError(f"modes = {list(modes)!r}: must lie in [1, {modal.count}] (the retained modes)")
-    n = len(idx)
-    table: list = []
-    params: dict[str, float] = {}
-
-    def S(name: str, latex: str, value: float, meaning: str) -> Any:
-        s = sp.Symbol(name, real=True)
-        params[name] = float(value)
-        table.append((name, latex, float(value), meaning))
-        return s
-
-    omegas = [S(f"omega{m}", rf"\omega_{{{m}}}", modal.omega[i], f"natural frequency of mode {m} [rad/s]")
-              for m, i in zip(modes, idx)]
-    damping = [S(f"c{m}", rf"c_{{{m}}}", 2 * modal.xi[i] * modal.omega[i], f"2 xi omega of mode {m} [1/s]")
-               for m, i in zip(modes, idx)]
-    O1 = S("Omega1", r"\Omega_{1}", modal.crank_speed, "crank speed [rad/s]")
-    O0 = S("Omega0", r"\Omega_{0}", modal.magnetic_frequency, "magnetic pulsation [rad/s]")
-    forcing = []
-    for k in harmonics:
-        if not 1 <= k <= modal.F0D.shape[0]:
-            continue
-        F = modal.F0D[k - 1]
-        scale = max(np.abs(F[idx]).max(), 1e-300)
-        for j, (m, i) in enumerate(zip(modes, idx)):
-            if abs(F[i]) <= relative_cutoff * scale:
-                continue
-            vec = [0] * n
-            vec[j] = S(f"F{m}_{k}", rf"F_{{{m},{k}}}", abs(F[i]), f"|F0D{k}| of mode {m} (Eq. 32)")
-            phase = S(f"phi{m}_{k}", rf"\varphi_{{{m},{k}}}", float(np.angle(F[i])), f"phase of F0D{k}, mode {m} [rad]")
-            forcing.append((vec, k * O1, phase))
-
-    def mat(A: np.ndarray, stem: str, tex: str, meaning: str, sym_upper: bool = False) -> Any:
-        A = np.asarray(A, float)[np.ix_(idx, idx)]
-        if sym_upper:
-            A = np.triu(A + A.T) - np.diag(np.diag(A))
-        scale = np.abs(A).max()
-        if scale == 0:
-            return None
-        out = np.zeros((n, n), dtype=object)
-        any_ = False
-        for a in range(n):
-            for b in range(n):
-                if abs(A[a, b]) > relative_cutoff * scale:
-                    out[a, b] = -S(f"{stem}{modes[a]}{modes[b]}", rf"{tex}_{{{modes[a]}{modes[b]}}}", A[a, b], meaning)
-                    any_ = True
-        return out if any_ else None
-
-    linear = []
-    L = mat(modal.K01[0] + np.outer(modal.phiT_M_Ueps, modal.Ueps1_phi), "kappa", r"\kappa",
-            "K011 + (phiT M Ueps)(Ueps1T phi)")
-    if L is not None:
-        linear.append(L)
-    lin_par = []
-    for A, nm, tex, kind in ((modal.K01[1], "kc", r"k^{c}", "cos"), (modal.K01[2], "ks", r"k^{s}", "sin")):
-        Lp = mat(A, nm, tex, f"K01{2 if kind == 'cos' else 3} (Eq. 33)")
-        if Lp is not None:
-            lin_par.append((Lp, O0, kind))
-    bvals = np.asarray(modal.phiT_M_Ueps, float)[idx]
-    quad, quad_par = [], []
-    if np.abs(bvals).max() > 0:
-        b = [S(f"b{m}", rf"b_{{{m}}}", bvals[j], f"phiT M Ueps of mode {m}") if bvals[j] != 0 else 0
-             for j, m in enumerate(modes)]
-        for A, nm, tex, kind in ((modal.K0eps[0], "q", "q", None), (modal.K0eps[1], "qc", r"q^{c}", "cos"),
-                                 (modal.K0eps[2], "qs", r"q^{s}", "sin")):
-            Q = mat(A, nm, tex, "K0eps (Eq. 36), symmetric part, upper triangle", sym_upper=True)
-            if Q is None:
-                continue
-            Q = -Q  # mat() returns minus the symbols; the minus sign goes on b
-            negb = [-x for x in b]
-            if kind is None:
-                quad.append((negb, Q))
-            else:
-                quad_par.append((negb, Q, O0, kind))
-    system = WeaklyNonlinearSystem.from_modal(
-        omegas, damping, forcing=forcing, linear=linear, linear_parametric=lin_par, quadratic=quad,
-        quadratic_parametric=quad_par, parameters=params, names=[f"eta{m}" for m in modes])
-    return system, table
-
-
-def slow_flow_response(sol: Any, values: dict, sigma: np.ndarray) -> dict[str, np.ndarray]:
-    """Steady states of the Cartesian modulation equations over a detuning grid.
-
-    Solves ``p_r' = q_r' = 0`` (Newton from the previous point, the first from the
-    solution of the linear part) at each ``sigma`` with the parameter ``values``
-    (``eps = 1``: ``sigma`` is then the physical detuning in rad/s); the amplitude is
-    ``a_r = sqrt(p_r^2 + q_r^2)`` and a point is stable when every eigenvalue of the
-    Cartesian Jacobian has a negative real part.
-
-    Returns ``{"sigma", "amplitude" (n_sigma, n_modes), "stable"}``.
-    """
-    import sympy as sp
-    from scipy.optimize import fsolve
-
-    if not sol.autonomous:
-        raise DesignError("the slow flow is not autonomous (explicit slow time): it has no steady states")
-    state = list(sol.cartesian_state)
-    sig = sp.Symbol("sigma", real=True)
-    subs = {sp.Symbol(k, real=True): v for k, v in values.items()}
-    subs[sp.Symbol("eps", real=True)] = 1.0
-    exprs = [sp.sympify(e).xreplace(subs) for e in sol.cartesian]
-    free = set().union(*(e.free_symbols for e in exprs)) - set(state) - {sig}
-    if free:
-        raise DesignError(f"slow flow: no value for {sorted(str(s) for s in free)}")
-    F = sp.lambdify([state, sig], exprs, "numpy")
-    J = sp.lambdify([state, sig], sp.Matrix(exprs).jacobian(state), "numpy")
-
-    def f(x, s):
-        return np.real(np.array(F(x, s), dtype=complex)).astype(float)
-
-    def jac(x, s):
-        return np.real(np.array(J(x, s), dtype=complex)).astype(float)
-
-    n = len(state)
-    amps, stab = [], []
-    x = np.zeros(n)
-    for k, s in enumerate(sigma):
-        if k == 0:
-            A0 = jac(np.zeros(n), s)
-            try:
-                x = np.linalg.solve(A0, -f(np.zeros(n), s))
-            except np.linalg.LinAlgError:
-                x = np.zeros(n)
-        x, info, ier, _ = fsolve(f, x, args=(s,), fprime=jac, full_output=True, xtol=1e-12)
-        if ier != 1 and np.linalg.norm(f(x, s)) > 1e-8 * (1 + np.linalg.norm(x)):
-            amps.append(np.full(n // 2, np.nan))
-            stab.append(False)
-            continue
-        pq = x.reshape(-1, 2)
-        amps.append(np.hypot(pq[:, 0], pq[:, 1]))
-        stab.append(bool(np.all(np.linalg.eigvals(jac(x, s)).real < 0)))
-    return {"sigma": np.asarray(sigma, float), "amplitude": np.array(amps), "stable": np.array(stab)}
-
-
 def _main_cases(result: AnalysisResult, st: _Settings) -> list[ResonanceCaseResult]:
     from ..perturbation.resonance import parse_combination
 
@@ -885,8 +704,9 @@ def _main_cases(result: AnalysisResult, st: _Settings) -> list[ResonanceCaseResu
         picked = 0
         for typ in ("super-harmonic", "combination", "primary", "subharmonic-1/2", "subharmonic-1/3", "internal"):
             cands = [c for c in rep.of_type(typ) if len(c.modes) <= 2 and abs(c.relation[1]) <= modal.F0D.shape[0]]
-            cands.sort(key=lambda c: (0 if 1 in c.modes else 1, len(c.modes),
-                                      -len(c.crank_angles_deg or ()), abs(c.relative_detuning)))
+            rank = {id(rep.conditions[i]): r for r, i in enumerate(rep.ranked())}
+            cands = [c for c in cands if c.excited]  # by risk; a condition no term excites is not a case
+            cands.sort(key=lambda c: rank[id(c)])
             if cands and picked < st.extra_cases:
                 add(cands[0].expression, "check", cands[0])
                 picked += 1
@@ -907,6 +727,7 @@ def _classify_expression(coeffs: Sequence[int]) -> str:
 
 
 def _stage_mms(result: AnalysisResult, st: _Settings) -> str:
+    from ..analysis.design_modal import case_relation, symbolic_modal_oscillators
     from ..perturbation.mms import solvability_conditions
 
     modal = result.data["modal"]
@@ -926,6 +747,7 @@ def _stage_mms(result: AnalysisResult, st: _Settings) -> str:
         except Exception as exc:  # noqa: BLE001 - one case must not stop the others
             c.notes.append(f"solvability conditions not computed: {_short_reason(exc)}")
     extra = _attach_paper_analysis(result, st, cases)
+    _analyse_remaining_cases(result, cases)
     result.headline["cases"] = [c.to_dict() for c in cases]
     if not done and not extra:
         raise RuntimeError("no resonance case could be taken through multiple scales: "
@@ -941,7 +763,7 @@ def _attach_paper_analysis(result: AnalysisResult, st: _Settings, cases: list[Re
     try:
         from ..analysis.design_modal import paper_resonance_analysis
     except ImportError as exc:
-        result.data["paper_analysis_source"] = f"paper_system not available ({_short_reason(exc)})"
+        result.data["paper_analysis_source"] = f"analysis.design_modal not available ({_short_reason(exc)})"
         return 0
     from ..perturbation.frequency_factors import canonical_sign
 
@@ -951,9 +773,9 @@ def _attach_paper_analysis(result: AnalysisResult, st: _Settings, cases: list[Re
                                       check_angles=max(2, int(round(360 / st.angle_step_deg))),
                                       max_check_cases=st.extra_cases, kmax=result.design.options.fourier_terms)
     except Exception as exc:  # noqa: BLE001
-        result.data["paper_analysis_source"] = f"paper_system failed ({_short_reason(exc)})"
+        result.data["paper_analysis_source"] = f"analysis.design_modal failed ({_short_reason(exc)})"
         for c in cases:
-            c.notes.append(f"numeric multiple-scales curve of paper_system not computed: {_short_reason(exc)}")
+            c.notes.append(f"numeric multiple-scales curve of analysis.design_modal not computed: {_short_reason(exc)}")
         return 0
     result.data["paper_analysis"] = an
     result.data["paper_analysis_source"] = "numbers: motorlink.analysis.design_modal"
@@ -983,10 +805,31 @@ def _attach_paper_analysis(result: AnalysisResult, st: _Settings, cases: list[Re
             c.relative_detuning = float(ca_.nominal_detuning[0]) / float(modal.omega[j - 1])
             c.detuning_at_nominal = True
         for note in ca_.notes:
-            c.notes.append(f"paper_system: {note}")
+            c.notes.append(f"design analysis: {note}")
         if not ca_.excited:
-            c.notes.append("paper_system: the case is NOT excited in this model (its coefficients vanish)")
+            c.notes.append("design analysis: the case is NOT excited in this model (its coefficients vanish)")
     return len(an.cases)
+
+
+def _analyse_remaining_cases(result: AnalysisResult, cases: list[ResonanceCaseResult]) -> None:
+    """Cases the design's analysis did not cover get their curve from the same Eq. (36) mapping
+    (:func:`motorlink.analysis.design_modal.analyse_case`): one mapping for every case."""
+    from ..analysis.design_modal import analyse_case, design_case, modal_coefficients
+
+    modal = result.data["modal"]
+    coefficients = None
+    for c in cases:
+        if c.paper is not None or not c.coefficients or c.solvability is None:
+            continue
+        try:
+            if coefficients is None:
+                coefficients = modal_coefficients(modal)
+            n = modal.count
+            v = tuple(c.coefficients) + (0,) * (2 + n - len(c.coefficients))
+            c.paper = analyse_case(coefficients, design_case(f"{c.expression} ≈ 0", [v[: 2 + n]], c.origin, c.type))
+            c.frequency_relation = c.paper.relation
+        except (DesignError, ValueError, ArithmeticError) as exc:
+            c.notes.append(f"multiple-scales curve (analysis.design_modal) not computed: {_short_reason(exc)}")
 
 
 def _sstr(e: Any) -> str:
@@ -1005,17 +848,11 @@ def _stage_response(result: AnalysisResult, st: _Settings) -> str:
         raise RuntimeError("no solvability conditions to evaluate")
     done = 0
     for c in cases:
-        sol = c.solvability
-        values = {name: v for name, _, v, _ in c.symbols}
         modal = result.data["modal"]
         r0 = c.modes.index(min(c.modes))
         omega = float(modal.omega[c.modes[r0] - 1])
-        cdamp = float(2 * modal.xi[c.modes[r0] - 1] * modal.omega[c.modes[r0] - 1])
-        span = max(8.0 * cdamp, 0.04 * omega)
-        sigma = np.linspace(-span, span, st.frc_points)
         c.response_center = omega
-        # multiple scales: the design's curve from paper_system (force at the case's crank speed)
-        # when it has one, else the fixed points of our closed-form slow flow
+        # multiple scales: the design's curve from analysis.design_modal (force at the case's crank speed)
         pc = c.paper
         if pc is not None and pc.curve is not None and len(pc.curve["a"]):
             cv = pc.curve
@@ -1024,14 +861,11 @@ def _stage_response(result: AnalysisResult, st: _Settings) -> str:
                           "amplitude": np.asarray(cv["a"], float)[o][:, None],
                           "stable": np.asarray(cv["stable"], bool)[o],
                           "excitation": np.asarray(cv["excitation"], float)[o]}
-            c.response_source = ("paper_system (F0Dk scaled by (Omega1_case/Omega1)^2 = "
+            c.response_source = ("analysis.design_modal (F0Dk scaled by (Omega1_case/Omega1)^2 = "
                                  f"{pc.force_scale:.4g})")
-        elif values:
-            try:
-                c.response = slow_flow_response(sol, values, sigma)
-                c.response_source = "fixed points of the closed-form Cartesian slow flow (nominal F0Dk)"
-            except Exception as exc:  # noqa: BLE001
-                c.notes.append(f"MMS frequency response not computed: {_short_reason(exc)}")
+        else:
+            c.notes.append("MMS frequency response not computed: the design's analysis has no steady-state curve "
+                           "for this case" + (f" ({'; '.join(pc.notes)})" if pc is not None and pc.notes else ""))
         # MMS backbone (free oscillation): omega_nl(a) - omega
         if c.frequency_relation is not None and c.response is not None:
             try:
@@ -1040,12 +874,7 @@ def _stage_response(result: AnalysisResult, st: _Settings) -> str:
                 c.backbone = {"amplitude": a, "sigma": np.asarray(c.frequency_relation.backbone_sigma(a), float),
                               "expression": c.frequency_relation.backbone}
             except Exception as exc:  # noqa: BLE001
-                c.notes.append(f"MMS backbone (paper_system) not computed: {_short_reason(exc)}")
-        elif values:
-            try:
-                c.backbone = _closed_form_backbone(sol, r0, values, omega, c.response)
-            except Exception as exc:  # noqa: BLE001
-                c.notes.append(f"MMS backbone not computed: {_short_reason(exc)}")
+                c.notes.append(f"MMS backbone (analysis.design_modal) not computed: {_short_reason(exc)}")
         # numerical continuation where the case is periodic (one excitation frequency)
         if c.type == "super-harmonic" and len(c.modes) == 1 and c.coefficients and c.coefficients[0] == 0:
             done_hb = False
@@ -1061,17 +890,10 @@ def _stage_response(result: AnalysisResult, st: _Settings) -> str:
                     done_hb = True
                 except Exception as exc:  # noqa: BLE001
                     c.notes.append(f"harmonic-balance continuation not computed: {_short_reason(exc)}")
-            if not done_hb and c.harmonics and values:
-                try:
-                    c.numeric = _numeric_frc(c, values, omega, span, st)
-                    c.numeric_source = "collocation of the single-mode modal equation (nominal F0Dk)"
-                except Exception as exc:  # noqa: BLE001
-                    c.notes.append(f"collocation continuation not computed: {_short_reason(exc)}")
-            if st.backbone_numeric and values and c.numeric_source.startswith("collocation"):
-                try:
-                    c.numeric_backbone = _numeric_backbone(c, values, omega, c.response)
-                except Exception as exc:  # noqa: BLE001
-                    c.notes.append(f"collocation backbone not computed: {_short_reason(exc)}")
+            if not done_hb:
+                c.notes.append("numerical continuation not computed: the case is not excited in the design's "
+                               "Eq. (36)" if pc is not None and not pc.excited else
+                               "numerical continuation not computed: no design analysis of this case")
         else:
             c.notes.append("numerical continuation not computed: periodic-orbit continuation is run for "
                            "single-mode super-harmonic cases k*Omega1 = omega_r; with Omega0 beside the "
@@ -1135,10 +957,10 @@ def _stage_response(result: AnalysisResult, st: _Settings) -> str:
             bb = c.numeric_backbone
             ax.plot((bb.parameter - omega) / (2 * math.pi), bb.first_harmonic[:, 0], color=COLORS[2],
                     linestyle="-.", linewidth=1.0, label="backbone (collocation)")
-        ax.set_xlabel(f"detuning σ/2π [Hz]  ({c.expression} = εσ)")
-        ax.set_ylabel("modal amplitude")
-        ax.set_title(f"{result.design.name}: {c.type} resonance {c.expression} ≈ 0")
-        ax.legend(loc="best")
+        from ..perturbation.resonance import relation_latex
+        from .plotting.mms import annotate_frc
+
+        annotate_frc(ax, c, result, relation_latex(c.expression.split(" & ")[0].replace(" ≈ omega", " - omega")))
         if c.response is not None:
             _write_csv(result, f"frc_mms_{c.slug}", pd.DataFrame(rows))
         c.figure = f"frc_{c.slug}"
@@ -1148,74 +970,6 @@ def _stage_response(result: AnalysisResult, st: _Settings) -> str:
     if not done:
         raise RuntimeError("; ".join(n for c in cases for n in c.notes))
     return f"{done} case(s)"
-
-
-def _closed_form_backbone(sol: Any, r0: int, values: dict, omega: float, response: dict | None) -> dict:
-    """``omega_nl(a) - omega`` of the closed-form backbone, evaluated with the design's numbers."""
-    import sympy as sp
-
-    expr = sol.backbone(r0)
-    subs = {sp.Symbol(k, real=True): v for k, v in values.items()}
-    subs[sp.Symbol("eps", real=True)] = 1.0
-    e = sp.sympify(expr).xreplace(subs)
-    a_sym = sorted(e.free_symbols, key=str)
-    amax = float(np.nanmax(response["amplitude"])) if response is not None else 1.0
-    amax = amax if np.isfinite(amax) and amax > 0 else 1.0
-    a = np.linspace(0.0, 1.2 * amax, 50)
-    if a_sym:
-        fb = sp.lambdify(a_sym[0], e, "numpy")
-        w_nl = np.real(np.array([complex(fb(x)) for x in a]))
-    else:
-        w_nl = np.full_like(a, float(e))
-    return {"amplitude": a, "sigma": w_nl - omega, "expression": expr}
-
-
-def _numeric_problem(c: ResonanceCaseResult, values: dict, omega: float, *, forced: bool = True) -> Any:
-    """The single-mode modal equation of a super-harmonic case, excitation ``Omega = k*Omega1``."""
-    from ..numeric.problem import PeriodicProblem
-
-    m = c.modes[0]
-    k = c.harmonics[0]
-    kappa = values.get(f"kappa{m}{m}", 0.0)
-    b = values.get(f"b{m}", 0.0)
-    q = values.get(f"q{m}{m}", 0.0)
-    F = values.get(f"F{m}_{k}", 0.0) if forced else 0.0
-    ph = values.get(f"phi{m}_{k}", 0.0)
-    cd = values[f"c{m}"] if forced else 0.0
-    bq = b * q
-    params = {"Omega": omega}
-
-    def nonlinear(qv, v, t, p):
-        return bq * qv ** 2
-
-    return PeriodicProblem.from_second_order(
-        np.eye(1), [[cd]], [[omega ** 2 + kappa]], nonlinear=nonlinear if bq else None,
-        forcing=[(1.0, [F * math.cos(ph)], [-F * math.sin(ph)])] if forced else [],
-        params=params, frequency="Omega", coordinate_names=(f"eta{m}",),
-        name=f"mode {m}, {c.expression}")
-
-
-def _numeric_frc(c: ResonanceCaseResult, values: dict, omega: float, span: float, st: _Settings) -> Any:
-    from ..numeric.continuation import frequency_response
-    from ..numeric.options import ContinuationOptions
-
-    pr = _numeric_problem(c, values, omega)
-    a, b = omega - span, omega + span
-    step = 2 * span / st.frc_points
-    opts = ContinuationOptions(step=step, max_step=4 * step, max_points=4 * st.frc_points, progress=False)
-    return frequency_response(pr, "Omega", (a, b), options=opts)
-
-
-def _numeric_backbone(c: ResonanceCaseResult, values: dict, omega: float, response: dict | None) -> Any:
-    from ..numeric.continuation import backbone
-    from ..numeric.options import ContinuationOptions
-
-    pr = _numeric_problem(c, values, omega, forced=False)
-    amax = 1.0
-    if response is not None and np.isfinite(np.nanmax(response["amplitude"])):
-        amax = 1.2 * float(np.nanmax(response["amplitude"]))
-    return backbone(pr, amplitude_max=amax, options=ContinuationOptions(step=0.02 * amax, max_step=0.1 * amax,
-                                                                         max_points=200, progress=False))
 
 
 # ----------------------------------------------------------------------------- time response
@@ -1284,25 +1038,30 @@ def _stage_time_response(result: AnalysisResult, st: _Settings) -> str:
     _write_csv(result, "spectrum_coupler_midpoint", pd.DataFrame({"f_hz": freq, "amplitude_m": spec}))
     from .plotting.style import COLORS, new_figure
 
-    fig, axes = new_figure(2, 1, width=6.0, height=5.0)
-    axes[0].plot(tgrid, w * 1e3, color=COLORS[0], linewidth=0.9)
-    axes[0].set_xlabel("t [s]")
-    axes[0].set_ylabel("transverse deflection [mm]")
-    axes[0].set_title(f"{d.name}: coupler midpoint, Eq. (34) frozen at crank angle 0 (cf. Figs. 8, 10, 12)")
-    fmax = min(freq[-1], 3.5 * max(result.headline.get("modal", {}).get("frequencies_hz", [50.0])))
-    sel = freq <= fmax
-    axes[1].plot(freq[sel], spec[sel] * 1e3, color=COLORS[0], linewidth=0.9)
-    for kk in range(1, d.options.fourier_terms + 1):
-        axes[1].axvline(kk * d.operating.crank_speed / (2 * math.pi), color="0.8", linewidth=0.6, zorder=0)
-    for fr in result.headline.get("modal", {}).get("frequencies_hz", []):
-        axes[1].axvline(fr, color=COLORS[1], linestyle="--", linewidth=0.9)
-    for pk in spectrum_peaks[:3]:
-        if pk.frequency_hz <= fmax and pk.label:
-            axes[1].annotate(pk.label, (pk.frequency_hz, pk.amplitude * 1e3), textcoords="offset points",
-                             xytext=(2, 4), fontsize=6, rotation=60)
-    axes[1].set_xlabel("f [Hz]  (grey: kΩ1, dashed: ω_r)")
-    axes[1].set_ylabel("amplitude [mm]")
-    axes[1].set_title("spectrum of the second half (cf. Figs. 9, 11, 13)")
+    if "design_time_response" in result.data:  # the figure of `motorlink simulate --plot`: one implementation
+        tr_ = result.data["design_time_response"]
+        f3 = max(result.headline.get("modal", {}).get("frequencies_hz", [50.0]))
+        fig = tr_.plot(settle=0.5 * float(tgrid[-1] - tgrid[0]), max_hz=float(max(60.0, 1.25 * f3)))
+    else:
+        fig, axes = new_figure(2, 1, width=6.0, height=5.0)
+        axes[0].plot(tgrid, w * 1e3, color=COLORS[0], linewidth=0.9)
+        axes[0].set_xlabel("t [s]")
+        axes[0].set_ylabel("transverse deflection [mm]")
+        axes[0].set_title(f"{d.name}: coupler midpoint, Eq. (34) frozen at crank angle 0 (cf. Figs. 8, 10, 12)")
+        fmax = min(freq[-1], 3.5 * max(result.headline.get("modal", {}).get("frequencies_hz", [50.0])))
+        sel = freq <= fmax
+        axes[1].plot(freq[sel], spec[sel] * 1e3, color=COLORS[0], linewidth=0.9)
+        for kk in range(1, d.options.fourier_terms + 1):
+            axes[1].axvline(kk * d.operating.crank_speed / (2 * math.pi), color="0.8", linewidth=0.6, zorder=0)
+        for fr in result.headline.get("modal", {}).get("frequencies_hz", []):
+            axes[1].axvline(fr, color=COLORS[1], linestyle="--", linewidth=0.9)
+        for pk in spectrum_peaks[:3]:
+            if pk.frequency_hz <= fmax and pk.label:
+                axes[1].annotate(pk.label, (pk.frequency_hz, pk.amplitude * 1e3), textcoords="offset points",
+                                 xytext=(2, 4), fontsize=6, rotation=60)
+        axes[1].set_xlabel("f [Hz]  (grey: kΩ1, dashed: ω_r)")
+        axes[1].set_ylabel("amplitude [mm]")
+        axes[1].set_title("spectrum of the second half (cf. Figs. 9, 11, 13)")
     _save_fig(result, "time_response_coupler_midpoint", fig)
     i_pk = int(np.argmax(spec[1:]) + 1)
     result.headline["time_response"] = {"t_end_s": float(t_end), "max_abs_deflection_m": float(np.abs(w).max()),
@@ -1411,6 +1170,10 @@ def _run_analysis_in(design: Any, folder: Any, *, quick: bool, pdf: bool | None,
     result.seconds = time.perf_counter() - t_all
     tex = _latex.write_report(result, out / "report.tex")
     result.report_tex = tex
+    from . import html as _html
+
+    _html.write_html(tex.read_text(encoding="utf-8"), out / "report.html", out)  # readable without TeX
+    result.report_html = out / "report.html"
     want_pdf = pdf is not False
     if want_pdf:
         exe = _latex.find_latex()

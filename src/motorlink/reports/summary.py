@@ -16,7 +16,7 @@ import numpy as np
 from ..design.specs import Design
 
 __all__ = ["element_summary", "check_design_command", "design_frequency_bands", "design_resonance_report",
-           "CHECK_ANGLE_STEP_DEG", "CHECK_MODES", "off_resonance_cases"]
+           "CHECK_ANGLE_STEP_DEG", "CHECK_MODES", "off_resonance_cases", "design_mms_analysis"]
 
 #: Crank-angle step of the resonance check over the cycle, the same in `check`, `analyze`
 #: (full and --quick) and `mms`, so that every command reports the same conditions.
@@ -192,3 +192,27 @@ def check_design_command(
                  f"(σ = {c['detuning_hz']:+.2f} Hz = {100 * c['relative_detuning']:+.0f} % at crank angle 0, "
                  f"outside ±{100 * tolerance:g} % over the whole cycle)")
     return text
+
+
+def design_mms_analysis(design: Design, case: str | None = None):
+    """``motorlink mms DESIGN [--case REL]``: the multiple-scales analysis of the design's Eq. (36)
+    (:func:`motorlink.analysis.design_modal.paper_resonance_analysis`), of the one case ``case``
+    (e.g. ``"6*Omega1 - omega1"``) when given, with the check on the same 5 deg grid as ``check``."""
+    from ..analysis.design_modal import design_case, paper_resonance_analysis
+    from ..errors import DesignError
+    from ..perturbation.frequency_factors import canonical_sign
+    from ..perturbation.resonance import format_relation, parse_combination
+
+    kw = {"check_angles": int(round(360 / CHECK_ANGLE_STEP_DEG))}
+    if case is None:
+        return paper_resonance_analysis(design, **kw)
+    text = case.replace("≈ 0", "").replace("≈0", "").strip()
+    v = canonical_sign(parse_combination(text, CHECK_MODES))
+    if v[0] == 0 and v[1] == 0:
+        raise DesignError(f"--case = {case!r}: an internal resonance (no Omega0, Omega1) is not a forced case",
+                          hint="e.g. --case '6*Omega1 - omega1' or 'Omega0 - Omega1 - omega1'")
+    if v[0] < 0 or (v[0] == 0 and v[1] < 0):
+        v = tuple(-x for x in v)
+    kind = "super-harmonic" if v[0] == 0 else "combination"
+    pc = design_case(f"{format_relation(v)} ≈ 0", [v], "user", kind)
+    return paper_resonance_analysis(design, cases=[pc], **kw)
