@@ -47,7 +47,7 @@ def _torus_stats(indices, coef, nfine: int) -> tuple[np.ndarray, np.ndarray]:
     g = 2 * np.pi * np.arange(nfine) / nfine
     a, b = np.meshgrid(g, g, indexing="ij")
     E = _basis(indices, a.ravel(), b.ravel())
-    X = np.einsum("mk,pkn->pmn", E, coef)
+    X = np.matmul(E[None], coef)  # (points, grid, nx) by BLAS
     ptp = X.max(axis=1) - X.min(axis=1)
     rms = np.sqrt(coef[:, 0] ** 2 + 0.5 * np.sum(coef[:, 1:] ** 2, axis=1))
     return ptp, rms

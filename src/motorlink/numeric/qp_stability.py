@@ -156,9 +156,7 @@ def torus_exponents(hb, c: np.ndarray, pv: np.ndarray, *,
     order = np.argsort(-w, kind="stable")
     Om = hb.frequencies(pv)
     # Liouville on the torus: sum of the exponents = torus average of tr J
-    X = hb.states(c)
-    _, J = hb._fj(hb.grid, X.T, pv)
-    J = np.asarray(J).reshape(hb.nx, hb.M, hb.nx)
+    _, J = hb.rhs_and_jacobian_on_grid(hb.states(c), pv)
     trJ = float(np.mean(np.einsum("aia->i", J)))
     best = None
     for tol in copy_tolerances:

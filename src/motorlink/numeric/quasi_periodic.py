@@ -27,6 +27,7 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
 from motorlink.errors import ConvergenceError, DesignError
+from motorlink.numeric.base import FastFunction
 
 __all__ = ["QuasiPeriodicResponse", "TorusHarmonicBalance", "solve_quasi_periodic", "torus_indices",
            "DENSE_LIMIT"]
@@ -113,20 +114,34 @@ class TorusHarmonicBalance:
         th = ca.SX.sym("th", 2)
         p = ca.SX.sym("p", npar)
         fx = problem.torus_rhs(th, x, p)
-        self._f = ca.Function("f", [th, x, p], [fx]).map("fm", "serial", self.M, [2], [])
         jx = ca.jacobian(fx, x)
         jp = ca.jacobian(fx, p)
-        self._fj = ca.Function("fj", [th, x, p], [fx, ca.densify(jx)]).map("fjm", "serial", self.M, [2], [])
+        # the grid evaluations are expanded into one SX function each (no per-sample call overhead)
+        self._f = ca.Function("f", [th, x, p], [fx]).map("fm", "serial", self.M, [2], []).expand()
+        self._fj = ca.Function("fj", [th, x, p], [fx, ca.densify(jx)]).map("fjm", "serial", self.M, [2], []).expand()
         self._fp = ca.Function("fp", [th, x, p], [ca.densify(jp)]).map("fpm", "serial", self.M, [2], [])
         self._fx_sx = (th, x, p, fx)
         sp_jx = jx.sparsity()
         self.structure = np.zeros((self.nx, self.nx), dtype=bool)  # structurally non-zero blocks
         for r, cidx in zip(*sp_jx.get_triplet()):
             self.structure[r, cidx] = True
+        self._fast_f = FastFunction(self._f)
+        self._fast_fj = FastFunction(self._fj)
+        self._grid_f = self.grid.ravel(order="F")
         self._fine = None
         self._jp_depends = np.array([ca.depends_on(fx, p[i]) for i in range(npar)], dtype=bool)
 
     # ------------------------------------------------------------------ helpers
+    def rhs_on_grid(self, X: np.ndarray, pv: np.ndarray) -> np.ndarray:
+        """f on the grid, (M, nx), for states X (M, nx)."""
+        (F,) = self._fast_f(self._grid_f, X.ravel(), pv)
+        return F.reshape(self.M, self.nx).copy()
+
+    def rhs_and_jacobian_on_grid(self, X: np.ndarray, pv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """f (M, nx) and df/dx as (a, grid, b) = (nx, M, nx) for states X (M, nx)."""
+        F, J = self._fast_fj(self._grid_f, X.ravel(), pv)
+        return F.reshape(self.M, self.nx).copy(), J.reshape(self.M, self.nx, self.nx).transpose(2, 0, 1).copy()
+
     def frequencies(self, pv: np.ndarray) -> np.ndarray:
         """``(Omega_0, Omega_1)`` from a parameter vector."""
         return np.array([pv[i] for i in self.freq_index], dtype=float)
@@ -147,7 +162,7 @@ class TorusHarmonicBalance:
     def residual(self, c: np.ndarray, pv: np.ndarray) -> np.ndarray:
         """R (K nx,) at coefficients c and parameters pv."""
         C = c.reshape(self.K, self.nx)
-        F = np.asarray(self._f(self.grid, (self.E @ C).T, pv)).T
+        F = self.rhs_on_grid(self.E @ C, pv)
         return (self.derivative_matrix(self.frequencies(pv)) @ C - self.P @ F).ravel()
 
     def _conv_block(self, col: np.ndarray) -> np.ndarray:
@@ -176,11 +191,9 @@ class TorusHarmonicBalance:
 
         ``sparse=None`` picks sparse above :data:`DENSE_LIMIT` unknowns.
         """
-        K, nx, M = self.K, self.nx, self.M
+        K, nx = self.K, self.nx
         C = c.reshape(K, nx)
-        F, J = self._fj(self.grid, (self.E @ C).T, pv)
-        F = np.asarray(F).T
-        J = np.asarray(J).reshape(nx, M, nx)  # (a, grid, b)
+        F, J = self.rhs_and_jacobian_on_grid(self.E @ C, pv)  # J: (a, grid, b)
         D = self.derivative_matrix(self.frequencies(pv))
         R = (D @ C - self.P @ F).ravel()
         if sparse is None:
