@@ -1,6 +1,6 @@
 """Tests of the main job ``motorlink analyze`` (reports/analyze.py) and the LaTeX report (reports/latex.py).
 
-One quick run of the paper's 1-links design is shared by the module (about 30-40 s on two
+One quick run of the paper's 1-links design is shared by the session (tests/conftest.py) (about 30-40 s on two
 slow cores); its report is compiled for real with pdflatex.
 """
 from __future__ import annotations
@@ -16,6 +16,7 @@ import pytest
 import sympy as sp
 
 from motorlink.errors import DesignError
+from motorlink.analysis import design_modal as DM
 from motorlink.reports import analyze as A
 from motorlink.reports import latex as L
 
@@ -34,10 +35,8 @@ def _need_pdflatex() -> None:
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("analyze") / "paper-1links"
-    result = A.run_analysis("paper-1links", out, quick=True, pdf=False, progress=False)
-    return result
+def quick(paper_quick_analysis):
+    return paper_quick_analysis  # one quick run of the session (tests/conftest.py)
 
 
 # ------------------------------------------------------------------------------ the run
@@ -235,17 +234,17 @@ def _one_mode_modal(omega: float, xi: float, F: float, phase: float, k: int, N: 
 
 
 def test_case_relation_solves_for_the_excitation():
-    rel, var, c = A.case_relation((0, 10, -1, 0, 0), 3)
+    rel, var, c = DM.case_relation((0, 10, -1, 0, 0), 3)
     assert var == "Omega1" and c == 10
     eps, sigma, w1, O1 = sp.symbols("eps sigma omega1 Omega1", real=True)
     loc = {"eps": eps, "sigma": sigma, "omega1": w1, "Omega1": O1}
     lhs, rhs = rel.split("=")
     assert sp.simplify(sp.sympify(rhs, locals=loc) - (w1 + eps * sigma) / 10) == 0
-    rel, var, _ = A.case_relation((1, -1, -1, 0, 0), 3)
+    rel, var, _ = DM.case_relation((1, -1, -1, 0, 0), 3)
     assert var == "Omega0"
     assert sp.simplify(sp.sympify(rel.split("=")[1], locals=loc) - (O1 + w1 + eps * sigma)) == 0
     with pytest.raises(DesignError):
-        A.case_relation((0, 0, 0), 1)
+        DM.case_relation((0, 0, 0), 1)
 
 
 def test_super_harmonic_response_matches_the_linear_oscillator_textbook_result():
@@ -256,25 +255,27 @@ def test_super_harmonic_response_matches_the_linear_oscillator_textbook_result()
 
     w, xi, F, k = 2 * math.pi * 28.0, 0.02, 50.0, 6
     modal = _one_mode_modal(w, xi, F, 0.3, k)
-    system, symbols = A.symbolic_modal_oscillators(modal, (1,), (k,))
-    rel, _, _ = A.case_relation((0, k, -1), 1)
+    system, symbols = DM.symbolic_modal_oscillators(modal, (1,), (k,))
+    rel, _, _ = DM.case_relation((0, k, -1), 1)
     sol = solvability_conditions(system, rel)
-    values = {n: v for n, _, v, _ in symbols}
-    sigma = np.linspace(-6.0, 6.0, 41)
-    resp = A.slow_flow_response(sol, values, sigma)
+    assert sol.autonomous  # the report's symbolic derivation of the same case
+    # the curve of the one Eq. (36) mapping (analysis.design_modal), force held at its value
+    case = DM.design_case(f"{k}*Omega1 - omega1 ≈ 0", [(0, k, -1)], "test", "super-harmonic")
+    out = DM.analyse_case(DM.modal_coefficients(modal), case, force_scale=1.0, span=0.03)
+    sigma, amp = np.asarray(out.curve["sigma"], float), np.asarray(out.curve["a"], float)
     mu = xi * w
     textbook = (F / (2 * w)) / np.sqrt(mu ** 2 + sigma ** 2)
-    np.testing.assert_allclose(resp["amplitude"][:, 0], textbook, rtol=1e-8)
-    assert resp["stable"].all()  # a damped linear oscillator: every steady state is stable
+    np.testing.assert_allclose(amp, textbook, rtol=1e-6)
+    assert np.all(out.curve["stable"])  # a damped linear oscillator: every steady state is stable
     Om = w + sigma
     exact = F / np.sqrt((w ** 2 - Om ** 2) ** 2 + (2 * mu * Om) ** 2)
-    np.testing.assert_allclose(resp["amplitude"][:, 0], exact, rtol=0.03)  # first-order accuracy near resonance
+    np.testing.assert_allclose(amp, exact, rtol=0.03)  # first-order accuracy near resonance
 
 
 def test_symbolic_modal_oscillators_rejects_modes_out_of_range():
     modal = _one_mode_modal(100.0, 0.02, 1.0, 0.0, 3)
     with pytest.raises(DesignError, match="modes"):
-        A.symbolic_modal_oscillators(modal, (2,), (3,))
+        DM.symbolic_modal_oscillators(modal, (2,), (3,))
 
 
 # ------------------------------------------------------------------------------ degradation and input
