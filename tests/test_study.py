@@ -189,7 +189,7 @@ def test_unassemblable_designs_are_marked_and_the_study_finishes():
     ds = run(st, workers=0, progress=False)
     assert ds["status"].values.tolist() == [STATUS["ok"], STATUS["failed"]]
     reason = str(ds["reason"].values[1])
-    assert reason.startswith("DesignError") and "the crank cannot turn a full revolution" in reason, reason
+    assert reason.startswith("DesignError") and "the loop cannot close" in reason, reason
     assert np.all(np.isnan(ds["frequency_min"].values[1]))
     assert ds.study.failures()["reason"].tolist() == [reason]
 

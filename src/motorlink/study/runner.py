@@ -30,13 +30,13 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 from ..errors import DesignError, MotorlinkError
 from .quantities import empty_values, evaluate_design, output_variables, warm_up
-from .spec import Study, load_study
+from .spec import Study, load_study, lookup
 
 __all__ = ["STATUS", "run", "evaluate_point", "StudyWorkerPlugin", "open_results", "results_path", "to_netcdf"]
 
 #: Status codes of a point (variable ``status``; CF flag_values / flag_meanings).
 STATUS: dict[str, int] = {"pending": 0, "ok": 1, "partial": 2, "failed": 3}
-_REASON_LEN = 240
+_REASON_LEN = 480
 _THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -159,9 +159,9 @@ def _attrs(st: Study) -> dict[str, Any]:
                 "a": s.a, "b": s.b} for s in st.sampled]
     base_values = {}
     for a in st.grid:
-        base_values[a.name] = _lookup(st.base_si, a.field)
+        base_values[a.name] = lookup(st.base_si, a.field)
     for s in st.sampled:
-        base_values[s.name] = _lookup(st.base_si, s.field)
+        base_values[s.name] = lookup(st.base_si, s.field)
     return {
         "title": f"motorlink design study {st.name}",
         "study_name": st.name,
@@ -183,15 +183,6 @@ def _attrs(st: Study) -> dict[str, Any]:
         "base_values_json": json.dumps(base_values, default=str),
         "study_toml": st.source,
     }
-
-
-def _lookup(table: dict, path: str) -> Any:
-    node: Any = table
-    for part in path.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
 
 
 def results_path(out: str | Path) -> Path:

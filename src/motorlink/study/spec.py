@@ -67,13 +67,18 @@ _OPTIONS = ("modes", "crank_angles", "tolerance", "forcing_tolerance", "kmax", "
 _HINT = "fix the fields named above; see docs/studies.md for the layout of a study file"
 
 
-def _schema_kind(path: str) -> Any:
-    node: Any = SCHEMA
+def lookup(table: Mapping[str, Any], path: str) -> Any:
+    """The entry at a dotted ``path`` of nested tables, or None."""
+    node: Any = table
     for part in path.split("."):
         if not isinstance(node, Mapping) or part not in node:
             return None
         node = node[part]
     return node
+
+
+def _schema_kind(path: str) -> Any:
+    return lookup(SCHEMA, path)
 
 
 def _unknown(key: str, allowed: tuple[str, ...], where: str) -> str:
@@ -291,14 +296,15 @@ def _leaves(schema: Mapping[str, Any], prefix: str = "") -> set[str]:
     return out
 
 
-def _grid_axis(t: Any, i: int, problems: list[str]) -> GridAxis | None:
-    where = f"grid[{i}]"
+def _varied(t: Any, where: str, allowed: tuple[str, ...], table: str, problems: list[str]
+            ) -> tuple[str, Any, str] | None:
+    """(field path, schema kind, name) of a [[grid]] or [[samples.field]] table, or None."""
     if not isinstance(t, Mapping):
-        problems.append(f"{where} = {t!r}: must be a table [[grid]] with field, from/to/steps or values")
+        problems.append(f"{where} = {t!r}: must be a table {table}")
         return None
     for k in t:
-        if k not in _GRID:
-            problems.append(_unknown(str(k), _GRID, f"{where}."))
+        if k not in allowed:
+            problems.append(_unknown(str(k), allowed, f"{where}."))
     kind = _check_field(t.get("field"), where, problems)
     if kind is None:
         return None
@@ -307,6 +313,15 @@ def _grid_axis(t: Any, i: int, problems: list[str]) -> GridAxis | None:
     if not isinstance(name, str) or not name.isidentifier():
         problems.append(f"{where}.name = {name!r}: must be an identifier (letters, digits, _)")
         return None
+    return path, kind, name
+
+
+def _grid_axis(t: Any, i: int, problems: list[str]) -> GridAxis | None:
+    where = f"grid[{i}]"
+    head = _varied(t, where, _GRID, "[[grid]] with field, from/to/steps or values", problems)
+    if head is None:
+        return None
+    path, kind, name = head
     has_range = any(k in t for k in ("from", "to", "steps"))
     if has_range == ("values" in t):
         problems.append(f"{where}: give either from/to/steps or values (not both, not neither)")
@@ -363,22 +378,12 @@ def _grid_axis(t: Any, i: int, problems: list[str]) -> GridAxis | None:
 
 def _sampled_field(t: Any, i: int, problems: list[str]) -> SampledField | None:
     where = f"samples.field[{i}]"
-    if not isinstance(t, Mapping):
-        problems.append(f"{where} = {t!r}: must be a table [[samples.field]]")
+    head = _varied(t, where, _SAMPLED, "[[samples.field]]", problems)
+    if head is None:
         return None
-    for k in t:
-        if k not in _SAMPLED:
-            problems.append(_unknown(str(k), _SAMPLED, f"{where}."))
-    kind = _check_field(t.get("field"), where, problems)
-    if kind is None:
-        return None
-    path = t["field"]
+    path, kind, name = head
     if kind not in DIMENSIONS:
         problems.append(f"{where}.field = {path!r}: only quantity fields can be sampled (it is of kind {kind!r})")
-        return None
-    name = t.get("name", path.split(".")[-1])
-    if not isinstance(name, str) or not name.isidentifier():
-        problems.append(f"{where}.name = {name!r}: must be an identifier (letters, digits, _)")
         return None
     dist = t.get("distribution")
     if dist not in DISTRIBUTIONS:
