@@ -183,6 +183,10 @@ def _cmd_mms(args: argparse.Namespace) -> str:
 
             raise DesignError(f"--order = {args.order}: the design analysis is first order (use an oscillator file "
                               "for second order)")
+        if args.verify or args.hard_excitation is not None:
+            from .errors import DesignError
+
+            raise DesignError("--verify and --hard-excitation apply to oscillator files, not to a design")
         analysis = design_mms_analysis(_load(args.file), args.case)
         if args.latex:
             from .reports.output_folder import write_new_file
@@ -191,7 +195,18 @@ def _cmd_mms(args: argparse.Namespace) -> str:
         return analysis.to_json() if args.json else analysis.summary()
     from .perturbation import mms_command
 
-    return mms_command(args.file, order=args.order, case=args.case, as_json=args.json, latex_path=args.latex)
+    out = mms_command(args.file, order=args.order, case=args.case, as_json=args.json, latex_path=args.latex,
+                      hard_excitation=args.hard_excitation)
+    if not args.verify:
+        return out
+    from .analysis.verify import verify_file
+
+    report = verify_file(args.file, order=args.order, case=args.case, hard_excitation=args.hard_excitation)
+    if args.json:
+        data = json.loads(out)
+        data["verify"] = report.to_dict()
+        return json.dumps(data, indent=2)
+    return out + "\n" + report.summary()
 
 
 def _cmd_frc(args: argparse.Namespace) -> str:
@@ -227,6 +242,7 @@ def _cmd_frc(args: argparse.Namespace) -> str:
         collocation=args.collocation,
         as_json=args.json,
         plot=args.plot,
+        coordinate=args.coordinate,
     )
 
 
@@ -340,10 +356,21 @@ def build_parser() -> argparse.ArgumentParser:
              "motorlink mms examples/oscillators/duffing_primary.toml --json\n  motorlink mms paper-1links")
     sp.add_argument("file", help="an oscillator TOML file, or a design (preset or TOML): its Eq. (36) cases")
     sp.add_argument("--order", type=int, choices=(1, 2), help="perturbation order (default: automatic)")
-    sp.add_argument("--case", help="the resonance case (default: the file's [resonance])")
+    sp.add_argument("--case", help="the resonance case (default: the file's [resonance]): relations "
+                    "'SYMBOL = expression' separated by ';', one symbol on the left (optionally times a number), "
+                    "detunings only multiplied by eps, e.g. 'Omega = w0 + eps*sigma', '3*Omega = w0 + eps*sigma', "
+                    "'O1 = w0 - O2 + eps*sigma'")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--latex", metavar="FILE", help="write the derivation as LaTeX")
     sp.add_argument("--force", action="store_true", help="replace an existing --latex file")
+    sp.add_argument("--hard-excitation", choices=("resonance", "excitation"),
+                    help="where Lambda = F/(omega^2 - Omega^2) of a hard forcing is evaluated: at the exact "
+                         "resonance or at the actual excitation frequency (Nayfeh & Mook; first order); default: "
+                         "the file's [resonance] hard_excitation, else resonance")
+    sp.add_argument("--verify", action="store_true",
+                    help="run the numeric engine (continuation, collocation, Floquet) on every [[evaluate]] at the "
+                         "file's eps and print its numbers beside the multiple-scales ones, flagging differences "
+                         "above 3*eps**order")
 
     source_help = "an oscillator TOML file, or a built-in example: duffing, mathieu, parametric_duffing"
     sp = add("frc", _cmd_frc, "frequency-response curve by pseudo-arclength continuation with stability",
@@ -359,6 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
     g = sp.add_mutually_exclusive_group()
     g.add_argument("--harmonics", type=int, help="harmonic balance with H harmonics")
     g.add_argument("--collocation", help="collocation N,D (intervals, degree)")
+    sp.add_argument("--coordinate", nargs="+", metavar="STATE",
+                    help="states whose peaks are located (names or indices; several allowed; default the first)")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--plot", metavar="FILE", help="write a figure")
 

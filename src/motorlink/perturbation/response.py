@@ -1081,19 +1081,24 @@ def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
 
 
 def mms_command(path: str | Path, *, order: int | None = None, case: str | None = None,
-                as_json: bool = False, latex_path: str | Path | None = None) -> str:
+                as_json: bool = False, latex_path: str | Path | None = None,
+                hard_excitation: str | None = None) -> str:
     """The ``motorlink mms FILE [--order 1|2] [--case ...] [--json] [--latex FILE]`` command.
 
     Derives the solvability conditions of the file's resonance case (or ``case``, relations
     separated by ``;``), carries out its ``[[evaluate]]`` requests and returns the text
-    (or JSON) to print; ``latex_path`` also writes the derivation as LaTeX.
+    (or JSON) to print; ``latex_path`` also writes the derivation as LaTeX. ``hard_excitation``
+    (see :func:`~motorlink.perturbation.mms.solvability_conditions`) defaults to the file's
+    ``[resonance] hard_excitation``, else ``"resonance"``.
     """
     from ..equations import load_oscillator_file
     from .oscillators import WeaklyNonlinearSystem
 
     f = load_oscillator_file(path)
     system = WeaklyNonlinearSystem.from_file(f)
-    res = solvability_conditions(system, case, order=order)
+    if hard_excitation is None:
+        hard_excitation = str(f.resonance.get("hard_excitation", "resonance"))
+    res = solvability_conditions(system, case, order=order, hard_excitation=hard_excitation)
     evals: list[Any] = []
     for i, req in enumerate(f.evaluate):
         try:

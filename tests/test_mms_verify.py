@@ -1,0 +1,65 @@
+"""``motorlink mms FILE --verify`` (issue 10): multiple-scales numbers beside the numeric engine's.
+
+The numeric numbers are themselves checked against independent references here (DLMF §28.6 for
+the Mathieu transition curves, the Lindstedt-Poincare series for the Duffing backbone), so the
+report's differences are the multiple-scales errors, of the size the expansion order predicts.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from motorlink.analysis.verify import FLAG_FACTOR, verify_file
+
+EX = Path(__file__).resolve().parents[1] / "examples" / "oscillators"
+
+
+def test_mathieu_boundaries_against_dlmf():
+    """u'' + (delta + 2 eps cos 2t) u = 0 (eps = 0.1): DLMF 28.6.1-2 with q = -eps give
+    delta = 1 -+ eps - eps^2/8 +- eps^3/64 - eps^4/1536; the numeric (Floquet) boundary agrees
+    to 1e-7, and the first-order MMS one (1 -+ eps) differs by -eps^2/8 = -1.25e-3, i.e.
+    -0.0125 in detuning units (about eps/8, well inside 3 eps)."""
+    rep = verify_file(EX / "mathieu.toml")
+    rows = sorted(rep.rows, key=lambda r: r.mms)
+    assert len(rows) == 2 and not rep.flagged and rep.order == 1
+    e = 0.1
+    dlmf = [1 - e - e**2 / 8 + e**3 / 64 - e**4 / 1536, 1 + e - e**2 / 8 - e**3 / 64 - e**4 / 1536]
+    for r, ref, m in zip(rows, dlmf, (1 - e, 1 + e)):
+        assert r.numeric == pytest.approx(ref, abs=1e-7)
+        assert r.mms == pytest.approx(m, abs=1e-12)
+        assert r.difference == pytest.approx((ref - m) / e, abs=1e-5) and r.unit == "detuning"
+        assert r.allowed == pytest.approx(FLAG_FACTOR * e)
+
+
+def test_duffing_backbone_error_is_the_lindstedt_term():
+    """Nayfeh 1981 §4.1 (Lindstedt-Poincare): omega = 1 + 3/8 eps A^2 - 21/256 eps^2 A^4, so in the
+    first-harmonic amplitude a the first-order MMS omega(a) is off by -15/256 eps^2 a^4 (eps = 0.05,
+    a = 1: -1.465e-4, or -2.93e-3 in detuning units); within 10 %."""
+    rep = verify_file(EX / "duffing_backbone.toml")
+    top = max(rep.rows, key=lambda r: r.mms)
+    assert "a = 1" in top.quantity and not rep.flagged
+    assert top.difference == pytest.approx(-15 / 256 * 0.05**2 / 0.05, rel=0.1)
+
+
+def test_superharmonic_peak_is_flagged_and_not_expressible_kinds_are_listed():
+    """Duffing super-harmonic (3 Omega ~ w0, eps = 0.02): the first-order peak amplitude is 19 % above
+    the numeric one (harmonic 3 of the response), more than 3 eps = 6 %: flagged. A steady_states
+    request of two modes is listed as not verified, with the reason."""
+    rep = verify_file(EX / "duffing_superharmonic.toml")
+    peak = next(r for r in rep.rows if r.quantity == "peak amplitude")
+    assert peak.flagged and peak.difference < -0.1
+    sat = verify_file(EX / "internal_resonance_saturation.toml")
+    assert not sat.rows and sat.skipped and "not automated" in sat.skipped[0][2]
+
+
+def test_cli_verify_json():
+    out = subprocess.run([sys.executable, "-m", "motorlink.cli", "mms", str(EX / "mathieu.toml"), "--verify", "--json"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["verify"]["flagged"] == 0 and len(data["verify"]["rows"]) == 2
+    assert data["evaluate"][0]["data"]["values"][0]["detuning"] == "delta1"
