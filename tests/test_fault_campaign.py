@@ -729,7 +729,7 @@ def test_fuzzed_designs_load_cleanly_or_name_the_field(tmp_path):
     counts: Counter = Counter()
     defects: list[str] = []
 
-    @settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+    @settings(max_examples=600, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
     @given(path=st.sampled_from(paths), value=values)
     def one(path, value):
         data = preset()
