@@ -295,3 +295,16 @@ def test_frc_peak_equals_the_response_of_designs_at_those_speeds():
                              QuantityOptions(quantities=("response",), modes=3))[0]["response_peak"] for s in sp]
     np.testing.assert_allclose(v["frc_peak"], max(peaks), rtol=1e-10)
     assert v["frc_peak_speed"] == sp[int(np.argmax(peaks))]
+
+
+def test_progress_line_shows_done_failures_and_time_left():
+    import io
+
+    from motorlink.study.runner import _Progress
+
+    buf = io.StringIO()
+    bar = _Progress(10, 0, True, buf)
+    bar.t0 -= 2.0  # 2 s ago
+    bar.update(4, 1, force=True)
+    line = buf.getvalue()
+    assert "4/10 done, 1 failed" in line and "designs/s" in line and "ETA 3s" in line, line

@@ -116,3 +116,49 @@ def load_study_for_check(path):
     from motorlink.study import load_study
 
     return load_study(path)
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_a_local_cluster_then_resume(tmp_path):
+    """Ctrl-C (SIGINT) on ``motorlink study --workers 2``: exit 130, the finished points are kept
+    and named, the cluster is closed; ``--resume`` completes it equal to an uninterrupted run."""
+    import subprocess
+    import sys
+
+    import xarray as xr
+
+    from motorlink.study import load_study, open_results
+
+    f = tmp_path / "s.toml"
+    f.write_text('name = "ctrlc"\ndesign = "paper-1links"\n'
+                 '[[grid]]\nfield = "material.braid_angle"\nfrom = "24 deg"\nto = "36 deg"\nsteps = 4\n'
+                 '[[grid]]\nfield = "operating.crank_speed"\nvalues = ["270 rpm", "300 rpm"]\n'
+                 '[options]\nmodes = 2\ncrank_angles = 8\n')
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "motorlink.cli", "study", str(f), "--workers", "2", "--out",
+                             str(out), "--batch-size", "1", "--no-progress"],
+                            env=dict(os.environ, OPENBLAS_NUM_THREADS="1"), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE)
+    store = out / "results.zarr"
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.3)
+        try:
+            if int(np.count_nonzero(xr.open_zarr(store, consolidated=False)["status"].values)) >= 2:
+                break
+        except Exception:
+            continue
+    assert proc.poll() is None, proc.stderr.read().decode()
+    proc.send_signal(signal.SIGINT)
+    rc = proc.wait(timeout=120)
+    err = proc.stderr.read().decode()
+    assert rc == 130 and "rerun with --resume" in err, err
+    n_done = int(np.count_nonzero(open_results(out)["status"].values))
+    assert 2 <= n_done <= 8
+    st = load_study(f)
+    done = run(st, workers=0, out=out, resume=True, progress=False)
+    ref = run(st, workers=0, progress=False)
+    for name in ref.data_vars:
+        if name != "compute_time":
+            assert (done[name].values == ref[name].values).all() or np.array_equal(done[name].values, ref[name].values,
+                                                                                  equal_nan=True), name
