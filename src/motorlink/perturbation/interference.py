@@ -168,6 +168,9 @@ class InterferenceDiagram:
     intervals : tuple of SpeedInterval
         Speeds to avoid.
     operating_rpm : float or None
+    unforced : tuple of str
+        Lines left out because no term of Eq. (36) forces a mode at them (only when a
+        :class:`~motorlink.perturbation.resonance.ModalForcing` was given).
     """
 
     crank_rpm: np.ndarray
@@ -178,6 +181,7 @@ class InterferenceDiagram:
     lines: tuple[ExcitationLine, ...]
     intervals: tuple[SpeedInterval, ...]
     operating_rpm: float | None = None
+    unforced: tuple[str, ...] = ()
 
     @property
     def n_modes(self) -> int:
@@ -278,6 +282,7 @@ def interference_diagram(
     tolerance: float = 0.05,
     operating_rpm: float | None = None,
     bands: bool = False,
+    forcing: Any = None,
 ) -> InterferenceDiagram:
     """Speeds to avoid: excitation lines of Eq. (37) against natural-frequency bands.
 
@@ -300,6 +305,10 @@ def interference_diagram(
         Operating crank speed, drawn as a vertical line.
     bands : bool
         Read ``natural_hz`` as ``(n_modes, 2)`` bands.
+    forcing : ModalForcing, optional
+        Keep only the lines that force some mode (modal force ``S > 0`` of
+        :meth:`~motorlink.perturbation.resonance.ModalForcing.strength`); the others are
+        listed in :attr:`InterferenceDiagram.unforced` and give no speeds to avoid.
 
     Returns
     -------
@@ -337,6 +346,16 @@ def interference_diagram(
     else:
         band = _bands(natural_hz)
     lines = excitation_lines(int(kmax), with_omega0=w0 is not None)
+    unforced: list[str] = []
+    if forcing is not None:
+        n = forcing.n_modes
+        kept = []
+        for ln in lines:
+            if any(forcing.strength((ln.a0, ln.k) + (0,) * n, j)[0] > 0 for j in range(min(n, band.shape[0]))):
+                kept.append(ln)
+            else:
+                unforced.append(ln.name)
+        lines = kept
     f1 = x / 60.0
     w0_arr = w0 if w0 is not None else np.zeros_like(x)
     ivs = []
@@ -356,4 +375,5 @@ def interference_diagram(
         lines=tuple(lines),
         intervals=tuple(ivs),
         operating_rpm=None if operating_rpm is None else float(operating_rpm),
+        unforced=tuple(unforced),
     )

@@ -623,7 +623,7 @@ def check_resonances(
         crank_angles_deg=angles,
         conditions=tuple(found),
         multiple=tuple(tuple(g) for g in multiple),
-        has_forcing=forcing is not None,
+        forcing=forcing,
     )
 
 
@@ -667,6 +667,8 @@ class ResonanceReport:
         Ordered by ``|relative_detuning|``.
     multiple : tuple of tuple of int
         Item (7): indices into ``conditions`` of conditions that hold together.
+    forcing : ModalForcing or None
+        The modal forcing the risks were computed with.
     """
 
     natural_hz: np.ndarray
@@ -677,7 +679,12 @@ class ResonanceReport:
     crank_angles_deg: np.ndarray | None
     conditions: tuple[ResonanceCondition, ...]
     multiple: tuple[tuple[int, ...], ...] = field(default=())
-    has_forcing: bool = False
+    forcing: "ModalForcing | None" = None
+
+    @property
+    def has_forcing(self) -> bool:
+        """Whether the conditions carry a modal force and risk (a :class:`ModalForcing` was given)."""
+        return self.forcing is not None
 
     def ranked(self) -> list[int]:
         """Indices into :attr:`conditions`, highest risk first.
@@ -769,7 +776,8 @@ class ResonanceReport:
             if live:
                 hi = max((c.risk for c in live if np.isfinite(c.risk)), default=float("nan"))
                 tail = (f", risk ≤ {100 * hi / rmax:.2g} % of the top" if np.isfinite(hi) and rmax > 0 else
-                        f", in band ≤ {100 * max(c.dwell_fraction for c in live):.1f} % of the cycle")
+                        f", in band ≤ {100 * max(c.dwell_fraction for c in live):.1f} % of the cycle" if cycle else
+                        f", |σ|/ω ≥ {100 * min(c.smallest_detuning for c in live):.2f} %")
                 parts.append(f"{len(live)} more ({_count_types(live)}){tail}")
             if zero:
                 parts.append(f"{len(zero)} not excited by any term of Eq. (36) (S = 0: {_count_types(zero)})")

@@ -27,6 +27,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from ..perturbation.resonance import relation_latex
+
 __all__ = [
     "latex_escape",
     "markdown_to_latex",
@@ -41,10 +43,15 @@ __all__ = [
     "compile_pdf",
     "overfull_boxes",
     "latex_errors",
+    "latex_document",
+    "design_mms_latex",
+    "case_title_latex",
 ]
 
 #: Width of a display line in "visible characters" before it is split or scaled.
 LINE_WIDTH = 72
+#: Resonance conditions shown in the report's ranked table (the rest are summarised).
+RANKED_TOP = 12
 
 _SPECIALS = {
     "\\": r"\textbackslash{}",
@@ -107,7 +114,37 @@ def latex_escape(text: Any) -> str:
 
 
 def markdown_to_latex(text: str) -> str:
-    """Inline Markdown of the docs (```code```, ``**bold**``, ``*emphasis*``) to escaped LaTeX."""
+    """Markdown of the docs to escaped LaTeX: inline ```code```, ``**bold**``, and tables
+    (lines ``| a | b |`` with a ``|---|`` rule under the header) as a ``tabular``."""
+    lines = text.split("\n")
+    if any(ln.startswith("|") for ln in lines):
+        out, block = [], []
+        for ln in lines + [""]:
+            if ln.startswith("|"):
+                block.append(ln)
+                continue
+            if block:
+                out.append(_markdown_table(block))
+                block = []
+            if ln:
+                out.append(_markdown_inline(ln))
+        return " ".join(out)
+    return _markdown_inline(text)
+
+
+def _markdown_table(rows: list[str]) -> str:
+    cells = [[c.strip() for c in re.sub(r"^\s*\||\|\s*$", "", r).split("|")] for r in rows]
+    head, body = cells[0], [r for r in cells[1:] if not all(re.fullmatch(r":?-{3,}:?", c) for c in r if c)]
+    while head and not head[-1]:
+        head = head[:-1]
+    n = max(len(head), 1)
+    fmt = lambda r: " & ".join(_markdown_inline(c) for c in (r + [""] * n)[:n]) + r" \\"  # noqa: E731
+    col = f"p{{{10.6 / n:.2f}cm}}"  # wrapping columns that fit the cell of the assumptions table
+    return ("{\\begin{tabular}{@{}" + col * n + "@{}}\\toprule " + fmt(head) + " \\midrule "
+            + " ".join(fmt(r) for r in body) + " \\bottomrule\\end{tabular}}")
+
+
+def _markdown_inline(text: str) -> str:
     parts = re.split(r"(`[^`]*`)", text)
     out = []
     for p in parts:
@@ -313,21 +350,22 @@ def read_assumptions(root: str | Path | None = None) -> tuple[list[dict[str, str
                 key = {"Paper": "paper", "Says": "says", "We do": "we_do", "Why": "why"}[m.group(1)]
                 cur[key] = m.group(2).strip()
             elif key and line.strip():
-                cur[key] += " " + line.strip()
+                # a Markdown table keeps its lines (it is rendered as a table, not pasted as text)
+                cur[key] += ("\n" if line.strip().startswith("|") else " ") + line.strip()
     where = ", ".join(str(f.relative_to(root)) for f in files)
     return entries, where
 
 
 #: The key assumptions, stated when no docs/assumptions.md is found (an installed package).
 KEY_ASSUMPTIONS: tuple[tuple[str, str], ...] = (
-    ("Euler-Bernoulli beam (NOTES 2)", "the strain is u' - y w'' over the section, so the links have bending stiffness"),
-    ("Poisson ratios (NOTES 8)", "'v2f = 0.25, v2m = 0.35' are the Poisson ratios of fibre and matrix"),
-    ("Fibre data (NOTES 9)", "standard T300 constants"),
-    ("Section orientation (NOTES 10)", "the 5 mm side lies in the plane of motion, I = b h^3/12"),
-    ("Crank root (NOTES 11)", "the crank is clamped to the motor shaft"),
-    ("Motor data (NOTES 13)", "F1m, F2m and phi estimated from the ratings"),
-    ("Speeds (NOTES 14)", "Omega1 and Omega0 are inputs (4.8 Hz and 50 Hz in the example)"),
-    ("Frozen configuration (NOTES 18)", "frequencies over the whole crank cycle; Eq. (34) frozen at one angle"),
+    ("Euler-Bernoulli beam (paper note 2)", "the strain is u' - y w'' over the section, so the links have bending stiffness"),
+    ("Poisson ratios (paper note 8)", "'v2f = 0.25, v2m = 0.35' are the Poisson ratios of fibre and matrix"),
+    ("Fibre data (paper note 9)", "standard T300 constants"),
+    ("Section orientation (paper note 10)", "the 5 mm side lies in the plane of motion, I = b h^3/12"),
+    ("Crank root (paper note 11)", "the crank is clamped to the motor shaft"),
+    ("Motor data (paper note 13)", "F1m, F2m and phi estimated from the ratings"),
+    ("Speeds (paper note 14)", "Omega1 and Omega0 are inputs (4.8 Hz and 50 Hz in the example)"),
+    ("Frozen configuration (paper note 18)", "frequencies over the whole crank cycle; Eq. (34) frozen at one angle"),
 )
 
 
@@ -339,7 +377,7 @@ def _fmt(x: float, digits: int = 4) -> str:
     if x == 0:
         return "$0$"
     e = int(math.floor(math.log10(abs(x))))
-    if -3 <= e <= 4:
+    if -3 <= e < digits:  # plain digits; otherwise always m x 10^e (one format in every table and matrix)
         return f"${x:.{digits}g}$"
     m = x / 10 ** e
     return f"${m:.{max(digits - 1, 1)}f}\\times10^{{{e}}}$"
@@ -421,7 +459,8 @@ def _sec_design(result: Any) -> str:
         out.append(f"{latex_escape(k)} & {latex_escape(v)} \\\\")
     out.append(r"\bottomrule\end{tabular}\end{center}")
     out.append(r"\paragraph{Key readings of the paper.} (All of them, with what the paper says and why, in "
-               r"Appendix~\ref{sec:assumptions}.)")
+               r"Appendix~\ref{sec:assumptions}; ``paper note~$N$'' cites the numbered reading notes of the paper "
+               r"shipped as \texttt{docs/paper\_notes.md}.)")
     out.append(r"\begin{itemize}\small")
     for t, v in KEY_ASSUMPTIONS:
         out.append(rf"\item \textbf{{{latex_escape(t)}}}: {latex_escape(v)}.")
@@ -470,7 +509,7 @@ def _sec_material(result: Any) -> str:
     if box:
         return out[0] + "\n" + box
     out.append("Fibre and matrix give the unidirectional lamina (micromechanics); its stiffness "
-               r"$\mathbf C$ (the inverse of the compliance, NOTES item~1, cf.\ Eq.~10) is rotated to each of the four "
+               r"$\mathbf C$ (the inverse of the compliance, paper note~1, cf.\ Eq.~10) is rotated to each of the four "
                r"yarn directions ($\pm\alpha$, $\pm\beta$) and averaged (cf.\ Eq.~11--14). The beam uses "
                r"$E_x = 1/\bar S_{11}$, $EA$, $EI$ with $I=bh^3/12$ and $\rho A$.")
     rows = []
@@ -554,8 +593,8 @@ def _sec_elements(result: Any) -> str:
     out.append(r"Elastic energy of the shaft (bending in $Y$, $Z$ and torsion):")
     out.append(math_display("N_{11}", S["N11"], tag="2"))
     out.append(r"Air-gap magnetic energy, the permeance expanded in the eccentricity $\varepsilon_1=e/\sigma$ "
-               r"to the series order (cf.\ Eq.~3--4, NOTES item~5):")
-    out.append(math_display("N_{12}", S["N12_series"], tag="4"))
+               r"to the series order (cf.\ Eq.~3--4, paper note~5):")
+    out.append(math_display("N_{12}", S["N12_series"], tag="3"))
     if "N12" in S:
         out.append(r"Integrated over the air gap:")
         out.append(math_display("N_{12}", S["N12"], tag="4"))
@@ -573,12 +612,12 @@ def _sec_elements(result: Any) -> str:
             out.append(_entries_table(S[key], tex, caption=cap))
     if "Te" in S:
         out.append(r"Electromagnetic torque $T_e=\partial N_{12}/\partial\varphi_1$ at steady rotation "
-                   r"(cf.\ Eq.~22--23; not divided by $J_0$, NOTES item~6):")
+                   r"(cf.\ Eq.~22--23; not divided by $J_0$, paper note~6):")
         out.append(math_display("T_{e}", S["Te"], tag="23"))
     out.append(r"\subsection{Braided beam element (Section 2.2)}")
     out.append(r"Kinetic and elastic energy of an element of length $l_2$, local DOFs "
                r"$\mathbf u_2=(u_a,w_a,\theta_a,\kappa_a,u_b,w_b,\theta_b,\kappa_b)^{\mathrm T}$ "
-               r"(Euler--Bernoulli strain $\varepsilon_x=u'-y\,w''$, NOTES item~2; no $\tfrac12$ in $\mathbf k_2$, item~3):")
+               r"(Euler--Bernoulli strain $\varepsilon_x=u'-y\,w''$, paper note~2; no $\tfrac12$ in $\mathbf k_2$, item~3):")
     out.append(math_display("T_{2}", S["T2"], tag="8"))
     out.append(math_display("N_{2}", S["N2"], tag="14"))
     out.append(r"\begin{equation}\overline{\mathbf m}_2\ddot{\mathbf u}_2+\overline{\mathbf k}_2\mathbf u_2="
@@ -643,7 +682,7 @@ def _sec_modes(result: Any) -> str:
         return out[0] + "\n" + box
     sw = result.data["sweeps"]
     out.append(r"The generalised eigenproblem $\mathbf K(\theta_2)\boldsymbol\phi=\omega^2\mathbf M(\theta_2)"
-               r"\boldsymbol\phi$ is solved at every crank angle (NOTES item~18), with the motor element "
+               r"\boldsymbol\phi$ is solved at every crank angle (paper note~18), with the motor element "
                r"and for the linkage alone (crank root driven rigidly).")
     rows = []
     fr = result.headline["frequencies_hz"]
@@ -716,66 +755,98 @@ def _sec_resonance(result: Any) -> str:
                r"\omega_r\pm\omega_i,\ \Omega_0,\ \Omega_0\pm\omega_r,\ \Omega_0\pm k\Omega_1,\\ &\Omega_0\pm(k\pm p)"
                r"\Omega_1,\ \Omega_0\pm2\omega_r,\ \Omega_0\pm(\omega_r\pm\omega_i),\ \Omega_0\pm(\omega_r\pm k"
                r"\Omega_1),\end{aligned}\tag{37}\end{equation}")
-    out.append(f"with $r,i=1..{rep.n_modes}$ and $k,p=1..{rep.kmax}$ (NOTES item~16) give {len(ff)} distinct factors "
+    out.append(f"with $r,i=1..{rep.n_modes}$ and $k,p=1..{rep.kmax}$ (paper note~16) give {len(ff)} distinct factors "
                r"(Table~\ref{tab:ff}; each one's value is in " + _file("tables/frequency_factors.csv") + "). A condition "
                r"``factor $\approx\omega_j$'' holds where the detuning $\sigma=$ factor $-\ \omega_j$ is within "
                f"{100 * rep.tolerance:g}\\,\\% of $\\omega_j$ at some crank angle, or changes sign between two angles.")
-    rows = [(latex_escape(k), str(v)) for k, v in fam.items()]
+    rows = [(f"${family_latex(k)}$", str(v)) for k, v in fam.items()]
     out.append(_longtable("ll", ["family of Eq. (37)", "factors"], rows, caption="Frequency factors by family.",
                           label="tab:ff"))
     by = result.headline["resonance"]["by_type"]
-    out.append(f"Over the crank cycle, with $\\Omega_0={rep.omega0_hz:.3f}$\\,Hz and $\\Omega_1={rep.omega1_hz:.3f}$"
+    from ..perturbation.resonance import relation_latex
+
+    idx = rep.ranked()
+    ntop = RANKED_TOP
+    shown = [i for i in idx if rep.conditions[i].excited][:ntop]
+    rest = [rep.conditions[i] for i in idx if i not in set(shown)]
+    zero = [c for c in rep.conditions if not c.excited]
+    out.append(f"Over the crank cycle (every {result.headline['resonance'].get('angle_step_deg', 5):g}\\,deg), with "
+               f"$\\Omega_0={rep.omega0_hz:.3f}$\\,Hz and $\\Omega_1={rep.omega1_hz:.3f}$"
                f"\\,Hz, the check finds {len(rep.conditions)} conditions ("
                + ", ".join(f"{latex_escape(k)}: {v}" for k, v in by.items())
-               + f") and {len(rep.multiple)} groups of multiple resonance (conditions that hold together at one "
-                 "crank angle). The closest ones:")
-    nshow = 30
+               + r"). Since the natural frequencies move by up to $\pm40$\,\% over the cycle, almost every "
+                 r"condition holds at some crank angle; they are therefore \emph{ranked by risk}. For each "
+                 r"condition ``factor $\approx\omega_j$'': $S$ is the modal force on mode $j$ of the term of "
+                 r"Eq.~(36) that carries the factor (the harmonic $|F_{0Dk,j}|$ of Eq.~32 for $k\Omega_1$; for "
+                 r"the other families the magnetic or quadratic coefficient times the linear amplitudes of the "
+                 r"modal coordinates involved), $\delta_{\min}$ the smallest relative detuning over the cycle, and "
+                 r"the dwell the fraction of the cycle inside the tolerance band. The risk is the linear resonant "
+                 r"amplitude times the dwell,")
+    out.append(r"\begin{equation}a_{\mathrm{peak}}=\frac{S}{2\omega_j^2\sqrt{\delta_{\min}^2+\xi_j^2}},\qquad "
+               r"\mathrm{risk}=a_{\mathrm{peak}}\cdot\mathrm{dwell},\notag\end{equation}")
+    out.append(f"shown relative to the highest one. {len(zero)} of the {len(rep.conditions)} conditions are not "
+               r"excited by any term of Eq.~(36) in this model ($S=0$: the magnetic terms and the quadratic rotor "
+               r"terms vanish on the linkage modes, or $k$ exceeds the $N$ harmonics kept).")
+    rmax = max((c.risk for c in rep.conditions if np.isfinite(c.risk)), default=float("nan"))
     rows = []
-    for i, c in enumerate(rep.conditions[:nshow]):
+    for r, i in enumerate(shown, start=1):
+        c = rep.conditions[i]
         ang = c.crank_angles_deg or ()
-        angs = (", ".join(f"{a:.0f}" for a in ang) if len(ang) <= 3 else f"{ang[0]:.0f}..{ang[-1]:.0f} ({len(ang)})")
-        rows.append((str(i), latex_escape(c.type), r"\texttt{" + latex_escape(c.expression) + "}",
-                     ",".join(map(str, c.modes)), f"{c.excitation_hz:.2f}", f"{c.detuning_hz:+.2f}",
-                     f"{100 * c.relative_detuning:+.1f}", angs))
-    out.append(_longtable("rlL{5.2cm}lrrrL{2.4cm}", ["\\#", "type", "relation $\\approx 0$", "modes", "Hz",
-                                                     r"$\sigma$ [Hz]", r"$\sigma/\omega$ [\%]", "angles [deg]"],
-                          rows, caption=f"Resonance conditions over the crank cycle (first {min(nshow, len(rows))} of "
-                                        f"{len(rep.conditions)}; all in {_file('tables/resonance_conditions.csv')}). "
-                                        r"$\sigma$ at the angle of the smallest relative detuning.",
-                          size=r"\scriptsize"))
-    if rep.multiple:
-        sizes = [len(g) for g in rep.multiple]
-        out.append(r"\paragraph{Multiple resonance.} " + f"{len(rep.multiple)} groups of {min(sizes)} to {max(sizes)} "
-                   f"conditions (all in {_file('tables/resonance_multiple.csv')}). "
-                   "The groups that contain the closest condition of mode 1:")
-        items = []
-        first1 = next((i for i, c in enumerate(rep.conditions) if 1 in c.modes), 0)
-        shown = [g for g in rep.multiple if first1 in g][:3] or list(rep.multiple[:3])
-        for g in shown:
-            names_ = [r"\texttt{" + latex_escape(rep.conditions[i].expression) + "}" for i in g[:8]]
-            more = f" \\& \\dots\\ ({len(g) - 8} more)" if len(g) > 8 else ""
-            items.append(r"\item " + f"{len(g)} conditions: " + " \\& ".join(names_) + more)
+        rel_risk = 100 * c.risk / rmax if np.isfinite(c.risk) and rmax > 0 else float("nan")
+        rows.append((str(r), f"${relation_latex(c.expression)}$", latex_escape(c.type), str(c.mode_j),
+                     f"{c.excitation_hz:.2f}", f"{100 * c.smallest_detuning:.2f}", f"{100 * c.dwell_fraction:.1f}",
+                     _fmt(c.forcing, 3), _fmt(c.peak_amplitude, 3),
+                     f"{rel_risk:.1f}" if np.isfinite(rel_risk) else "--"))
+    summary_rest = ""
+    if rest:
+        live = [c for c in rest if c.excited]
+        summary_rest = (f" The other {len(rest)}: {len(live)} excited with a lower risk"
+                        + (f" (at most {100 * max(c.risk for c in live) / rmax:.2g}\\,\\% of the top)"
+                           if live and rmax > 0 else "")
+                        + f", {len(rest) - len(live)} not excited; all in {_file('tables/resonance_conditions.csv')}.")
+    out.append(_longtable("rlllrrrrrr", ["rank", r"relation $\approx0$", "type", "$j$", "Hz",
+                                         r"$\delta_{\min}$ [\%]", r"dwell [\%]", "$S$", r"$a_{\mathrm{peak}}$",
+                                         r"risk [\%]"],
+                          rows, caption=f"The {len(rows)} highest-risk resonance conditions of {len(rep.conditions)}."
+                                        + summary_rest, label="tab:risk", size=r"\scriptsize"))
+    out.append(_figure(result, "resonance_detunings", r"The highest-risk resonance conditions: risk relative to the "
+                       r"highest (bars, colour by type), with the dwell in the tolerance band written beside each.",
+                       "fig:risk", r"0.85\linewidth"))
+    shown_set = set(shown)
+    sub = {tuple(i for i in g if i in shown_set) for g in rep.multiple}
+    groups = sorted((g for g in sub if len(g) >= 2 and not any(set(g) < set(h) for h in sub)),
+                    key=lambda g: (min(shown.index(i) for i in g), g))
+    if groups:
+        items = [r"\item " + " \\& ".join(f"${relation_latex(rep.conditions[i].expression)}\\approx0$" for i in g)
+                 for g in groups[:4]]
+        out.append(r"\paragraph{Multiple resonance.} Of the conditions in Table~\ref{tab:risk}, these hold together "
+                   r"at one crank angle (" + f"{len(groups)} group(s); {len(rep.multiple)} groups among all conditions, "
+                   f"in {_file('tables/resonance_multiple.csv')}):")
         out.append(r"\begin{itemize}\small" + "\n".join(items) + r"\end{itemize}")
     key = result.paper_key
     if key:
         from .analyze import PAPER_CASES, PAPER_FREQUENCIES_HZ
+        from .summary import off_resonance_cases
 
         prep = result.data.get("resonance_paper")
+        off = {c["expression"]: c for c in off_resonance_cases(rep, PAPER_CASES[key], np.asarray(rep.natural_hz)[0])}
         out.append(r"\paragraph{The paper's cases.} The paper reports " + ", ".join(
-            r"\texttt{" + latex_escape(e) + r"}~$\approx0$" for e in PAPER_CASES[key]) + ". ")
+            f"${relation_latex(e)}\\approx0$" for e in PAPER_CASES[key]) + ". ")
         for e in PAPER_CASES[key]:
             i = rep.find(e)
             j = prep.find(e) if prep is not None else None
-            s = (f"\\texttt{{{latex_escape(e)}}}: "
-                 + (f"found in our model (condition {i})" if i is not None else "not found in our model "
-                    "(our frequencies differ from the paper's, Section~\\ref{sec:paper})")
-                 + ("; found with the paper's frequencies " + "/".join(f"{x:g}" for x in PAPER_FREQUENCIES_HZ[key])
-                    + f" Hz ($\\sigma={prep.conditions[j].detuning_hz:+.2f}$\\,Hz)" if j is not None else
-                    "; not found with the paper's frequencies either") + ". ")
-            out.append(s)
-    if "resonance_detunings" in result.figures:
-        out.append("A bar chart of every condition's relative detuning with the tolerance band is in "
-                   + _file("figures/resonance_detunings.pdf") + " (one bar per condition: too tall for a page).")
+            if i is not None:
+                where = f"in our model it holds over part of the cycle (rank {idx.index(i) + 1})"
+            else:
+                o = off[e]
+                where = (f"in our model it is \\emph{{not near resonance}} at the operating speed "
+                         f"($\\sigma={o['detuning_hz']:+.2f}$\\,Hz $={100 * o['relative_detuning']:+.0f}$\\,\\% at "
+                         f"crank angle 0, outside the band over the whole cycle)")
+            s_ = (f"${relation_latex(e)}$: {where}"
+                  + ("; it holds with the paper's frequencies " + "/".join(f"{x:g}" for x in PAPER_FREQUENCIES_HZ[key])
+                     + f" Hz ($\\sigma={prep.conditions[j].detuning_hz:+.2f}$\\,Hz)" if j is not None else
+                     "; not with the paper's frequencies either") + ". ")
+            out.append(s_)
     out.append(_figure(result, "interference_diagram", r"Interference diagram: excitation lines of Eq.~(37) "
                        r"against the natural-frequency bands over the crank cycle; vertical line: the operating "
                        r"speed.", "fig:interference"))
@@ -803,8 +874,21 @@ def _sec_mms(result: Any) -> str:
     import sympy as sp
 
     for n, c in enumerate(cases):
-        out.append(rf"\subsection{{Case {n + 1}: \texttt{{{latex_escape(c.expression)}}} $\approx 0$ "
-                   rf"({latex_escape(c.type)}, {latex_escape(c.origin)})}}")
+        title = (case_title_latex(c.paper.case.vectors) if c.paper is not None else
+                 " \\& ".join(f"${relation_latex(e.replace('≈ 0', '').strip())}\\approx0$"
+                              for e in c.expression.split(" & ")))
+        off = c.paper is not None and not c.paper.holds_at_nominal
+        out.append(rf"\subsection{{Case {n + 1}: {title} ({latex_escape(c.type)}, {latex_escape(c.origin)}"
+                   + ("; not near resonance" if off else "") + "})")
+        if off:
+            sig = ", ".join(f"{x / (2 * math.pi):+.2f}" for x in c.paper.nominal_detuning)
+            out.append(r"\notebox{\textbf{Not near resonance at the operating speed:} the detuning there is "
+                       f"$\\sigma/2\\pi={sig}$\\,Hz"
+                       + (f" (${100 * c.relative_detuning:+.0f}$\\,\\% of $\\omega_j$)" if math.isfinite(c.relative_detuning)
+                          else "")
+                       + f", outside the $\\pm{100 * getattr(result.data.get('paper_analysis'), 'tolerance', 0.05):g}$\\,\\% "
+                       "band. It is derived because the paper names it; its curves below are at the crank speed where "
+                       "it would hold, not at the operating speed, and it is not among the ranked risks.}")
         where = ("at the nominal speeds with the matrices frozen at crank angle 0 (the check over the cycle does "
                  "not find it within the tolerance)" if c.detuning_at_nominal else
                  "at the crank angle of the smallest relative detuning")
@@ -874,9 +958,13 @@ def _sec_mms(result: Any) -> str:
                        + "; numerical continuation: " + latex_escape(c.numeric_source or "none") + r".\par")
         # response
         if c.figure:
+            method = ("harmonic balance" if "harmonic" in c.numeric_source else
+                      "orthogonal collocation" if c.numeric_source else "")
             out.append(_figure(result, c.figure, f"Frequency response of case {n + 1} "
-                               f"(\\texttt{{{latex_escape(c.expression)}}}): multiple scales (lines; dashed unstable), "
-                               "backbone, and collocation continuation where computed.", f"fig:case{n + 1}",
+                               f"(${relation_latex(c.expression.split(' & ')[0].replace(' ≈ omega', ' - omega'))}\\approx0$): "
+                               "multiple scales (lines; dashed unstable), backbone"
+                               + (f", and the numerical continuation by {method} (points)" if method else "")
+                               + "; right axis: the transverse amplitude of the coupler midpoint.", f"fig:case{n + 1}",
                                r"0.85\linewidth"))
             cmp_ = _compare_peaks(c)
             if cmp_:
@@ -1069,9 +1157,9 @@ def _sec_paper(result: Any) -> str:
                      f"{100 * (a['at_0_deg'] - p) / p:+.0f}"))
     out.append(_longtable("lrrrrr", ["", "paper [Hz]", r"ours, $\theta_2=0$", "ours over the cycle (motor)",
                                      "ours (no motor)", r"diff. at $0$ [\%]"], rows,
-                          caption="Published natural frequencies (Section 4; 2-links: 54 Hz, NOTES item 15) and "
+                          caption="Published natural frequencies (Section 4; 2-links: 54 Hz, paper note 15) and "
                                   "ours.", label="tab:paper"))
-    out.append(r"\paragraph{Why they differ (NOTES item 17).} The published frequencies cannot be reproduced from "
+    out.append(r"\paragraph{Why they differ (paper note 17).} The published frequencies cannot be reproduced from "
                r"the printed data under any one consistent set of assumptions we tried; in particular the 2-links "
                r"braid angles make the links axially much softer, yet the paper's 2-link frequencies are higher. "
                r"The paper does not give the fibre constants (we use T300 data, item~9), which side of the "
@@ -1103,8 +1191,13 @@ def _headline_sentences(result: Any) -> str:
         out.append(s + ".")
     res = h.get("resonance")
     if res:
-        out.append(f"The resonance check finds {res['count']} conditions within {100 * res['tolerance']:g}\\,\\% "
-                   f"and {res['multiple_groups']} groups of multiple resonance.")
+        top = [c for c in res.get("top", []) if c.get("risk")]
+        s_ = (f"Of the {res['count']} resonance conditions within {100 * res['tolerance']:g}\\,\\% somewhere over the "
+              f"cycle, {res['count'] - res.get('not_excited', 0)} are excited by a term of the modal equations")
+        if top:
+            s_ += (f"; the highest risk is ${relation_latex(top[0]['expression'])}\\approx0$ (in the band over "
+                   f"{100 * top[0]['dwell_fraction']:.0f}\\,\\% of the crank cycle)")
+        out.append(s_ + ".")
     return (" " + " ".join(out)) if out else ""
 
 
@@ -1159,27 +1252,38 @@ def find_latex() -> str | None:
     return None
 
 
-def compile_pdf(tex: str | Path, exe: str | None = None, *, runs: int = 2, timeout: float = 180.0
-                ) -> tuple[Path | None, str, str]:
-    """Compile ``tex`` in its folder; returns ``(pdf or None, log text, reason when no pdf)``."""
+def compile_pdf(tex: str | Path, exe: str | None = None, *, runs: int = 2, timeout: float = 180.0,
+                build_dir: str | Path | None = None) -> tuple[Path | None, str, str]:
+    """Compile ``tex`` in its folder; returns ``(pdf or None, log text, reason when no pdf)``.
+
+    The auxiliary files (``.aux``, ``.log``, ``.toc``, ``.out``) go to ``build_dir``
+    (default ``build/`` beside the source); only the PDF is placed beside the ``.tex``.
+    """
     tex = Path(tex)
     exe = exe or find_latex()
     if exe is None:
         return None, "", "pdflatex/lualatex is not installed"
+    build = Path(build_dir) if build_dir is not None else tex.parent / "build"
+    build.mkdir(parents=True, exist_ok=True)
     log = ""
     for _ in range(runs):
         try:
-            proc = subprocess.run([exe, "-interaction=nonstopmode", "-halt-on-error", "-file-line-error", tex.name],
+            proc = subprocess.run([exe, "-interaction=nonstopmode", "-halt-on-error", "-file-line-error",
+                                   f"-output-directory={build.resolve()}", tex.name],
                                   cwd=tex.parent, capture_output=True, text=True, timeout=timeout)
         except subprocess.TimeoutExpired:
             return None, log, f"{Path(exe).name} timed out after {timeout:.0f} s"
-        logf = tex.with_suffix(".log")
+        logf = build / (tex.stem + ".log")
         log = logf.read_text(encoding="latin-1") if logf.exists() else proc.stdout
         if proc.returncode != 0:
             errs = latex_errors(log)
             return None, log, f"{Path(exe).name} failed: {errs[0] if errs else 'exit status ' + str(proc.returncode)}"
+    built = build / (tex.stem + ".pdf")
+    if not built.exists():
+        return None, log, "no PDF written"
     pdf = tex.with_suffix(".pdf")
-    return (pdf if pdf.exists() else None), log, "" if pdf.exists() else "no PDF written"
+    shutil.move(str(built), str(pdf))
+    return pdf, log, ""
 
 
 def overfull_boxes(log: str) -> list[float]:
@@ -1194,3 +1298,63 @@ def latex_errors(log: str) -> list[str]:
         if line.startswith("! ") or re.match(r"^[^:\s]+\.tex:\d+: ", line):
             out.append(line.strip())
     return out
+
+
+# ------------------------------------------------------------------- standalone documents
+def latex_document(body: str, title: str) -> str:
+    """``body`` as a complete LaTeX document that compiles on its own (pdflatex, standard packages)."""
+    return ("\\documentclass[10pt,a4paper]{article}\n\\usepackage[T1]{fontenc}\n\\usepackage[utf8]{inputenc}\n"
+            "\\usepackage{lmodern}\n\\usepackage[margin=2.2cm]{geometry}\n\\usepackage{amsmath,amssymb}\n"
+            "\\usepackage{graphicx}\n\\allowdisplaybreaks\n\\setlength{\\emergencystretch}{3em}\n"
+            f"\\title{{{title}}}\n\\author{{motorlink}}\n\\date{{}}\n\\begin{{document}}\n\\maketitle\n"
+            f"{body}\n\\end{{document}}\n")
+
+
+def family_latex(family: str) -> str:
+    """A family of Eq. (37) (``"k*Omega1±omega_r"``) as math (``k\\Omega_1\\pm\\omega_r``)."""
+    t = family.replace("*", "").replace("±", r"\pm ")
+    t = re.sub(r"Omega(\d)", r"\\Omega_\1", t)
+    return re.sub(r"omega_([a-z])", r"\\omega_\1", t)
+
+
+def case_title_latex(vectors: Sequence[Sequence[int]]) -> str:
+    """The relations of a case as math, e.g. ``$10\\Omega_{1}-\\omega_{1}\\approx0$ \\& ...``."""
+    from ..perturbation.resonance import format_relation, relation_latex
+
+    return r" \& ".join(f"${relation_latex(format_relation(v))}\\approx0$" for v in vectors)
+
+
+def design_mms_latex(analysis: Any) -> str:
+    """``motorlink mms DESIGN --latex FILE``: the multiple-scales analysis of a design's cases
+    (a :class:`~motorlink.analysis.design_modal.PaperResonanceAnalysis`) as a complete document.
+
+    Case names are typeset from their relation vectors (no raw ``≈`` or ``&``), the design's
+    numbers are rounded to 4 significant digits (no 16-digit rationals), long conditions are
+    split over lines."""
+    import sympy as sp
+
+    out = [f"Multiple-scales analysis of Eq.~(36) for design \\texttt{{{latex_escape(analysis.design.name)}}} "
+           f"({'with' if analysis.include_motor else 'without'} the motor element); the design's numbers are "
+           r"rounded to 4 significant digits."]
+    for c in analysis.cases:
+        out.append(f"\\section*{{{case_title_latex(c.case.vectors)}}}")
+        sig = ", ".join(f"{x / (2 * math.pi):+.3f}" for x in c.nominal_detuning)
+        out.append(f"{latex_escape(c.case.type)} case ({latex_escape(c.case.source)}); detuning at the operating "
+                   f"speed $\\sigma/2\\pi = {sig}$\\,Hz: "
+                   + ("it holds" if c.holds_at_nominal else r"\emph{not near resonance} at the operating speed")
+                   + "; " + ("excited" if c.excited else "not excited in this model (its coefficients vanish)") + ".")
+        out.append("Relations: " + ", ".join(f"${sp.latex(s)} = {sp.latex(_round_floats(e))}$"
+                                              for s, e in c.case.relations) + ".")
+        sol = c.solvability
+        if sol is not None:
+            out.append(r"\paragraph{Solvability conditions.}")
+            for A, cond in zip(sol.A, sol.conditions):
+                out.append(math_display(rf"\frac{{\mathrm d {sp.latex(A)}}}{{\mathrm d T_1}}",
+                                        _round_floats(cond), names={sp.Symbol("eps", real=True): r"\varepsilon"}))
+        if c.relation is not None:
+            out.append(r"\paragraph{Frequency-response relation.}")
+            out.append(math_display("0", _round_floats(_normalised(c.relation.relation))))
+        if c.notes:
+            out.append(r"\begin{itemize}\small" + "".join(f"\\item {latex_escape(n)}" for n in c.notes)
+                       + r"\end{itemize}")
+    return latex_document("\n".join(out), f"Multiple scales of design \\texttt{{{latex_escape(analysis.design.name)}}}")

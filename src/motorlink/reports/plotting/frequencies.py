@@ -26,13 +26,18 @@ def plot_frequency_sweep(sweep: Any, path: Any = None, *, reference_hz: Any = No
     else:
         fig = ax.figure
     deg = np.degrees(sweep.angles)
+    freq = np.asarray(sweep.frequencies_hz)
+    if deg.size > 2:  # a sweep over the whole cycle closes at 360 deg (the frequencies are periodic)
+        step = float(np.median(np.diff(deg)))
+        if abs(deg[0] + 360.0 - deg[-1] - step) <= 1e-6 * 360:
+            deg, freq = np.append(deg, deg[0] + 360.0), np.vstack([freq, freq[:1]])
     for r in range(sweep.count):
-        ax.plot(deg, sweep.frequencies_hz[:, r], color=COLORS[r % len(COLORS)], label=f"mode {r + 1}",
+        ax.plot(deg, freq[:, r], color=COLORS[r % len(COLORS)], label=f"mode {r + 1}",
                 marker="o" if deg.size <= 40 else None, markersize=3, **STABLE)
     if reference_hz is not None:
         for j, f in enumerate(np.atleast_1d(reference_hz)):
             ax.axhline(f, color="0.4", linestyle=":", linewidth=1.0, label="paper" if j == 0 else None)
-    ax.set_xlabel("crank angle θ2 [deg]")
+    ax.set_xlabel("crank angle $\\theta_2$ [deg]")
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_xlim(deg.min(), max(deg.max(), deg.min() + 1e-9))
     if deg.size > 1 and deg.max() - deg.min() > 90:
@@ -67,7 +72,7 @@ def plot_mode_shape(system: Any, angle: float, shape: np.ndarray, *, mode: int =
     fb = system.fourbar
     st = fb.solve(np.array([angle]))
     O2, A, B, O4 = np.zeros(2), st.A[0], st.B[0], st.O4[0]
-    ax.plot(*np.array([O2, A, B, O4]).T, color="0.6", linewidth=2.5, label="rigid", solid_capstyle="round")
+    ax.plot(*np.array([O2, A, B, O4]).T, color="0.6", linewidth=2.5, label="undeformed", solid_capstyle="round")
     ax.plot([O2[0], O4[0]], [0, 0], color="0.3", linewidth=1.0, linestyle="--")
     shp = np.asarray(shape, float)
     sf = system.element_models.beam.shape_functions
@@ -90,14 +95,17 @@ def plot_mode_shape(system: Any, angle: float, shape: np.ndarray, *, mode: int =
         scale = 0.12 * max(fb.frame, fb.coupler) / dmax
     for j, (pts, du, dw, ex, ey) in enumerate(paths):
         q = pts + scale * (np.outer(du, ex) + np.outer(dw, ey))
-        ax.plot(q[:, 0], q[:, 1], color=COLORS[0], label="mode shape" if j == 0 else None, **STABLE)
+        ax.plot(q[:, 0], q[:, 1], color=COLORS[0], label="deformed (mode shape)" if j == 0 else None, **STABLE)
     ax.plot(*np.array([O2, O4]).T, "k^", markersize=7)
+    ax.text(0.02, 0.97, f"largest deflection drawn {0.12 * max(fb.frame, fb.coupler) * 1e3:.0f} mm\n"
+            f"(mass-normalised shape × {scale:.3g})", transform=ax.transAxes, va="top", ha="left", fontsize=6,
+            color="0.3")
     ax.set_aspect("equal")
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")
     f = f", {frequency_hz:.2f} Hz" if frequency_hz is not None else ""
-    ax.set_title(f"{system.design.name}: mode {mode}{f} at crank angle {math.degrees(angle):.0f} deg")
-    ax.legend(loc="best")
+    ax.set_title(f"{system.design.name}: mode {mode}{f} at crank angle $\\theta_2$ = {math.degrees(angle):.0f}°")
+    ax.legend(loc="lower right", fontsize=6)
     if path is not None:
         save_figure(fig, path)
     return fig

@@ -13,7 +13,7 @@ import numpy as np
 
 from .style import COLORS, MARKERS, STABLE, UNSTABLE, new_figure, save_figure
 
-__all__ = ["plot_mms_response", "plot_branches"]
+__all__ = ["plot_mms_response", "plot_branches", "annotate_frc", "coupler_midpoint_mm_per_modal_unit"]
 
 
 def _segments(x: np.ndarray, y: np.ndarray, stable: np.ndarray):
@@ -153,3 +153,36 @@ def plot_mms_response(resp: Any, path: str | Path | None = None, *, axis: str = 
     if path is not None:
         return save_figure(fig, path)
     return fig, ax
+
+
+def coupler_midpoint_mm_per_modal_unit(result: Any, mode: int) -> float | None:
+    """Transverse deflection [mm] of the coupler midpoint per unit modal amplitude of ``mode``
+    (the mass-normalised mode shape at crank angle 0), or None when the run has no modes."""
+    from ..analyze import _coupler_midpoint
+
+    try:
+        system = result.data["systems"]["with_motor"]
+        shape = np.asarray(result.data["sweeps"]["with_motor"].shapes[0])[:, mode - 1]
+    except (KeyError, IndexError, AttributeError):
+        return None
+    w, _ = _coupler_midpoint(system, shape[None, :], 0.0)
+    v = abs(float(w[0])) * 1e3
+    return v if v > 0 else None
+
+
+def annotate_frc(ax: Any, case: Any, result: Any, relation_tex: str) -> None:
+    """Labels of a report FR curve: typeset relation, modal amplitude with the coupler-midpoint
+    amplitude in mm on a second axis, and a note when the curve is linear (no fold)."""
+    mode = case.modes[0] if case.modes else 1
+    ax.set_xlabel(f"detuning $\\sigma/2\\pi$ [Hz]   (${relation_tex} = \\varepsilon\\sigma$)")
+    ax.set_ylabel(f"modal amplitude $\\eta_{{{mode}}}$ (mass-normalised)")
+    mm = coupler_midpoint_mm_per_modal_unit(result, mode)
+    if mm is not None:
+        sec = ax.secondary_yaxis("right", functions=(lambda a: a * mm, lambda y: y / mm))
+        sec.set_ylabel("coupler midpoint, transverse [mm]")
+    folds = [p for p in getattr(case.numeric, "special_points", ()) or () if getattr(p, "kind", "") == "fold"]
+    unstable = case.response is not None and not bool(np.all(case.response["stable"]))
+    linear = not folds and not unstable
+    ax.set_title(f"{result.design.name}: {case.type} resonance ${relation_tex} \\approx 0$"
+                 + ("\nlinear at this forcing: single-valued, no fold" if linear else ""))
+    ax.legend(loc="upper left", fontsize=7)

@@ -1,0 +1,79 @@
+"""The README's promises hold: its Python example runs, its shown `check` outputs are what the
+commands print, and it says where the paper, its reading notes and TeX come from (issue 14)."""
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from motorlink.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def _python_blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", README, flags=re.S)
+
+
+def test_python_example_runs(tmp_path):
+    blocks = _python_blocks()
+    assert len(blocks) == 1, "one Python example is expected under 'From Python'"
+    (tmp_path / "example.py").write_text(blocks[0], encoding="utf-8")
+    proc = subprocess.run([sys.executable, "example.py"], cwd=tmp_path, capture_output=True, text=True, timeout=900,
+                          env=dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1"))
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert "rank" in proc.stdout and "ModeSweep" in proc.stdout
+    assert (tmp_path / "frc.png").stat().st_size > 10_000
+    assert not (tmp_path / "frc.pdf").exists()  # --plot x.png / .plot("x.png") writes what it says
+
+
+def _shown(command: str) -> list[str]:
+    """The lines the README shows under ``$ motorlink COMMAND`` (up to the next ``$``)."""
+    block = README.split("$ motorlink " + command, 1)[1].split("\n", 1)[1]
+    lines = []
+    for ln in block.splitlines():
+        if ln.startswith("$") or ln.startswith("```"):
+            break
+        lines.append(ln)
+    return lines
+
+
+@pytest.mark.parametrize("command", ["check paper-1links --top 3",
+                                     "check --frequencies 47,153,269 --omega0 50 --omega1 4.8 --all"])
+def test_shown_check_output_is_true(command):
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(command.split()) == 0
+    out = [" ".join(x.split()) for x in buf.getvalue().splitlines()]
+    shown = _shown(command)
+    for ln in shown:
+        text = ln.split("#")[0] if ln.startswith("$") else ln
+        text = re.sub(r"\s*(\.\.\.|…)\s*$", "", text).strip()
+        if not text or text == "...":
+            continue
+        norm = " ".join(text.split())
+        assert any(o.startswith(norm) or norm in o for o in out), f"README shows {ln!r}; the command prints:\n" + \
+            "\n".join(out[:14])
+
+
+def test_readme_cites_the_paper_notes_and_tex():
+    assert "Analysis of nonlinear vibration of a motor-linkage mechanism system" in README
+    assert (ROOT / "docs" / "paper_notes.md").is_file() and "docs/paper_notes.md" in README
+    for line in ("apt-get install texlive-latex-base", "brew install --cask mactex-no-gui",
+                 "winget install MiKTeX.MiKTeX"):
+        assert line in README, line
+    # every "paper note N" cited in the docs exists in the notes
+    notes = (ROOT / "docs" / "paper_notes.md").read_text(encoding="utf-8")
+    numbers = {int(n) for n in re.findall(r"(?m)^(\d+)\. \*\*", notes)}
+    cited = (ROOT / "docs" / "assumptions.md").read_text(encoding="utf-8")
+    for a, b in re.findall(r"paper notes? (\d+)(?:[-–](\d+))?", cited):
+        for n in range(int(a), int(b or a) + 1):
+            assert n in numbers, f"docs/assumptions.md cites paper note {n}, which docs/paper_notes.md lacks"
+    assert "NOTES" not in cited
