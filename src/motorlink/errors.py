@@ -14,6 +14,7 @@ __all__ = [
     "DerivationError",
     "ConvergenceError",
     "UnsupportedTermError",
+    "NonFiniteError",
 ]
 
 
@@ -96,3 +97,24 @@ class ConvergenceError(MotorlinkError, RuntimeError):
         self.partial = partial
         self.hint = hint
         super().__init__(message + (f"\nhint: {hint}" if hint else ""))
+
+
+class NonFiniteError(ConvergenceError):
+    """The residual or the Jacobian of a numeric problem is not finite (inf or NaN).
+
+    Attributes
+    ----------
+    state : str
+        The state whose equation gave the non-finite value.
+    time : float or None
+        Where on the orbit (time of the sample).
+    term : str
+        The offending term of the equation, when the equations are known symbolically.
+    """
+
+    def __init__(self, message: str, *, state: str = "", time: float | None = None, term: str = "",
+                 hint: str | None = None) -> None:
+        super().__init__(message, reason="non-finite residual or Jacobian", hint=hint)
+        self.state = state
+        self.time = time
+        self.term = term

@@ -16,10 +16,12 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sps
 
-from motorlink.errors import ConvergenceError
+from motorlink.errors import ConvergenceError, NonFiniteError
+from motorlink.numeric.levels import LevelSolver, state_levels
 
-__all__ = ["Discretization", "FastFunction"]
+__all__ = ["Discretization", "FastFunction", "raise_non_finite", "refined_error"]
 
 
 class FastFunction:
@@ -74,6 +76,8 @@ class Discretization:
         self.nx = problem.nx
         self.aux_size = 0
         self._built = False
+        #: :class:`~motorlink.numeric.levels.LevelSolver` of the Newton steps (sparse systems), or None
+        self.levels = None
 
     # ---------------------------------------------------------------- building
     def _params_sym(self, lam, p):
@@ -134,6 +138,65 @@ class Discretization:
     def _build_extra(self) -> None:
         """Subclass hook for extra Functions (stage Jacobians, ...)."""
 
+    def _init_levels(self, f, x, *, force: bool = False, cost_ratio=None) -> None:
+        """Use block elimination over the levels of the state-coupling graph of ``f(x)`` (SX) for the
+        Newton steps (:mod:`.levels`) when the widest level holds at most a quarter of the states
+        and (``cost_ratio(level sizes)``) it needs under 40 % of the flops of the alternative, or
+        when ``force``.  Unknowns and residual rows must be ordered ``index % nx = state``."""
+        nx = self.nx
+        if not force and nx < 16:
+            return
+        r, c = ca.jacobian(f, x).sparsity().get_triplet()
+        lev = state_levels(sps.coo_matrix((np.ones(len(r)), (r, c)), shape=(nx, nx)))
+        sizes = np.bincount(lev)
+        if not force and (sizes.max() * 4 > nx or (cost_ratio is not None and cost_ratio(sizes) > 0.4)):
+            return
+        st = np.arange(self.n) % nx  # state of every unknown and of every equation
+        self.levels = LevelSolver(self._jrow, self._jcol, self.n, lev[st], lev[st])
+        self.state_level = lev
+
+    def _level_step(self, w, wp, tw, aux):
+        """Bordered Newton iteration by block elimination over the state levels (:mod:`.levels`).
+        The componentwise backward error of the solve is checked; a failed or inaccurate one falls
+        back to the sparse LU of :meth:`build` (counted in ``level_fallbacks``)."""
+        Jnz, R = self.fast_jac(w, self.p_base, aux)
+        if not (np.all(np.isfinite(Jnz)) and np.all(np.isfinite(R))):
+            self.check_finite(w)
+        ls = self.levels
+        ls.set_values(Jnz)
+        b = np.zeros((self.n, 2))
+        b[:, 0] = -R
+        phi = np.array([-float(np.dot(tw, w - wp)), 1.0])
+        try:
+            sol = ls.solve_bordered(b, tw, tw[-1], phi)
+        except np.linalg.LinAlgError:
+            sol = None
+        if sol is not None and np.all(np.isfinite(sol)) and ls.residual_ratio(sol, b) <= 1e-10:
+            return sol[:, 0].copy(), sol[:, 1].copy(), float(np.max(np.abs(R)))
+        self.level_fallbacks = getattr(self, "level_fallbacks", 0) + 1
+        return self._sparse_step(w, wp, tw, aux)
+
+    def _solve_fixed_bordered(self, w0, tolerance: float, max_iterations: int):
+        """Newton at fixed lam through :meth:`step` with the bordering row e_lam."""
+        self.build()
+        w = np.array(w0, dtype=float)
+        e = np.zeros(self.n + 1)
+        e[-1] = 1.0
+        rn = np.inf
+        aux = self.aux(w)
+        for it in range(1, max_iterations + 1):
+            dw, _, rn = self.step(w, w, e, aux)
+            if not np.all(np.isfinite(dw)):
+                self.check_finite(w)
+                raise ConvergenceError(f"{self.method}: singular Jacobian at {self.parameter} = {w[-1]:.10g}",
+                                       reason="singular Jacobian", parameter=float(w[-1]), residual=rn)
+            w = w + dw
+            if np.max(np.abs(dw)) < tolerance * (1 + np.max(np.abs(w[:-1]))):
+                return w, it
+        raise ConvergenceError(f"{self.method}: Newton did not converge in {max_iterations} iterations at "
+                               f"{self.parameter} = {w[-1]:.10g} (residual {rn:.3e})", reason="no convergence",
+                               parameter=float(w[-1]), residual=rn)
+
     # -------------------------------------------------------------- interface
     @property
     def weights(self) -> np.ndarray:
@@ -158,8 +221,26 @@ class Discretization:
 
     def step(self, w, wp, tw, aux):
         """One bordered Newton iteration: ``(dw, tangent, residual_norm)`` (see :meth:`build`)."""
-        dw, tn, rn = self.fast_step(w, wp, tw, self.p_base, aux)
+        if self.levels is not None:
+            return self._level_step(w, wp, tw, aux)
+        return self._sparse_step(w, wp, tw, aux)
+
+    def _sparse_step(self, w, wp, tw, aux):
+        """:meth:`step` by CasADi's sparse LU of the whole bordered system."""
+        try:
+            dw, tn, rn = self.fast_step(w, wp, tw, self.p_base, aux)
+        except RuntimeError as exc:  # CasADi's sparse LU asserts on inf / NaN entries
+            self._non_finite(exc, w)
         return dw.copy(), tn.copy(), float(rn[0])
+
+    def _non_finite(self, exc: Exception, w: np.ndarray):
+        """Re-raise a CasADi failure of the linear solve as :class:`NonFiniteError` (naming the term)
+        when the residual or Jacobian at w is not finite, else as a :class:`ConvergenceError`
+        (singular Jacobian)."""
+        self.check_finite(w)
+        raise ConvergenceError(f"{self.method}: the linear solve failed at {self.parameter} = {w[-1]:.10g}: "
+                               f"{str(exc).strip().splitlines()[-1]}", reason="singular Jacobian",
+                               parameter=float(w[-1])) from exc
 
     def residual_norm(self, w, aux) -> float:
         """``max |R(w)|`` (one cheap CasADi call: verification of a one-iteration corrector)."""
@@ -173,14 +254,20 @@ class Discretization:
                     aux: np.ndarray | None = None) -> tuple[np.ndarray, int]:
         """Newton at fixed lam from w0. Returns ``(w, iterations)``; raises ConvergenceError."""
         self.build()
+        if self.levels is not None and aux is None:
+            return self._solve_fixed_bordered(w0, tolerance, max_iterations)
         w = np.array(w0, dtype=float)
         a = self.aux(w) if aux is None else aux
         rn = np.inf
         for it in range(1, max_iterations + 1):
-            du, rn = self.fast_newton(w, self.p_base, a)
+            try:
+                du, rn = self.fast_newton(w, self.p_base, a)
+            except RuntimeError as exc:
+                self._non_finite(exc, w)
             du = du.copy()
             rn = float(rn[0])
             if not np.all(np.isfinite(du)):
+                self.check_finite(w)
                 raise ConvergenceError(
                     f"{self.method}: singular Jacobian at {self.parameter} = {w[-1]:.10g}",
                     reason="singular Jacobian", parameter=float(w[-1]), residual=rn,
@@ -240,8 +327,8 @@ class Discretization:
         c, s = rows @ w[nz]
         dc, ds = rows @ t[nz]
         a = (c * c + s * s) ** 0.5
-        if a == 0:
-            return 0.0
+        if not a > 1e-12 * (1.0 + float(np.max(np.abs(w[: self.n])))):
+            return 0.0  # an amplitude at roundoff level has no peaks
         return float((c * dc + s * ds) / a)
 
     def multipliers(self, w: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
@@ -254,6 +341,30 @@ class Discretization:
     def error_estimate(self, w: np.ndarray) -> float:
         """Discretisation error estimate (relative); NaN where none is available."""
         return float("nan")
+
+    def error_estimates_many(self, ws: np.ndarray) -> np.ndarray:
+        """:meth:`error_estimate` of many solutions (rows of ws); subclasses vectorise it."""
+        return np.array([self.error_estimate(w) for w in np.atleast_2d(ws)], dtype=float)
+
+    def refined(self) -> "Discretization | None":
+        """The same problem on a finer discretisation (twice the mesh, harmonics or a hundredth of
+        the integrator tolerance), built once and cached; None where there is none.  Used for the
+        refined-discretisation error check of a branch (:func:`refined_error`)."""
+        return None
+
+    def transfer(self, w: np.ndarray, other: "Discretization") -> np.ndarray:
+        """Solution w expressed in the unknowns of ``other`` (a :meth:`refined` discretisation)."""
+        raise NotImplementedError
+
+    def check_finite(self, w: np.ndarray) -> None:
+        """Raise :class:`NonFiniteError` naming the state, time and term where the residual or the
+        Jacobian at w is not finite (e.g. ``alpha/u`` at ``u = 0``); nothing when both are finite."""
+        self.build()
+        Jnz, R = self.fast_jac(w, self.p_base, self.aux(w))
+        if np.all(np.isfinite(R)) and np.all(np.isfinite(Jnz)):
+            return
+        t, X = self.samples(w)
+        raise_non_finite(self.problem, t, X, self.full_params(w), self.method)
 
     def harmonics(self, w: np.ndarray, count: int = 8) -> np.ndarray:
         """Complex Fourier coefficients (count+1, nx): x ~ Re sum c_k exp(i k 2 pi t / T), from samples."""
@@ -310,3 +421,90 @@ def _peak_to_peak(X: np.ndarray) -> np.ndarray:
         safe = np.where(den != 0, den, 1.0)
         ext.append(np.where(den != 0, y1 - 0.125 * (y2 - y0) ** 2 / safe, y1))
     return ext[0] - ext[1]
+
+
+def raise_non_finite(problem, t: np.ndarray, X: np.ndarray, p: np.ndarray, method: str = "") -> None:
+    """Find the first sample (t_i, X_i) where ``f`` or ``df/dx`` of ``problem`` is not finite and
+    raise :class:`~motorlink.errors.NonFiniteError` naming the equation, the term (when the problem
+    keeps its symbolic equations, ``problem.expressions``) and the state values."""
+    import casadi as ca
+
+    xs, ts, ps = ca.SX.sym("x", problem.nx), ca.SX.sym("t"), ca.SX.sym("p", len(p))
+    f = problem.rhs(ts, xs, ps)
+    fj = ca.Function("fj", [ts, xs, ps], [f, ca.jacobian(f, xs)])
+    names = problem.state_names
+    for ti, xi in zip(np.asarray(t, dtype=float), np.asarray(X, dtype=float)):
+        fv, Jv = (np.asarray(v, dtype=float) for v in fj(ti, xi, p))
+        bad_f = np.flatnonzero(~np.isfinite(fv.ravel()))
+        bad_j = np.argwhere(~np.isfinite(Jv))
+        if bad_f.size == 0 and bad_j.size == 0:
+            continue
+        row = int(bad_f[0]) if bad_f.size else int(bad_j[0][0])
+        what = "residual" if bad_f.size else f"Jacobian (d/d{names[int(bad_j[0][1])]})"
+        state = ", ".join(f"{n} = {v:.6g}" for n, v in zip(names, xi))
+        term = _offending_term(problem, row, ti, xi, p)
+        raise NonFiniteError(
+            f"{method + ': ' if method else ''}the {what} of the equation for d{names[row]}/dt is not finite at "
+            f"t = {ti:.6g} ({state}){term}",
+            state=names[row], time=float(ti), term=term.split("term ")[-1].split(" is")[0] if term else "",
+            hint="a term divides by a state or is singular where the orbit passes (e.g. alpha/u at u = 0); "
+                 "rewrite the equation or start from a guess away from the singularity")
+
+
+def _offending_term(problem, row: int, t: float, x: np.ndarray, p: np.ndarray) -> str:
+    """``": term alpha/u is infinite"`` for the first additive term of equation ``row`` (symbolic
+    equations of oscillator files) that is not finite at (t, x, p), or its d/dx; "" if unknown."""
+    exprs = getattr(problem, "expressions", None)
+    if exprs is None:
+        return ""
+    import sympy as sp
+
+    e, t_sym, x_syms, p_syms = exprs[0][row], exprs[1], exprs[2], exprs[3]
+    subs = {t_sym: t, **dict(zip(x_syms, x)), **dict(zip(p_syms, p))}
+    for term in sp.Add.make_args(sp.expand(e)):
+        for expr, label in [(term, "is not finite")] + [(sp.diff(term, s), f"has a non-finite derivative d/d{s}")
+                                                         for s in x_syms]:
+            try:
+                v = complex(expr.subs(subs).evalf())
+            except (TypeError, ValueError, ZeroDivisionError):
+                v = complex("nan")
+            if not np.isfinite(v):
+                return f": term {sp.sstr(term)} {label}"
+    return ""
+
+
+def refined_error(disc, ws: np.ndarray, indices, tolerance: float = 1e-10) -> list[tuple[int, float]]:
+    """Refined-discretisation check of solutions ``ws[i]``, i in ``indices``: each is transferred to
+    :meth:`Discretization.refined`, re-solved there (Newton at the same parameter) and compared.
+
+    The error of point i is ``max_j |a_j - a_j^ref| / max_j a_j^ref`` over the first-harmonic
+    amplitudes, the peak-to-peak values and the complex harmonics 0..3 (mean included) of all
+    states (the refined solution is ``2^order``
+    times more accurate, so the difference estimates the error of the coarse one).  A refined
+    solve that fails counts as an error of 1.  Returns ``[(i, error), ...]``; [] without a refined
+    discretisation.
+    """
+    fine = disc.refined()
+    if fine is None:
+        return []
+    out = []
+    for i in sorted(set(int(i) for i in indices)):
+        w = np.asarray(ws[i], dtype=float)
+        if not np.any(w[: disc.n]):
+            out.append((i, 0.0))  # the zero orbit (start of a backbone) is exact on any discretisation
+            continue
+        try:
+            wf, _ = fine.solve_fixed(disc.transfer(w, fine), tolerance=tolerance)
+        except ConvergenceError:
+            out.append((i, 1.0))
+            continue
+        a_c, p_c = disc.amplitudes_many(w[None])
+        a_f, p_f = fine.amplitudes_many(wf[None])
+        h_c, h_f = disc.harmonics(w, 3), fine.harmonics(wf, 3)
+        size = float(np.max(np.abs(h_f)))
+        floor = 1e-9 * size if size > 0 else 1e-300  # amplitudes at roundoff level of the orbit are not compared
+        err = max(float(np.max(np.abs(a_c - a_f))) / max(float(np.max(a_f)), floor),
+                  float(np.max(np.abs(p_c - p_f))) / max(float(np.max(p_f)), floor),
+                  float(np.max(np.abs(h_c - h_f))) / max(size, floor))
+        out.append((i, err if np.isfinite(err) else 1.0))
+    return out

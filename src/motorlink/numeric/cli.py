@@ -6,12 +6,13 @@ example (``duffing``, ``mathieu``); the functions return the text (or JSON) the 
 from __future__ import annotations
 
 import json
+import warnings
 
 import numpy as np
 
 from motorlink.errors import DesignError
 
-__all__ = ["frc_command", "backbone_command", "load_problem", "parse_range", "parse_collocation"]
+__all__ = ["frc_command", "backbone_command", "load_problem", "parse_range", "parse_collocation", "parse_coordinates"]
 
 EXAMPLES = ("duffing", "mathieu", "parametric_duffing")
 
@@ -59,15 +60,46 @@ def parse_collocation(spec):
     return CollocationOptions(intervals=int(n), degree=int(d))
 
 
+def parse_coordinates(spec, problem) -> tuple[int, ...]:
+    """``--coordinate`` values (state names or indices, each may be comma-separated) -> indices."""
+    if spec is None:
+        return (0,)
+    items = [spec] if isinstance(spec, (str, int)) else list(spec)
+    out: list[int] = []
+    for item in items:
+        for tok in str(item).split(","):
+            tok = tok.strip()
+            if not tok:
+                continue
+            if tok in problem.state_names:
+                out.append(problem.state_names.index(tok))
+                continue
+            try:
+                k = int(tok)
+            except ValueError:
+                raise DesignError(f"--coordinate {tok!r}: not a state of {problem.name}; states are "
+                                  f"{list(problem.state_names)} (names or indices 0..{problem.nx - 1})") from None
+            if not 0 <= k < problem.nx:
+                raise DesignError(f"--coordinate {k}: must be in 0..{problem.nx - 1} (states {list(problem.state_names)})")
+            out.append(k)
+    if not out:
+        raise DesignError(f"--coordinate {spec!r}: no state given")
+    return tuple(dict.fromkeys(out))
+
+
 def frc_command(source: str, parameter: str, range_, *, harmonics: int | None = None, collocation=None,
-                as_json: bool = False, plot: str | None = None) -> str:
+                as_json: bool = False, plot: str | None = None, coordinate=None, strict: bool = True) -> str:
     """``motorlink frc SOURCE --parameter NAME --range A:B [--harmonics H | --collocation N,D]``.
 
     Harmonic balance with H harmonics when ``harmonics`` is given, else collocation (default
-    20 intervals of degree 4).  Returns the summary text, or JSON with ``as_json``; writes the
-    figure to ``plot`` (PDF + PNG) when given.
+    20 intervals of degree 4).  Peaks are located for every state in ``coordinate`` (names or
+    indices; default the first state).  Returns the summary text, or JSON with ``as_json``; writes
+    the figure to ``plot`` (PDF + PNG) when given.  With ``strict`` (the CLI), a branch whose status
+    is not ``success`` (inaccurate, requested range not covered, failed) prints the result and then
+    raises :class:`ConvergenceError`, so the command exits with status 1.
     """
-    from motorlink.numeric.continuation import frequency_response
+    from motorlink.errors import ConvergenceError
+    from motorlink.numeric.continuation import AccuracyWarning, frequency_response
     from motorlink.numeric.options import HarmonicBalanceOptions
 
     if harmonics is not None and collocation is not None:
@@ -75,15 +107,24 @@ def frc_command(source: str, parameter: str, range_, *, harmonics: int | None = 
     problem = load_problem(source)
     a, b = parse_range(range_)
     problem.index(parameter)
-    if harmonics is not None:
-        frc = frequency_response(problem, parameter, (a, b), method="harmonic_balance",
-                                 harmonic_balance=HarmonicBalanceOptions(harmonics=int(harmonics)))
-    else:
-        frc = frequency_response(problem, parameter, (a, b), method="collocation",
-                                 collocation=parse_collocation(collocation))
+    coords = parse_coordinates(coordinate, problem)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AccuracyWarning)  # the status and the exit code say it
+        if harmonics is not None:
+            frc = frequency_response(problem, parameter, (a, b), method="harmonic_balance", coordinate=coords,
+                                     harmonic_balance=HarmonicBalanceOptions(harmonics=int(harmonics)))
+        else:
+            frc = frequency_response(problem, parameter, (a, b), method="collocation", coordinate=coords,
+                                     collocation=parse_collocation(collocation))
     if plot:
         frc.plot(plot)
-    return json.dumps(frc.to_dict()) if as_json else frc.summary()
+    out = json.dumps(frc.to_dict()) if as_json else frc.summary()
+    if strict and frc.status != "success":
+        print(out, flush=True)
+        raise ConvergenceError(f"status {frc.status}: {frc.message}", reason=frc.status, partial=frc,
+                               hint="the result above is printed for inspection; refine the discretisation "
+                                    "(--collocation N,D or --harmonics H) or change the range")
+    return out
 
 
 def backbone_command(source: str, *, amplitude: float = 1.0, mode: int = 0, collocation=None,

@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sps
 
 from motorlink.errors import DesignError
 from motorlink.numeric.base import Discretization, FastFunction
+from motorlink.numeric.levels import batched_block_tridiagonal_solve, state_levels
 from motorlink.numeric.options import CollocationOptions
 
 __all__ = ["CollocationDiscretization", "collocation_coefficients"]
@@ -43,6 +45,22 @@ def collocation_coefficients(degree: int, scheme: str = "legendre"):
         poly = np.poly1d(np.poly(others)) / np.prod(nodes[j] - others) if d > 1 else np.poly1d([1.0])
         B[j] = np.polyint(poly)(1.0)
     return tau, C, D, B
+
+
+def _lagrange(nodes: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lagrange basis of ``nodes`` and its derivative at the points s: two arrays (len(s), len(nodes))."""
+    s = np.asarray(s, dtype=float)
+    k = len(nodes)
+    L = np.ones((s.size, k))
+    dL = np.zeros((s.size, k))
+    for j in range(k):
+        others = np.delete(nodes, j)
+        den = np.prod(nodes[j] - others)
+        fac = s[:, None] - others[None, :]
+        L[:, j] = np.prod(fac, axis=1) / den
+        for m in range(k - 1):
+            dL[:, j] += np.prod(np.delete(fac, m, axis=1), axis=1) / den
+    return L, dL
 
 
 class CollocationDiscretization(Discretization):
@@ -187,8 +205,18 @@ class CollocationDiscretization(Discretization):
                 Phi = self.D[0] * ca.MX.eye(nx) + ca.mtimes(Dk, Yi)
                 Mo = ca.mtimes(Phi, Mo)
             self._mono = FastFunction(ca.Function("monodromy", [wm, pm], [Mo]))
+        # state levels of the interval matrices (transfer matrices, monodromy) of sparse systems
+        self._interval_levels = None
+        if nx >= 16 and self.options.linear_solver in ("auto", "levels"):
+            r, c = ca.jacobian(f, x).sparsity().get_triplet()
+            lev = state_levels(sps.coo_matrix((np.ones(len(r)), (r, c)), shape=(nx, nx)))
+            if np.bincount(lev).max() * 4 <= nx:
+                self._interval_levels = [np.flatnonzero(lev == k) for k in range(lev.max() + 1)]
         solver = self.options.linear_solver
-        self.condensed = self.mode == "forced" and (solver == "condensed" or (solver == "auto" and nx >= 8))
+        if self.mode == "forced" and solver in ("auto", "levels"):
+            self._init_levels(f, x, force=solver == "levels", cost_ratio=self._level_cost_ratio)
+        self.condensed = self.mode == "forced" and self.levels is None and (
+            solver == "condensed" or (solver == "auto" and nx >= 8))
         if self.condensed:
             w = ca.SX.sym("w", self.n + 1)
             pp = ca.SX.sym("p", self.p_base.size)
@@ -204,6 +232,15 @@ class CollocationDiscretization(Discretization):
             self._Cn = np.kron(self.C[1:, 1:].T, np.eye(nx)) * self.N  # dRc/dX without the f part
             self._Bn = np.kron(self.C[0, 1:].reshape(-1, 1), np.eye(nx)) * self.N  # dRc/dx_i
             self._last = None
+
+    def _level_cost_ratio(self, sizes: np.ndarray) -> float:
+        """Flops of the level elimination over those of the condensation (per Newton step)."""
+        nx, N, d = self.nx, self.N, self.d
+        m = sizes * N * (d + 1)
+        lev = float(np.sum(2 / 3 * m**3 + 2 * m**2 * (N * d * 2 + 3)))
+        dn = d * nx
+        cond = N * (2 / 3 * dn**3 + 2 * dn**2 * (nx + 3)) + 2 * N * nx**3
+        return lev / cond
 
     # ------------------------------------------------------------- interface
     @property
@@ -230,6 +267,8 @@ class CollocationDiscretization(Discretization):
 
     def step(self, w, wp, tw, aux):
         """Bordered Newton iteration by condensation (forced problems, see CollocationOptions)."""
+        if self.levels is not None:
+            return self._level_step(w, wp, tw, aux)
         if not self.condensed:
             return super().step(w, wp, tw, aux)
         nx, N, d = self.nx, self.N, self.d
@@ -305,27 +344,11 @@ class CollocationDiscretization(Discretization):
         return dw, tn, float(np.max(np.abs(R)))
 
     def solve_fixed(self, w0, *, tolerance: float = 1e-10, max_iterations: int = 30, aux=None):
-        """Newton at fixed lam; by condensation when ``self.condensed`` (the bordering row is e_lam)."""
-        if not self.condensed:
+        """Newton at fixed lam; by condensation or level elimination when one is used (the bordering
+        row is e_lam)."""
+        if not (self.condensed or self.levels is not None):
             return super().solve_fixed(w0, tolerance=tolerance, max_iterations=max_iterations, aux=aux)
-        from motorlink.errors import ConvergenceError
-
-        self.build()
-        w = np.array(w0, dtype=float)
-        e = np.zeros(self.n + 1)
-        e[-1] = 1.0
-        rn = np.inf
-        for it in range(1, max_iterations + 1):
-            dw, _, rn = self.step(w, w, e, np.zeros(0))
-            if not np.all(np.isfinite(dw)):
-                raise ConvergenceError(f"collocation: singular Jacobian at {self.parameter} = {w[-1]:.10g}",
-                                       reason="singular Jacobian", parameter=float(w[-1]), residual=rn)
-            w = w + dw
-            if np.max(np.abs(dw)) < tolerance * (1 + np.max(np.abs(w[:-1]))):
-                return w, it
-        raise ConvergenceError(f"collocation: Newton did not converge in {max_iterations} iterations at "
-                               f"{self.parameter} = {w[-1]:.10g} (residual {rn:.3e})", reason="no convergence",
-                               parameter=float(w[-1]), residual=rn)
+        return self._solve_fixed_bordered(w0, tolerance, max_iterations)
 
     def point_multipliers(self, w):
         """Multipliers from the monodromy of the last condensed Newton iterate (error ~ last correction)."""
@@ -350,6 +373,8 @@ class CollocationDiscretization(Discretization):
         Xs = U[:, self.stage_cols]
         (J,) = self._stage_jac(self.t_stage * T, Xs.T.ravel(), p, mu)
         # output is nx x (N d nx), column-major: entry (a, s*nx + b) at index (s*nx + b)*nx + a
+        if self._interval_levels is not None:
+            return self._transfer_levels(J.reshape(N, d, nx, nx).transpose(0, 1, 3, 2), T)
         Jb = J.reshape(N * d, nx, nx).transpose(0, 2, 1).reshape(N, d * nx * nx)
         A = np.broadcast_to(self._A0, (N, d * nx, d * nx)).copy()
         A[:, self._bd_r, self._bd_c] -= (T / N) * Jb
@@ -357,8 +382,46 @@ class CollocationDiscretization(Discretization):
         Phi = self.D[0] * np.eye(nx) + self._Dk @ Y
         return Y, Phi
 
+    def _transfer_levels(self, J: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`transfer_matrices` with each interval's collocation matrix ``A_i`` (d nx square)
+        solved by block elimination over the state levels (:mod:`.levels`): in the order (level,
+        stage, state) ``A_i`` is block tridiagonal with blocks of (states of the level) x d, all
+        intervals at once.  ``J`` is (N, d, nx, nx), ``J[i, j] = df/dx`` at stage j of interval i."""
+        nx, N, d = self.nx, self.N, self.d
+        groups = self._interval_levels
+        Cs = self.C[1:, 1:].T  # A0 = kron(Cs, I): stage j of state a meets stage k of state a
+        h = T / N
+        D, Lo, Up, rhs = [], [], [], []
+        for li, S in enumerate(groups):
+            m = S.size
+            Dl = np.zeros((N, d, m, d, m))
+            for j in range(d):
+                Dl[:, j, :, j, :] -= h * J[:, j][:, S][:, :, S]
+            for a in range(m):
+                Dl[:, :, a, :, a] += Cs
+            D.append(Dl.reshape(N, d * m, d * m))
+            for nb, out in ((li - 1, Lo), (li + 1, Up)):
+                if 0 <= nb < len(groups):
+                    S2 = groups[nb]
+                    B = np.zeros((N, d, m, d, S2.size))
+                    for j in range(d):
+                        B[:, j, :, j, :] = -h * J[:, j][:, S][:, :, S2]
+                    out.append(B.reshape(N, d * m, d * S2.size))
+                else:
+                    out.append(np.zeros((N, d * m, 0)))
+            r = np.zeros((d, m, nx))
+            r[:, np.arange(m), S] = -self.C[0, 1:][:, None]
+            rhs.append(np.broadcast_to(r.reshape(1, d * m, nx), (N, d * m, nx)))
+        xs = batched_block_tridiagonal_solve(D, Lo, Up, rhs)
+        Y = np.zeros((N, d, nx, nx))
+        for S, x in zip(groups, xs):
+            Y[:, :, S, :] = x.reshape(N, d, S.size, nx)
+        Phi = self.D[0] * np.eye(nx) + np.einsum("j,njab->nab", self.D[1:], Y)
+        return Y.reshape(N, d * nx, nx), Phi
+
     def monodromy(self, w) -> np.ndarray:
-        """Monodromy matrix: product of the interval transfer matrices (condensation)."""
+        """Monodromy matrix: product of the interval transfer matrices (condensation; the interval
+        matrices by level elimination for sparse systems)."""
         self.build()
         if self._mono is not None:
             (Mo,) = self._mono(w, self.p_base)
@@ -402,7 +465,86 @@ class CollocationDiscretization(Discretization):
         X = np.concatenate([Xf, U[:, 0, :1]], axis=1)
         return a1, _peak_to_peak(X)
 
+    def _defect_maps(self):
+        """Lagrange values and tau-derivatives at the defect points: the midpoints between the
+        consecutive nodes ``0, c_1, .., c_d, 1`` of each interval (never a collocation node)."""
+        if getattr(self, "_defect", None) is None:
+            nodes = np.append(self.tau, 1.0)
+            s = 0.5 * (nodes[:-1] + nodes[1:])
+            self._defect = (s,) + _lagrange(self.tau, s)
+        return self._defect
+
+    def error_estimates_many(self, ws) -> np.ndarray:
+        """Relative collocation defect of many solutions (rows of ws), one vectorised call.
+
+        The collocation polynomial satisfies the ODE exactly at the collocation nodes only; between
+        them its defect ``x_tau - T f(T tau, x)`` is O(h^d) (Ascher, Mattheij & Russell 1995,
+        Sec. 5.6).  Returned: ``max |defect| / max(|x_tau|, |T f|)`` over the midpoints between
+        consecutive nodes of every interval (all states), per solution.  It is an indicator of mesh
+        adequacy (it over-estimates the O(h^2d) mesh-point error), cheap enough for every point; the
+        error of a branch is measured by the refined-mesh comparison
+        (:func:`motorlink.numeric.base.refined_error`).
+        """
+        ws = np.atleast_2d(np.asarray(ws, dtype=float))
+        P, N, d, nx = len(ws), self.N, self.d, self.nx
+        s, L, dL = self._defect_maps()
+        m = len(s)
+        U = ws[:, : self.n_states].reshape(P, N, d + 1, nx)
+        X = np.matmul(L, U)  # (P, N, m, nx)
+        Xt = np.matmul(dL, U) * N  # d/dtau
+        T = np.array([self.period(w) for w in ws])
+        tau = ((np.arange(N)[:, None] + s[None, :]) / N).ravel()
+        pm = np.repeat(np.array([self.full_params(w) for w in ws]), N * m, axis=0).T
+        mu = np.repeat(ws[:, self.n_states] if self.mode == "backbone" else np.zeros(P), N * m)
+        f = np.asarray(self.problem.rhs.map(P * N * m)((tau[None, :] * T[:, None]).ravel(),
+                                                       X.reshape(-1, nx).T, pm)).T.reshape(P, N, m, nx)
+        if self.mode == "backbone":
+            g = np.asarray(self.problem.unfolding.map(P * N * m)(X.reshape(-1, nx).T)).T.reshape(P, N, m, nx)
+            f = f + mu.reshape(P, N, m, 1) * g
+        f = f * T[:, None, None, None]
+        defect = np.max(np.abs(Xt - f), axis=(1, 2, 3))
+        scale = np.maximum(np.max(np.abs(Xt), axis=(1, 2, 3)), np.max(np.abs(f), axis=(1, 2, 3)))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = np.where(scale > 0, defect / np.where(scale > 0, scale, 1.0), 0.0)
+        return np.where(np.isfinite(out), out, np.inf)
+
+    def refined(self):
+        """The same problem on twice the intervals (same degree and scheme), built once (cached)."""
+        from dataclasses import replace
+
+        from motorlink.numeric.solvers import make_discretization
+
+        opts = replace(self.options, intervals=2 * self.N)
+        params = dict(zip(self.problem.param_names, self.p_base))
+        if self.mode == "forced":
+            return make_discretization(self.problem, self.parameter, params=params, collocation=opts)
+        key = ("_refined", opts)
+        if getattr(self, "_refined_disc", None) is None:
+            self._refined_disc = CollocationDiscretization(self.problem, self.parameter, params, opts, self.fine).build()
+        return self._refined_disc
+
+    def evaluate(self, w, taus) -> np.ndarray:
+        """The collocation polynomial of w at scaled times ``taus`` in [0, 1]: array (len, nx)."""
+        taus = np.mod(np.asarray(taus, dtype=float), 1.0)
+        i = np.minimum((taus * self.N).astype(int), self.N - 1)
+        sl = taus * self.N - i
+        U = np.asarray(w[: self.n_states]).reshape(self.N, self.d + 1, self.nx)
+        L, _ = _lagrange(self.tau, sl)
+        return np.einsum("pk,pkx->px", L, U[i])
+
+    def transfer(self, w, other) -> np.ndarray:
+        """w on the unknown points of another collocation (its polynomial evaluated there)."""
+        taus, _ = other.shift_samples(np.zeros(other.n + 1))
+        out = np.zeros(other.n + 1)
+        out[: other.n_states] = self.evaluate(w, taus).ravel()
+        out[other.n_states:] = w[self.n_states:]
+        return out
+
     def error_estimate(self, w) -> float:
+        """Relative collocation defect between the nodes (see :meth:`error_estimates_many`)."""
+        return float(self.error_estimates_many(np.asarray(w)[None])[0])
+
+    def derivative_jump(self, w) -> float:
         """Relative size of the jump of the derivative between intervals (mesh adequacy)."""
         U = self._U(w)
         N, d = self.N, self.d

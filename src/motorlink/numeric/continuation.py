@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 import sys
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -65,6 +66,7 @@ __all__ = [
     "backbone",
     "switch_branch",
     "StabilityEdge",
+    "AccuracyWarning",
     "neimark_sacker_test",
     "krein_collision_test",
     "is_conservative",
@@ -222,11 +224,11 @@ class _Progress:
 class _Tracer:
     """Corrector, tangent and test functions of one branch."""
 
-    def __init__(self, disc, opts: ContinuationOptions, coordinate: int) -> None:
+    def __init__(self, disc, opts: ContinuationOptions, coordinates: tuple[int, ...]) -> None:
         self.d = disc.build()
         self.o = opts
         self.W = disc.weights
-        self.coord = coordinate
+        self.coords = tuple(coordinates)
         self.p = disc.p_base
         self.n_trivial = 0
         if disc.problem.autonomous:
@@ -257,7 +259,12 @@ class _Tracer:
         prev = None
         wn = 1.0 + self.norm(w)
         for it in range(1, o.max_iterations + 1):
-            dw, tn, rn = d.step(w, wp, tw, aux)
+            try:
+                dw, tn, rn = d.step(w, wp, tw, aux)
+                if not np.all(np.isfinite(dw)):
+                    d.check_finite(w)
+            except ConvergenceError as exc:  # non-finite values (named) or a failed sparse LU
+                return None, None, it, rn, str(exc).split("\nhint:")[0]
             if not np.all(np.isfinite(dw)):
                 return None, None, it, rn, "singular Jacobian"
             w += dw
@@ -300,7 +307,9 @@ class _Tracer:
         return drop_trivial(m, self.n_trivial) if self.n_trivial else m
 
     def tests(self, w, t, mult) -> dict[str, float]:
-        out = {"fold": float(t[-1]), "peak": self.d.amplitude_slope(w, t, self.coord)}
+        out = {"fold": float(t[-1])}
+        for c in self.coords:
+            out[f"peak:{c}"] = self.d.amplitude_slope(w, t, c)
         if mult is not None and len(mult):
             pd = bp = 1.0 + 0j
             for m in mult.tolist():
@@ -392,6 +401,45 @@ def _predictor(tr, pts, h):
     return _hermite_on_plane(tr, w0, t0, w1, t1, sig, 1.0 + h / sig, t1, h)
 
 
+class AccuracyWarning(UserWarning):
+    """A branch is less accurate than ``ContinuationOptions.error_tolerance``, or it does not cover
+    the requested range (its ``status`` says which)."""
+
+
+def _closes_loop(tr, first, wa, wn, tn) -> bool:
+    """The step wa -> wn passes the branch's first point going the same way (an isola or a closed
+    branch): the chord comes within a quarter of its length of it, tangents aligned."""
+    d = wn - wa
+    dd = float(np.dot(tr.W * d, d))
+    if not dd > 0 or float(np.dot(tr.W * first["t"], tn)) < 0.9:
+        return False
+    s = min(max(float(np.dot(tr.W * (first["w"] - wa), d)) / dd, 0.0), 1.0)
+    return tr.norm(wa + s * d - first["w"]) < 0.25 * math.sqrt(dd)
+
+
+def _accuracy(disc, ws, errors, a1s, coords, o) -> dict[str, Any] | None:
+    """Refined-discretisation error check of a branch at a few points: the peak of each requested
+    coordinate, the point with the largest per-point estimate, and both ends.  Returns
+    ``{"estimate", "tolerance", "method", "points": [(parameter, error), ...]}`` or None when the
+    discretisation has no refinement."""
+    from motorlink.numeric.base import refined_error
+
+    fine = disc.refined()
+    if fine is None:
+        return None
+    idx = {0, len(ws) - 1}
+    idx.update(int(np.argmax(a1s[:, c])) for c in coords)
+    finite = np.where(np.isfinite(errors), errors, np.inf)
+    idx.add(int(np.argmax(finite)))
+    checked = refined_error(disc, ws, sorted(idx), tolerance=o.tolerance)
+    method = {"collocation": f"vs collocation on {getattr(fine, 'N', '?')} intervals",
+              "harmonic_balance": f"vs harmonic balance with H = {getattr(fine, 'H', '?')}",
+              "shooting": "vs shooting with 100x tighter tolerances"}.get(disc.method, "vs a refined discretisation")
+    est = max(e for _, e in checked) if checked else float("nan")
+    return {"estimate": float(est), "tolerance": float(o.error_tolerance), "method": "refined check " + method,
+            "points": [(float(ws[i, -1]), float(e)) for i, e in checked]}
+
+
 def _on_boundary(disc, w, bound, tolerance):
     """The located end point w moved exactly onto the parameter bound (Newton at fixed parameter;
     the located point itself where that fails)."""
@@ -412,11 +460,12 @@ def continue_branch(
     lam_range: tuple[float, float] = (-np.inf, np.inf),
     options: ContinuationOptions | None = None,
     tangent: np.ndarray | None = None,
-    coordinate: int = 0,
+    coordinate: int | tuple[int, ...] = 0,
     amplitude_max: float = np.inf,
     solve_first: bool = True,
     label: str = "continuation",
     raise_on_failure: bool = False,
+    target: float | None = None,
 ):
     """Trace a branch of periodic orbits from ``w0`` (``[u, lam]``).
 
@@ -431,13 +480,24 @@ def continue_branch(
     tangent : ndarray, optional
         Initial tangent (branch switching); default the tangent with ``dlam/ds`` of sign
         ``options.direction``.
-    coordinate : int
-        State whose first-harmonic amplitude defines "peak" points and ``amplitude_max``.
+    coordinate : int or sequence of int
+        States whose first-harmonic amplitude peaks are located ("peak" points, each with its
+        ``coordinate``); the first one also defines ``amplitude_max``.
     amplitude_max : float
         Stop when that amplitude exceeds this value.
     raise_on_failure : bool
         Raise :class:`ConvergenceError` (with the branch in ``.partial``) instead of returning a
         result with ``status = "failed"``.
+    target : float, optional
+        The end of ``lam_range`` the branch is meant to reach (a frequency-response curve from
+        start to end).  A branch that stops elsewhere (it turned back and left through the other
+        end, or closed a loop) has ``status = "incomplete"`` and says so in ``stop_reason``.
+
+    The result says why the branch stopped (``stop_reason``: ``"reached_end"``,
+    ``"reached_amplitude"``, ``"turned_back"``, ``"left_range"``, ``"closed_loop"``,
+    ``"max_points"`` or ``"failed"``), the range it covers, and its error estimate (per point, and
+    the refined-discretisation check of ``options.error_tolerance``); ``status`` is ``"success"``
+    only when the requested range is covered and the estimate is within tolerance.
 
     Returns
     -------
@@ -446,7 +506,12 @@ def continue_branch(
     from motorlink.numeric.results import FrequencyResponse
 
     o = options or ContinuationOptions()
-    tr = _Tracer(disc, o, coordinate)
+    coords = tuple(int(c) for c in np.atleast_1d(coordinate))
+    for c in coords:
+        if not 0 <= c < disc.nx:
+            raise DesignError(f"coordinate = {c!r}: must be a state index in [0, {disc.nx - 1}]")
+    coordinate = coords[0]
+    tr = _Tracer(disc, o, coords)
     lo, hi = float(min(lam_range)), float(max(lam_range))
     w = np.array(w0, dtype=float)
     if solve_first:
@@ -476,13 +541,13 @@ def continue_branch(
     tests = tr.tests(w, t, mult)
     counts = classify_multipliers(mult, NS_BAND) if mult is not None else None
     h = o.step
-    status, message = "success", "reached the end of the parameter range"
+    status, message, stop_reason = "success", "reached the end of the parameter range", "reached_end"
     prog = _Progress(o.progress, label)
     first = True
     last_rn = float("nan")
     while True:
         if len(pts) >= o.max_points:
-            status, message = "max_points", f"stopped at max_points = {o.max_points}"
+            status, message, stop_reason = "max_points", f"stopped at max_points = {o.max_points}", "max_points"
             break
         wa, ta = pts[-1]["w"], pts[-1]["t"]
         start = _predictor(tr, pts, h) if (o.predictor == "hermite" and not first) else None
@@ -498,7 +563,7 @@ def continue_branch(
             h *= 0.5
             last_rn = rn
             if h < o.min_step:
-                status = "failed"
+                status, stop_reason = "failed", "failed"
                 message = (f"step below minimum ({o.min_step:g}) at {disc.parameter} = {wa[-1]:.10g}: "
                            f"{why} (residual {rn:.3e})")
                 break
@@ -512,8 +577,9 @@ def continue_branch(
         if o.detect and not (switching and first_step):
             if np.sign(testn["fold"]) != np.sign(tests["fold"]) and tests["fold"] != 0:
                 found.append("fold")
-            if tests["peak"] > 0 >= testn["peak"]:
-                found.append("peak")
+            for c in tr.coords:
+                if tests[f"peak:{c}"] > 0 >= testn[f"peak:{c}"]:
+                    found.append(f"peak:{c}")
             if counts is not None and countn is not None:
                 if countn[1] != counts[1]:
                     found.append("period_doubling")
@@ -542,7 +608,7 @@ def continue_branch(
                 ga, gb = tests[kind], testn[kind]
 
                 def fn(wv, tv, kind=kind):
-                    m = tr.multipliers(wv) if kind not in ("fold", "peak") else None
+                    m = tr.multipliers(wv) if kind != "fold" and not kind.startswith("peak") else None
                     return tr.tests(wv, tv, m)[kind]
             res = tr.locate(wa, ta, h, fn, ga, gb, o.locate_tolerance, wn, tn)
             if res is not None:
@@ -561,8 +627,9 @@ def continue_branch(
                 continue
             mv = tr.multipliers(wv) if o.stability else None
             record(wv, tv, mv, special=True)
-            common = dict(kind=kind, parameter=float(wv[-1]), index=len(pts) - 1, first_harmonic=pts[-1]["a1"],
-                          multipliers=mv, solution=wv, tangent=tv)
+            coord = int(kind.split(":")[1]) if kind.startswith("peak:") else None
+            common = dict(kind=kind.split(":")[0], parameter=float(wv[-1]), index=len(pts) - 1,
+                          first_harmonic=pts[-1]["a1"], multipliers=mv, solution=wv, tangent=tv, coordinate=coord)
             if kind == "neimark_sacker":
                 log_det = float(np.sum(np.log(np.abs(mv))))
                 specials.append(StabilityEdge(**common, mechanism=mechanism, log_det=log_det))
@@ -571,6 +638,20 @@ def continue_branch(
         if endpt is not None:
             mv = tr.multipliers(endpt[2]) if o.stability else None
             record(endpt[2], endpt[3], mv)
+            if bound is None:
+                stop_reason, message = "reached_amplitude", f"reached amplitude_max = {amplitude_max:g}"
+            elif target is not None and bound != target:
+                stop_reason = "turned_back"
+                message = (f"the branch turned back and left the range through {disc.parameter} = {bound:g}, "
+                           f"not the requested end {target:g}")
+            elif target is None and len(pts) > 2:
+                stop_reason = "left_range"
+                message = f"left the range at {disc.parameter} = {bound:g}"
+            break
+        if len(pts) > 4 and _closes_loop(tr, pts[0], wa, wn, tn):
+            record(wn, tn, multn)
+            stop_reason = "closed_loop"
+            message = f"the branch closed a loop (returned to its first point) at {disc.parameter} = {wn[-1]:.6g}"
             break
         record(wn, tn, multn)
         tests, counts = testn, countn
@@ -580,10 +661,35 @@ def continue_branch(
         elif it >= 6:
             h = max(h * 0.6, o.min_step)
     prog.close()
-    a1s, ptps = disc.amplitudes_many(np.array([q["w"] for q in pts]))
+    ws = np.array([q["w"] for q in pts])
+    a1s, ptps = disc.amplitudes_many(ws)
     for q, a1, ptp in zip(pts, a1s, ptps):
         q["a1"], q["ptp"] = a1, ptp
+    lam_all = ws[:, -1]
+    covered = (float(lam_all.min()), float(lam_all.max()))
+    if status == "success" and target is not None and stop_reason != "reached_end":
+        status = "incomplete"
+    errors = disc.error_estimates_many(ws)
+    accuracy = _accuracy(disc, ws, errors, a1s, coords, o) if o.accuracy_check else None
+    if accuracy is not None and not accuracy["estimate"] <= o.error_tolerance:
+        if status in ("success", "incomplete"):
+            status = "inaccurate"
+        message += (f"; error estimate {accuracy['estimate']:.1e} > tolerance {o.error_tolerance:.0e} "
+                    f"({accuracy['method']}): refine the discretisation")
+    elif accuracy is None and status == "success":
+        status = "unchecked"
+        message += "; accuracy not checked (ContinuationOptions.accuracy_check = False)"
+    if target is not None and stop_reason != "reached_end":
+        message += f"; covered {disc.parameter} {covered[0]:.6g} .. {covered[1]:.6g} of the requested range"
     frc = FrequencyResponse.from_points(disc, pts, specials, status, message, o)
+    frc.stop_reason = stop_reason
+    frc.covered_range = covered
+    frc.requested_range = (float(lam_range[0]), float(lam_range[1]))
+    frc.error_estimates = errors
+    frc.accuracy = accuracy
+    frc.coordinates = coords
+    if status in ("inaccurate", "incomplete"):
+        warnings.warn(f"{label}: {message}", AccuracyWarning, stacklevel=2)
     if status == "failed" and raise_on_failure:
         raise ConvergenceError(message, reason=message.split(": ")[-1], parameter=float(pts[-1]["w"][-1]),
                                residual=last_rn, partial=frc, hint="reduce ContinuationOptions.min_step or refine the discretisation")
@@ -608,7 +714,7 @@ def frequency_response(
     collocation: CollocationOptions | None = None,
     harmonic_balance=None,
     shooting=None,
-    coordinate: int = 0,
+    coordinate: int | tuple[int, ...] = 0,
     raise_on_failure: bool = False,
 ):
     """Frequency-response curve (or any one-parameter branch) of a forced problem.
@@ -628,6 +734,7 @@ def frequency_response(
     if lam_range is None or len(lam_range) != 2 or not np.all(np.isfinite(lam_range)) or lam_range[0] == lam_range[1]:
         raise DesignError(f"lam_range = {lam_range!r}: need (start, end) with finite start != end")
     a, b = map(float, lam_range)
+    problem.check_frequency(params, parameter, (a, b))
     o = options or ContinuationOptions()
     if (b - a) * o.direction < 0:
         from dataclasses import replace
@@ -636,7 +743,7 @@ def frequency_response(
     disc = _make_disc(problem, parameter, params, method, collocation, harmonic_balance, shooting)
     w0 = disc.initial_guess(a)
     return continue_branch(disc, w0, lam_range=(a, b), options=o, coordinate=coordinate,
-                           label=f"{method} {parameter}", raise_on_failure=raise_on_failure)
+                           label=f"{method} {parameter}", raise_on_failure=raise_on_failure, target=b)
 
 
 def backbone(

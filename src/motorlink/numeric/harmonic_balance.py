@@ -150,6 +150,44 @@ class HarmonicBalanceDiscretization(Discretization):
         Jl = ca.jacobian(R, w[self.n])
         return ca.horzcat(Ju, Jl)
 
+    def _build_extra(self) -> None:
+        if self.options.linear_solver in ("auto", "levels"):
+            x, t = ca.SX.sym("x", self.nx), ca.SX.sym("t")
+            f = self.problem.rhs(t, x, ca.SX.sym("p", self.p_base.size))
+            # CasADi's sparse LU is as fast up to ~ 30 states (measured, benchmarks/bench_scaling.py)
+            if self.options.linear_solver == "levels" or self.nx >= 32:
+                self._init_levels(f, x, force=self.options.linear_solver == "levels")
+        st = self.options.stability
+        self.variational = st == "variational" or (st == "auto" and self.nx >= 16)
+
+    def variational_collocation(self):
+        """The collocation (degree 4, ``stability_intervals`` intervals) whose monodromy at the HB
+        orbit gives the multipliers of ``stability = "variational"`` (built once, cached)."""
+        from dataclasses import replace
+
+        from motorlink.numeric.options import CollocationOptions
+        from motorlink.numeric.solvers import make_discretization
+
+        N = self.options.stability_intervals or max(10, 2 * self.H)
+        return make_discretization(self.problem, self.parameter, params=dict(zip(self.problem.param_names, self.p_base)),
+                                   collocation=replace(CollocationOptions(), intervals=N, degree=4))
+
+    def variational_multipliers(self, w) -> np.ndarray:
+        """Floquet multipliers from the monodromy of the variational equations ``dx' = J(t) dx``
+        along the HB orbit (its Fourier series evaluated at the collocation nodes), not from the
+        Hill matrix: an nx x nx eigenproblem instead of nx (2H+1)."""
+        co = self.variational_collocation()
+        taus, _ = co.shift_samples(np.zeros(co.n + 1))  # fractions of the same period T
+        th = 2 * np.pi * taus
+        Ek = np.ones((taus.size, 2 * self.H + 1))
+        for h in range(1, self.H + 1):
+            Ek[:, 2 * h - 1] = np.cos(h * th)
+            Ek[:, 2 * h] = np.sin(h * th)
+        wc = np.zeros(co.n + 1)
+        wc[: co.n_states] = (Ek @ self.coefficients(w)).ravel()
+        wc[-1] = w[-1]
+        return co.multipliers(wc)
+
     @property
     def weights(self) -> np.ndarray:
         w = np.full(self.n + 1, 0.5)
@@ -175,6 +213,10 @@ class HarmonicBalanceDiscretization(Discretization):
         return -self.jacobian_dense(w)[:, : self.n]
 
     def multipliers(self, w) -> np.ndarray:
+        """Floquet multipliers: Hill's method, or the variational monodromy (``options.stability``)."""
+        self.build()
+        if self.variational:
+            return self.variational_multipliers(w)
         return hill_multipliers(self.hill_matrix(w), self.period(w), self.nx)
 
     def samples(self, w, fine: bool = False):
@@ -220,6 +262,45 @@ class HarmonicBalanceDiscretization(Discretization):
     def error_estimate(self, w) -> float:
         e = self.error_estimates(w)
         return max(e["residual"], e["harmonic_decay"])
+
+    def error_estimates_many(self, ws) -> np.ndarray:
+        """:meth:`error_estimate` (truncation: residual at 4x oversampling, highest-harmonic decay) of
+        many solutions (rows of ws), in one vectorised CasADi call."""
+        ws = np.atleast_2d(np.asarray(ws, dtype=float))
+        P, nx, K = len(ws), self.nx, 2 * self.H + 1
+        m = 4 * self.M
+        E, _, Dm = fourier_matrices(self.H, m)
+        Cf = ws[:, : self.n].reshape(P, K, nx)
+        T = np.array([self.period(w) for w in ws])
+        X = np.matmul(E, Cf)  # (P, m, nx)
+        Xd = (2 * np.pi / T)[:, None, None] * np.matmul(E @ Dm, Cf)
+        pm = np.repeat(np.array([self.full_params(w) for w in ws]), m, axis=0).T
+        ts = ((np.arange(m) / m)[None, :] * T[:, None]).ravel()
+        F = np.asarray(self.problem.rhs.map(P * m)(ts, X.reshape(-1, nx).T, pm)).T.reshape(P, m, nx)
+        res = np.max(np.abs(Xd - F), axis=(1, 2)) / (np.max(np.abs(Xd), axis=(1, 2)) + 1e-300)
+        amp = np.hypot(Cf[:, 1::2], Cf[:, 2::2])  # (P, H, nx)
+        decay = np.max(amp[:, -1], axis=1) / (np.max(amp, axis=(1, 2)) + 1e-300)
+        out = np.maximum(res, decay)
+        return np.where(np.isfinite(out), out, np.inf)
+
+    def refined(self):
+        """The same problem with twice the harmonics (default AFT samples), built once (cached)."""
+        from dataclasses import replace
+
+        from motorlink.numeric.solvers import make_discretization
+
+        H2 = 2 * self.H
+        opts = replace(self.options, harmonics=H2, samples=None, max_harmonics=max(self.options.max_harmonics, H2))
+        return make_discretization(self.problem, self.parameter, params=dict(zip(self.problem.param_names, self.p_base)),
+                                   method="harmonic_balance", harmonic_balance=opts)
+
+    def transfer(self, w, other) -> np.ndarray:
+        """w with the harmonics above H set to zero (exact: the same Fourier series)."""
+        out = np.zeros(other.n + 1)
+        k = min(self.n, other.n)
+        out[:k] = w[:k]
+        out[-1] = w[-1]
+        return out
 
     def initial_guess(self, lam: float, orbit_samples=None) -> np.ndarray:
         w = np.zeros(self.n + 1)

@@ -36,11 +36,14 @@ class CollocationOptions:
         Collocation degree d (1..9, CasADi's collocation points): number of collocation points per interval.
     scheme : {"legendre", "radau"}
         Gauss-Legendre points (superconvergent, order 2d at mesh points) or Radau IIA.
-    linear_solver : {"auto", "sparse", "condensed"}
+    linear_solver : {"auto", "sparse", "condensed", "levels"}
         Newton linear algebra: one CasADi call with a sparse LU of the bordered system ("sparse"),
-        or condensation of the interval unknowns (batched dense solves, cyclic recursion on the
+        condensation of the interval unknowns (batched dense solves, cyclic recursion on the
         mesh values, bordered (nx+1) system), which also yields the monodromy matrix of every
-        Newton iterate ("condensed").  "auto" picks "condensed" for nx >= 8.
+        Newton iterate ("condensed"), or block elimination over the levels of the state-coupling
+        graph, which keeps the bands of sparse (chain, mesh) systems (:mod:`.levels`; cost linear in
+        the number of states).  "auto" picks "levels" for nx >= 16 when the widest level holds at
+        most a quarter of the states, else "condensed" for nx >= 8, else "sparse".
     """
 
     intervals: int = 20
@@ -50,8 +53,9 @@ class CollocationOptions:
 
     def __post_init__(self) -> None:
         p: list[str] = []
-        _check(p, self.linear_solver in ("auto", "sparse", "condensed"),
-               f"CollocationOptions.linear_solver = {self.linear_solver!r}: must be 'auto', 'sparse' or 'condensed'")
+        _check(p, self.linear_solver in ("auto", "sparse", "condensed", "levels"),
+               f"CollocationOptions.linear_solver = {self.linear_solver!r}: must be 'auto', 'sparse', 'condensed' "
+               "or 'levels'")
         _check(p, isinstance(self.intervals, int) and self.intervals >= 2,
                f"CollocationOptions.intervals = {self.intervals!r}: must be an integer >= 2")
         _check(p, isinstance(self.degree, int) and 1 <= self.degree <= 9,
@@ -76,12 +80,27 @@ class HarmonicBalanceOptions:
         Target of the error estimate used by the automatic refinement of H.
     max_harmonics : int
         Largest H the refinement may use.
+    linear_solver : {"auto", "sparse", "levels"}
+        Newton linear algebra: CasADi's sparse LU of the bordered system, or block elimination
+        over the levels of the state-coupling graph (:mod:`motorlink.numeric.levels`, cost linear in
+        the number of states of a chain or mesh).  "auto" picks "levels" for nx >= 32 when the
+        widest level holds at most a quarter of the states.
+    stability : {"auto", "hill", "variational"}
+        Floquet multipliers by Hill's method (eigenvalues of the dense Hill matrix of size
+        nx (2H+1)) or from the monodromy of the variational equations over the HB orbit
+        (collocation of ``dx' = J(t) dx`` with ``stability_intervals`` intervals of degree 4, eigenvalues
+        of an nx x nx matrix).  "auto" picks "variational" for nx >= 16.
+    stability_intervals : int
+        Intervals of that collocation (>= 2; default 0: ``max(10, 2 H)``).
     """
 
     harmonics: int = 7
     samples: int | None = None
     error_tolerance: float = 1e-6
     max_harmonics: int = 60
+    linear_solver: str = "auto"
+    stability: str = "auto"
+    stability_intervals: int = 0
 
     def __post_init__(self) -> None:
         p: list[str] = []
@@ -95,6 +114,13 @@ class HarmonicBalanceOptions:
                f"HarmonicBalanceOptions.error_tolerance = {self.error_tolerance!r}: must be > 0")
         _check(p, isinstance(self.max_harmonics, int) and self.max_harmonics >= self.harmonics,
                f"HarmonicBalanceOptions.max_harmonics = {self.max_harmonics!r}: must be >= harmonics")
+        _check(p, self.linear_solver in ("auto", "sparse", "levels"),
+               f"HarmonicBalanceOptions.linear_solver = {self.linear_solver!r}: must be 'auto', 'sparse' or 'levels'")
+        _check(p, self.stability in ("auto", "hill", "variational"),
+               f"HarmonicBalanceOptions.stability = {self.stability!r}: must be 'auto', 'hill' or 'variational'")
+        _check(p, isinstance(self.stability_intervals, int) and (self.stability_intervals == 0 or self.stability_intervals >= 2),
+               f"HarmonicBalanceOptions.stability_intervals = {self.stability_intervals!r}: must be 0 (automatic) "
+               "or an integer >= 2")
         if p:
             raise DesignError(p)
 
@@ -159,6 +185,14 @@ class ContinuationOptions:
         Newton iterations per point), or the cubic Hermite extrapolation through the last two points
         and their tangents, moved onto the corrector plane (error O(h^4): most points converge in
         one verified Newton iteration, see :mod:`motorlink.numeric.continuation`).
+    error_tolerance : float
+        Largest accepted error estimate of a branch (relative amplitude, default 1e-4): the
+        refined-discretisation comparison at a few points (each requested coordinate's peak, the
+        point of largest per-point estimate, the ends; :func:`motorlink.numeric.base.refined_error`).
+        A branch above it has ``status = "inaccurate"``.
+    accuracy_check : bool
+        Do that refined comparison (default True).  Without it the branch has per-point estimates
+        only and its status says so (``"unchecked"``).
     """
 
     step: float = 0.05
@@ -174,6 +208,8 @@ class ContinuationOptions:
     progress: bool | None = None
     exact_multipliers: bool = False
     predictor: str = "hermite"
+    error_tolerance: float = 1e-4
+    accuracy_check: bool = True
 
     def __post_init__(self) -> None:
         p: list[str] = []
@@ -190,6 +226,8 @@ class ContinuationOptions:
                f"ContinuationOptions.locate_tolerance = {self.locate_tolerance!r}: must be > 0")
         _check(p, self.predictor in ("tangent", "hermite"),
                f"ContinuationOptions.predictor = {self.predictor!r}: must be 'tangent' or 'hermite'")
+        _check(p, isinstance(self.error_tolerance, (int, float)) and 0 < self.error_tolerance < 1,
+               f"ContinuationOptions.error_tolerance = {self.error_tolerance!r}: must be in (0, 1)")
         _check(p, self.direction in (1, -1),
                f"ContinuationOptions.direction = {self.direction!r}: must be +1 or -1")
         if p:

@@ -62,6 +62,9 @@ class PeriodicProblem:
         frequencies: quasi-periodic harmonic balance, :mod:`.quasi_periodic`).
     torus_frequencies : tuple of str
         Names of the parameters Omega_0, Omega_1 of the torus.
+    expressions : tuple or None
+        ``(rhs, t, states, params)`` as SymPy objects when the problem came from equations (oscillator
+        files): used only to name the term of an equation that gives a non-finite value.
     """
 
     rhs: ca.Function
@@ -76,6 +79,7 @@ class PeriodicProblem:
     name: str = "problem"
     torus_rhs: ca.Function | None = None
     torus_frequencies: tuple[str, ...] = ()
+    expressions: tuple | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         p: list[str] = []
@@ -142,6 +146,28 @@ class PeriodicProblem:
         if not om > 0:
             raise DesignError(f"excitation frequency {self.frequency} = {om!r}: must be > 0")
         return float(2.0 * np.pi * self.subharmonic / om)
+
+    def check_frequency(self, params: Mapping[str, float] | None = None, parameter: str | None = None,
+                        lam_range: Sequence[float] | None = None) -> None:
+        """Refuse a non-positive excitation frequency (the period ``2 pi m / Omega`` needs Omega > 0).
+
+        Checks the value of :attr:`frequency` in ``params`` and, when ``parameter`` is the frequency,
+        every end of ``lam_range``.  Raises :class:`DesignError` naming the value.
+        """
+        if self.frequency is None:
+            return
+        if parameter == self.frequency and lam_range is not None:
+            bad = [v for v in lam_range if not float(v) > 0]
+            if bad:
+                raise DesignError(
+                    f"range of the excitation frequency {self.frequency} = {tuple(lam_range)!r}: {bad[0]!r} is not "
+                    f"> 0; the period 2 pi/{self.frequency} needs a positive frequency (a negative one is the "
+                    "same orbit mirrored in time, zero has no period)",
+                    hint=f"continue over a positive interval, e.g. {abs(float(bad[0])) or 0.05:g}:...")
+            return
+        om = float(self.param_vector(params)[self.index(self.frequency)])
+        if not om > 0:
+            raise DesignError(f"excitation frequency {self.frequency} = {om!r}: must be > 0 (period 2 pi/{self.frequency})")
 
     def with_params(self, **values: float) -> "PeriodicProblem":
         """A copy with other default parameter values."""
@@ -564,4 +590,4 @@ def problem_from_oscillator_file(path, *, frequency: str | None = None, params: 
     x = ca.SX.sym("x", len(states))
     unf = ca.Function("unfolding", [x], [ca.vertcat(ca.SX.zeros(n), x[n:])], ["x"], ["g"])
     return PeriodicProblem(f, len(states), tuple(names), vals, frequency, 1, tuple(str(s) for s in states), unf, n,
-                           str(path))
+                           str(path), expressions=(tuple(rhs), t, tuple(states), tuple(psyms)))

@@ -20,6 +20,12 @@ from motorlink.numeric.floquet import is_stable, stability_label
 __all__ = ["PeriodicOrbit", "SpecialPoint", "FrequencyResponse", "Backbone"]
 
 
+def _finite_or_none(v) -> float | None:
+    """JSON-safe number: None for NaN and inf."""
+    v = float(v)
+    return v if np.isfinite(v) else None
+
+
 def _save_npz(path: str | Path, meta: dict[str, Any], arrays: dict[str, np.ndarray]) -> Path:
     path = Path(path)
     if path.suffix != ".npz":
@@ -142,7 +148,10 @@ class PeriodicOrbit:
 
 @dataclass(frozen=True, eq=False)
 class SpecialPoint:
-    """A located special point of a branch (fold, peak, branch_point, period_doubling, neimark_sacker)."""
+    """A located special point of a branch (fold, peak, branch_point, period_doubling, neimark_sacker).
+
+    ``coordinate`` is the state whose first-harmonic amplitude peaks there (peaks only).
+    """
 
     kind: str
     parameter: float
@@ -151,9 +160,11 @@ class SpecialPoint:
     multipliers: np.ndarray | None = None
     solution: np.ndarray | None = None
     tangent: np.ndarray | None = None
+    coordinate: int | None = None
 
     def __str__(self) -> str:
-        return f"{self.kind} at {self.parameter:.10g} (amplitude {self.first_harmonic[0]:.8g})"
+        c = self.coordinate or 0
+        return f"{self.kind} at {self.parameter:.10g} (amplitude {self.first_harmonic[c]:.8g})"
 
 
 @dataclass(eq=False)
@@ -168,8 +179,24 @@ class FrequencyResponse:
     multipliers : ndarray (npts, nm) complex, or None
     stable : ndarray of bool (npts)
     special_points : list of SpecialPoint
-    status : {"success", "max_points", "failed"}
+    status : {"success", "inaccurate", "incomplete", "unchecked", "max_points", "failed"}
+        ``"success"`` only when the branch covers the requested range and its error estimate is
+        within ``ContinuationOptions.error_tolerance``; ``"inaccurate"``: the estimate exceeds it;
+        ``"incomplete"``: the requested range is not covered (see ``stop_reason``).
     message : str
+    stop_reason : str
+        Why continuation stopped: ``"reached_end"``, ``"reached_amplitude"``, ``"turned_back"``,
+        ``"left_range"``, ``"closed_loop"``, ``"max_points"``, ``"failed"``.
+    requested_range, covered_range : (float, float)
+        The parameter range asked for and the one the points actually cover.
+    error_estimates : ndarray (npts)
+        Per-point discretisation error estimate (collocation defect between the nodes, harmonic
+        balance truncation estimate; NaN for shooting).
+    accuracy : dict or None
+        The branch's error estimate from the refined-discretisation check (``estimate``,
+        ``tolerance``, ``method``, ``points``).
+    coordinates : tuple of int
+        States whose peaks were located.
     method : str
     solutions, tangents : ndarray (npts, n+1)
     problem, discretization, options : inputs (None after load)
@@ -192,6 +219,12 @@ class FrequencyResponse:
     options: Any = None
     state_names: tuple = ()
     lam_range: tuple = (-np.inf, np.inf)
+    stop_reason: str = ""
+    requested_range: tuple = (-np.inf, np.inf)
+    covered_range: tuple = (-np.inf, np.inf)
+    error_estimates: np.ndarray | None = None
+    accuracy: dict | None = None
+    coordinates: tuple = (0,)
 
     @classmethod
     def from_points(cls, disc, pts, specials, status, message, options) -> "FrequencyResponse":
@@ -214,7 +247,25 @@ class FrequencyResponse:
 
     @property
     def success(self) -> bool:
-        return self.status != "failed"
+        """The requested range is covered and the error estimate is within tolerance."""
+        return self.status == "success"
+
+    @property
+    def error_estimate(self) -> float:
+        """The branch's error estimate (refined check; else the largest per-point estimate)."""
+        if self.accuracy is not None:
+            return float(self.accuracy["estimate"])
+        if self.error_estimates is not None and len(self.error_estimates):
+            return float(np.max(self.error_estimates))
+        return float("nan")
+
+    def peaks(self) -> dict[str, list]:
+        """Located peaks per state name: ``{name: [SpecialPoint, ...]}`` for every requested coordinate."""
+        names = self.state_names or tuple(f"x{i}" for i in range(self.first_harmonic.shape[1]))
+        out: dict[str, list] = {names[c]: [] for c in self.coordinates}
+        for s in self.points_of("peak"):
+            out.setdefault(names[s.coordinate or 0], []).append(s)
+        return out
 
     def points_of(self, kind: str) -> list:
         """Special points of one kind."""
@@ -241,12 +292,18 @@ class FrequencyResponse:
     def summary(self) -> str:
         lines = [f"FrequencyResponse ({self.method}) in {self.parameter_name}: {len(self)} points, "
                  f"{self.parameter.min():.6g} .. {self.parameter.max():.6g}; status {self.status}: {self.message}"]
+        names = self.state_names or tuple(f"x{i}" for i in range(self.first_harmonic.shape[1]))
         if len(self):
-            pk = self.peak()
-            lines.append(f"  peak of {self.state_names[0] if self.state_names else 'x0'}: amplitude {pk[1]:.8g} at {pk[0]:.8g}")
+            for c in self.coordinates:
+                pk = self.peak(c)
+                lines.append(f"  peak of {names[c]}: amplitude {pk[1]:.8g} at {pk[0]:.8g}")
             lines.append(f"  unstable points: {int(np.sum(~self.stable))}")
+        if self.accuracy is not None:
+            lines.append(f"  error estimate {self.accuracy['estimate']:.2e} (tolerance {self.accuracy['tolerance']:.0e}, "
+                         f"{self.accuracy['method']} at {len(self.accuracy['points'])} points)")
         for s in self.special_points:
-            lines.append(f"  {s}")
+            of = f" of {names[s.coordinate]}" if s.coordinate is not None and len(self.coordinates) > 1 else ""
+            lines.append(f"  {s.kind}{of}{str(s)[len(s.kind):]}")
         return "\n".join(lines)
 
     __str__ = summary
@@ -285,12 +342,24 @@ class FrequencyResponse:
             "floquet_multipliers": (None if self.multipliers is None else
                                     [[[float(m.real), float(m.imag)] for m in row] for row in np.asarray(self.multipliers)]),
             "special_points": [{"kind": s.kind, "type": s.kind, "parameter": s.parameter, "index": s.index,
-                                "first_harmonic": np.asarray(s.first_harmonic).tolist()} for s in self.special_points],
+                                "first_harmonic": np.asarray(s.first_harmonic).tolist(),
+                                **({"coordinate": s.coordinate, "state": self.state_names[s.coordinate]}
+                                   if s.coordinate is not None and self.state_names else {})}
+                               for s in self.special_points],
+            "success": self.success, "stop_reason": self.stop_reason,
+            "requested_range": [float(v) for v in self.requested_range],
+            "covered_range": [float(v) for v in self.covered_range],
+            "error_estimate": _finite_or_none(self.error_estimate),
+            "error_tolerance": None if self.accuracy is None else self.accuracy["tolerance"],
+            "accuracy_check": None if self.accuracy is None else {
+                "method": self.accuracy["method"], "points": [[a, b] for a, b in self.accuracy["points"]]},
+            "error_estimates": (None if self.error_estimates is None
+                                else [_finite_or_none(v) for v in self.error_estimates]),
         }
 
     def save(self, path) -> Path:
         meta = self.to_dict()
-        for k in ("parameter", "first_harmonic", "peak_to_peak", "stable", "floquet_multipliers"):
+        for k in ("parameter", "first_harmonic", "peak_to_peak", "stable", "floquet_multipliers", "error_estimates"):
             meta.pop(k)
         meta["type"] = type(self).__name__
         meta.update(self._extra_meta())
@@ -298,6 +367,8 @@ class FrequencyResponse:
                   "peak_to_peak": self.peak_to_peak, "stable": self.stable}
         if self.multipliers is not None:
             arrays["multipliers"] = self.multipliers
+        if self.error_estimates is not None:
+            arrays["error_estimates"] = self.error_estimates
         return _save_npz(path, meta, arrays)
 
     def _extra_meta(self) -> dict[str, Any]:
@@ -308,11 +379,17 @@ class FrequencyResponse:
         meta, a = _load_npz(path)
         if meta.get("type") not in ("FrequencyResponse", "Backbone"):
             raise DesignError(f"{path}: holds a {meta.get('type')!r}, not a FrequencyResponse")
-        sps = [SpecialPoint(s["kind"], s["parameter"], s["index"], np.array(s["first_harmonic"]))
-               for s in meta["special_points"]]
+        sps = [SpecialPoint(s["kind"], s["parameter"], s["index"], np.array(s["first_harmonic"]),
+                            coordinate=s.get("coordinate")) for s in meta["special_points"]]
+        acc = meta.get("accuracy_check")
         obj = cls(meta["parameter_name"], a["parameter"], a["first_harmonic"], a["peak_to_peak"],
                   a.get("multipliers"), a["stable"].astype(bool), sps, meta["status"], meta["message"],
-                  meta["method"], state_names=tuple(meta["state_names"]))
+                  meta["method"], state_names=tuple(meta["state_names"]), stop_reason=meta.get("stop_reason", ""),
+                  requested_range=tuple(meta.get("requested_range", (-np.inf, np.inf))),
+                  covered_range=tuple(meta.get("covered_range", (-np.inf, np.inf))),
+                  error_estimates=a.get("error_estimates"),
+                  accuracy=None if acc is None else {"estimate": meta["error_estimate"], "tolerance": meta["error_tolerance"],
+                                                     "method": acc["method"], "points": [tuple(p) for p in acc["points"]]})
         if isinstance(obj, Backbone):
             obj.linear_frequency = meta.get("linear_frequency", float("nan"))
             obj.mode = meta.get("mode", 0)

@@ -81,6 +81,21 @@ class ShootingDiscretization(Discretization):
         a1 = self.amplitudes(w + eps * t)[0][coordinate]
         return float((a1 - a0) / eps)
 
+    def refined(self):
+        """The same problem with integrator tolerances a hundred times smaller (at least 1e-14)."""
+        from dataclasses import replace
+
+        from motorlink.numeric.solvers import make_discretization
+
+        o = self.options
+        opts = replace(o, abstol=max(o.abstol / 100, 1e-14), reltol=max(o.reltol / 100, 1e-14))
+        return make_discretization(self.problem, self.parameter, params=dict(zip(self.problem.param_names, self.p_base)),
+                                   method="shooting", shooting=opts)
+
+    def transfer(self, w, other) -> np.ndarray:
+        """The initial state is the same unknown on any shooting discretisation."""
+        return np.array(w, dtype=float)
+
     def initial_guess(self, lam: float, orbit_samples=None) -> np.ndarray:
         w = np.zeros(self.n + 1)
         w[-1] = lam

@@ -65,6 +65,7 @@ def solve_orbit(problem, *, method: str = "collocation", params=None, guess=None
     """
     if problem.autonomous:
         raise DesignError("solve_orbit needs a forced problem; use backbone() for autonomous ones")
+    problem.check_frequency(params)
     disc = make_discretization(problem, problem.frequency, params=params, method=method, collocation=collocation,
                                harmonic_balance=harmonic_balance, shooting=shooting).build()
     lam = problem.param_vector(params)[problem.index(problem.frequency)]

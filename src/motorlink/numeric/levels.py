@@ -1,0 +1,333 @@
+"""Block elimination over the levels of the state-coupling graph (sparse collocation solves).
+
+The collocation Jacobian couples the unknowns of state a only with those of the states b that
+``f_a`` depends on (``df_a/dx_b != 0``).  A breadth-first search of that graph from a peripheral
+state sorts the states into levels; an edge joins only states of the same or of adjacent levels,
+so with the unknowns and equations ordered level by level (all mesh and stage values of a level
+together) the Jacobian is block TRIDIAGONAL, whatever the problem.  For a chain or a beam mesh the
+levels hold one or two coordinates, the blocks are ``(states of the level) x N (d + 1)`` wide and
+the cost of a solve grows linearly with the number of states, where the condensation of
+:mod:`.collocation` grows with its cube (dense ``d nx`` interval blocks and ``nx x nx`` transfer
+matrices).
+
+:class:`LevelSolver` does block LU (LAPACK ``getrf`` per diagonal block, partial pivoting inside
+the blocks) of the bordered continuation matrix ``[[J, c], [r^T, rho]]``: the parameter column and
+the arclength row are carried along the elimination and join the LAST level's pivot, so the
+bordered system is solved without forming ``J^{-1}`` and stays regular at folds, where J itself is
+singular.  (Golub & Van Loan 2013, Sec. 4.5.4, block tridiagonal LU; Govaerts 2000, Ch. 3,
+bordered systems.)  Callers check the residual and fall back to a general sparse LU.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sps
+from scipy.linalg.lapack import dgetrf as _getrf
+from scipy.linalg.lapack import dgetrs as _getrs
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+__all__ = ["state_levels", "LevelSolver", "batched_block_tridiagonal_solve"]
+
+
+def _bfs_levels(G: sps.csr_matrix, start: int) -> dict[int, int]:
+    order, pred = breadth_first_order(G, start, directed=False, return_predecessors=True)
+    lev = {int(start): 0}
+    for v in order[1:]:
+        lev[int(v)] = lev[int(pred[v])] + 1
+    return lev
+
+
+def _merge_undamped(P: sps.csr_matrix) -> np.ndarray:
+    """Group of every state: a state whose rate does not depend on itself (``q' = v``) joins the
+    states it depends on, so that no diagonal block is the bare derivative operator (singular on
+    periodic functions: constants are in its kernel).  Union-find over the pattern."""
+    nx = P.shape[0]
+    parent = np.arange(nx)
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    diag = np.asarray(P.diagonal()) != 0
+    for a in range(nx):
+        if diag[a]:
+            continue
+        for b in P.indices[P.indptr[a]:P.indptr[a + 1]]:
+            ra, rb = find(a), find(int(b))
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([find(a) for a in range(nx)])
+    _, group = np.unique(roots, return_inverse=True)
+    return group
+
+
+def state_levels(pattern: sps.spmatrix) -> np.ndarray:
+    """Level of every state (BFS distance from a pseudo-peripheral state, per connected component;
+    components are stacked one after the other).
+
+    ``pattern`` is the (nx x nx) sparsity of ``df/dx``; it is symmetrised.  Edges join only states
+    of the same or of adjacent levels.  A state whose rate does not depend on itself is kept in the
+    level of the states its rate depends on (a coordinate with its velocity, ``q' = v``): the
+    diagonal block of such a state alone would be singular.
+    """
+    P = sps.csr_matrix(pattern, dtype=float)
+    P.data[:] = 1.0
+    group = _merge_undamped(P)
+    Q = sps.csr_matrix((np.ones(group.size), (group, np.arange(group.size))), shape=(group.max() + 1, group.size))
+    G = ((Q @ (P + P.T) @ Q.T) > 0).astype(float).tocsr()
+    G.setdiag(0)
+    G.eliminate_zeros()
+    ncomp, labels = connected_components(G, directed=False)
+    deg = np.diff(G.indptr)
+    level = np.zeros(G.shape[0], dtype=int)  # per group
+    offset = 0
+    for c in range(ncomp):
+        nodes = np.flatnonzero(labels == c)
+        start = int(nodes[np.argmin(deg[nodes])])
+        for _ in range(3):  # George & Liu pseudo-peripheral node: restart from the farthest, thinnest
+            lev = _bfs_levels(G, start)
+            far = max(lev.values())
+            cand = [v for v, lv in lev.items() if lv == far]
+            nxt = min(cand, key=lambda v: deg[v])
+            if max(_bfs_levels(G, nxt).values()) <= far:
+                break
+            start = nxt
+        lev = _bfs_levels(G, start)
+        for v, lv in lev.items():
+            level[v] = offset + lv
+        offset += max(lev.values()) + 1
+    return level[group]
+
+
+class LevelSolver:
+    """Block-tridiagonal LU of a bordered sparse system whose unknowns and equations carry levels.
+
+    Parameters
+    ----------
+    rows, cols : ndarray
+        Triplet pattern of the square part J (n x n); entries with ``cols == n`` are the bordering
+        column c (the parameter derivative).
+    n : int
+    row_level, col_level : ndarray (n)
+        Level of every equation and unknown; each level has as many equations as unknowns and
+        every entry joins equal or adjacent levels.
+    """
+
+    def __init__(self, rows, cols, n: int, row_level, col_level) -> None:
+        rows, cols = np.asarray(rows), np.asarray(cols)
+        self.n = n
+        L = int(max(row_level.max(), col_level.max())) + 1
+        self.L = L
+        r_order = np.lexsort((np.arange(n), row_level))
+        c_order = np.lexsort((np.arange(n), col_level))
+        self.r_order, self.c_order = r_order, c_order
+        sizes = np.bincount(col_level, minlength=L)
+        if not np.array_equal(sizes, np.bincount(row_level, minlength=L)):
+            raise ValueError("LevelSolver: every level needs as many equations as unknowns")
+        self.sizes = sizes
+        self.start = np.concatenate([[0], np.cumsum(sizes)])
+        r_pos = np.empty(n, dtype=int)
+        c_pos = np.empty(n, dtype=int)
+        r_pos[r_order] = np.arange(n)
+        c_pos[c_order] = np.arange(n)
+        lr = row_level[rows]
+        sq = cols < n
+        lc = np.where(sq, col_level[np.minimum(cols, n - 1)], -1)
+        if np.any(sq & (np.abs(lr - lc) > 1)):
+            raise ValueError("LevelSolver: an entry joins non-adjacent levels")
+        # flat buffers: diagonal, lower (l, l-1), upper (l, l+1) blocks, and the column c
+        offD = np.concatenate([[0], np.cumsum(sizes * sizes)])
+        offL = np.concatenate([[0], np.cumsum(sizes * np.concatenate([[0], sizes[:-1]]))])
+        offU = np.concatenate([[0], np.cumsum(sizes * np.concatenate([sizes[1:], [0]]))])
+        self.D = np.zeros(offD[-1])
+        self.Lo = np.zeros(offL[-1])
+        self.Up = np.zeros(offU[-1])
+        self.c = np.zeros(n)
+        lrow = r_pos[rows] - self.start[lr]
+        lcol = np.where(sq, c_pos[np.minimum(cols, n - 1)] - self.start[np.maximum(lc, 0)], 0)
+        self._sel = []
+        for kind, buf, off, mask in (
+            ("D", self.D, offD, sq & (lc == lr)),
+            ("L", self.Lo, offL, sq & (lc == lr - 1)),
+            ("U", self.Up, offU, sq & (lc == lr + 1)),
+        ):
+            width = sizes[lc[mask]]
+            flat = off[lr[mask]] + lrow[mask] * width + lcol[mask]
+            self._sel.append((buf, np.flatnonzero(mask), flat))
+        cm = ~sq
+        self._sel.append((self.c, np.flatnonzero(cm), r_pos[rows[cm]]))
+        s = sizes
+        self.Dv = [self.D[offD[i]:offD[i + 1]].reshape(s[i], s[i]) for i in range(L)]
+        self.Lv = [self.Lo[offL[i]:offL[i + 1]].reshape(s[i], s[i - 1] if i else 0) for i in range(L)]
+        self.Uv = [self.Up[offU[i]:offU[i + 1]].reshape(s[i], s[i + 1] if i + 1 < L else 0) for i in range(L)]
+        # the coupling blocks are sparse (a level meets its neighbours through a few states at the
+        # same times): keep their structurally nonzero rows / columns only
+        def nz_rows_cols(buf, off, i, shape):
+            mask = np.zeros(shape, dtype=bool)
+            for bb, idx, flat in self._sel:
+                if bb is buf:
+                    f = flat[(flat >= off[i]) & (flat < off[i + 1])] - off[i]
+                    mask.flat[f] = True
+            return np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+
+        s_ = sizes
+        self.u_cols = [nz_rows_cols(self.Up, offU, i, (s_[i], s_[i + 1]))[1] if i + 1 < L else np.zeros(0, int)
+                       for i in range(L)]
+        self.l_rc = [nz_rows_cols(self.Lo, offL, i, (s_[i], s_[i - 1])) if i else (np.zeros(0, int),) * 2
+                     for i in range(L)]
+        # [J, c] as CSR for residual checks: CSR stores the (distinct) entries sorted by (row, col)
+        self._csr = sps.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n + 1))
+        self._csr.sort_indices()
+        self._csr_from_triplet = np.lexsort((cols, rows))
+
+    # ------------------------------------------------------------------ values
+    def set_values(self, values: np.ndarray) -> None:
+        """Values of the pattern's entries (in the order of ``rows, cols``)."""
+        for buf, idx, flat in self._sel:
+            buf[flat] = values[idx]
+        self._csr.data[:] = values[self._csr_from_triplet]
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """``[J, c] @ x`` (x of length n + 1, or (n + 1, k))."""
+        return self._csr @ x
+
+    def residual_ratio(self, x: np.ndarray, b: np.ndarray) -> float:
+        """Componentwise backward error ``max |[J, c] x - b| / (|[J, c]| |x| + |b|)`` of a solution."""
+        res = np.abs(self._csr @ x - b)
+        A = self._csr.copy()
+        A.data = np.abs(A.data)
+        den = A @ np.abs(x) + np.abs(b)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            q = np.where(den > 0, res / np.where(den > 0, den, 1.0), np.where(res > 0, np.inf, 0.0))
+        return float(np.max(q))
+
+    # ------------------------------------------------------------------ solve
+    def factor(self) -> None:
+        """Block LU of J (current values) kept for :meth:`solve` with many right-hand sides."""
+        L = self.L
+        self._lu = []
+        self._ZU = []
+        S = self.Dv[0]
+        for i in range(L):
+            lu, piv, info = _getrf(S)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"LevelSolver: singular diagonal block at level {i}")
+            self._lu.append((lu, piv))
+            if i + 1 == L:
+                break
+            uc = self.u_cols[i]
+            ZU, _ = _getrs(lu, piv, np.ascontiguousarray(self.Uv[i][:, uc]))
+            self._ZU.append(ZU)
+            lr, lcc = self.l_rc[i + 1]
+            S = self.Dv[i + 1].copy()
+            S[np.ix_(lr, uc)] -= self.Lv[i + 1][np.ix_(lr, lcc)] @ ZU[lcc]
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """``J^{-1} b`` with the factors of :meth:`factor` (b: (n, k)); returns (n, k)."""
+        L, st = self.L, self.start
+        b = np.asarray(b, dtype=float).reshape(self.n, -1)[self.r_order]
+        ys = []
+        g = b[st[0]:st[1]]
+        for i in range(L):
+            y, _ = _getrs(*self._lu[i], g)
+            ys.append(y)
+            if i + 1 == L:
+                break
+            lr, lcc = self.l_rc[i + 1]
+            g = b[st[i + 1]:st[i + 2]].copy()
+            g[lr] -= self.Lv[i + 1][np.ix_(lr, lcc)] @ y[lcc]
+        xs = [None] * L
+        xs[L - 1] = ys[L - 1]
+        for i in range(L - 2, -1, -1):
+            xs[i] = ys[i] - self._ZU[i] @ xs[i + 1][self.u_cols[i]]
+        xp = np.vstack(xs)
+        x = np.empty_like(xp)
+        x[self.c_order] = xp
+        return x
+
+    def solve_bordered(self, b: np.ndarray, r: np.ndarray, rho: float, phi: np.ndarray,
+                       bordered: bool = True) -> np.ndarray:
+        """Solve ``[[J, c], [r^T, rho]] [x; y] = [b; phi]`` (b: (n, k), phi: (k,)); returns (n + 1, k).
+
+        With ``bordered=False`` solves ``J x = b`` (returns (n, k)).  Raises
+        ``np.linalg.LinAlgError`` when a diagonal block is singular.
+        """
+        L, st = self.L, self.start
+        b = np.asarray(b, dtype=float).reshape(self.n, -1)[self.r_order]
+        k = b.shape[1]
+        c = self.c if bordered else np.zeros(self.n)  # stored in level order
+        rr = np.asarray(r, dtype=float)[:-1][self.c_order] if bordered else np.zeros(self.n)
+        rho_t = float(rho) if bordered else 0.0
+        phi_t = np.asarray(phi, dtype=float).reshape(k).copy() if bordered else np.zeros(k)
+        Zs = []
+        S = self.Dv[0]
+        g = b[st[0]:st[1]]
+        ct = c[st[0]:st[1]]
+        rt = rr[st[0]:st[1]]
+        for i in range(L - 1):
+            uc = self.u_cols[i]
+            nu = uc.size
+            lu, piv, info = _getrf(S)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"LevelSolver: singular diagonal block at level {i}")
+            Z, info = _getrs(lu, piv, np.column_stack([self.Uv[i][:, uc], g, ct]))
+            Zs.append(Z)
+            ZU, Zg, Zc = Z[:, :nu], Z[:, nu:nu + k], Z[:, -1]
+            lr, lcc = self.l_rc[i + 1]
+            Lo = self.Lv[i + 1][np.ix_(lr, lcc)]
+            S = self.Dv[i + 1].copy()
+            S[np.ix_(lr, uc)] -= Lo @ ZU[lcc]
+            g = b[st[i + 1]:st[i + 2]].copy()
+            g[lr] -= Lo @ Zg[lcc]
+            ct = c[st[i + 1]:st[i + 2]].copy()
+            ct[lr] -= Lo @ Zc[lcc]
+            phi_t -= rt @ Zg
+            rho_t -= float(rt @ Zc)
+            rt_new = rr[st[i + 1]:st[i + 2]].copy()
+            rt_new[uc] -= rt @ ZU
+            rt = rt_new
+        m = self.sizes[L - 1]
+        if bordered:
+            K = np.zeros((m + 1, m + 1))
+            K[:m, :m] = S
+            K[:m, m] = ct
+            K[m, :m] = rt
+            K[m, m] = rho_t
+            sol = np.linalg.solve(K, np.vstack([g, phi_t[None, :]]))
+            xl, y = sol[:m], sol[m]
+        else:
+            xl, y = np.linalg.solve(S, g), np.zeros(k)
+        xs = [None] * L
+        xs[L - 1] = xl
+        for i in range(L - 2, -1, -1):
+            Z = Zs[i]
+            uc = self.u_cols[i]
+            nu = uc.size
+            xs[i] = Z[:, nu:nu + k] - Z[:, :nu] @ xs[i + 1][uc] - np.outer(Z[:, -1], y)
+        xp = np.vstack(xs)
+        x = np.empty_like(xp)
+        x[self.c_order] = xp
+        return np.vstack([x, y[None, :]]) if bordered else x
+
+
+def batched_block_tridiagonal_solve(D: list, Lo: list, Up: list, rhs: list) -> list:
+    """Solve many block-tridiagonal systems at once (leading batch axis): ``D[l]`` (B, m_l, m_l),
+    ``Lo[l]`` (B, m_l, m_{l-1}) (``Lo[0]`` unused), ``Up[l]`` (B, m_l, m_{l+1}) (last unused) and
+    ``rhs[l]`` (B, m_l, k); returns the solution blocks ``x[l]`` (B, m_l, k).  Block Thomas
+    elimination, partial pivoting inside the diagonal blocks (batched LAPACK ``gesv``)."""
+    L = len(D)
+    Zs = []
+    S, g = D[0], rhs[0]
+    for i in range(L - 1):
+        m1 = Up[i].shape[2]
+        Z = np.linalg.solve(S, np.concatenate([Up[i], g], axis=2))
+        Zs.append(Z)
+        S = D[i + 1] - Lo[i + 1] @ Z[:, :, :m1]
+        g = rhs[i + 1] - Lo[i + 1] @ Z[:, :, m1:]
+    xs = [None] * L
+    xs[L - 1] = np.linalg.solve(S, g)
+    for i in range(L - 2, -1, -1):
+        m1 = Up[i].shape[2]
+        xs[i] = Zs[i][:, :, m1:] - Zs[i][:, :, :m1] @ xs[i + 1]
+    return xs
