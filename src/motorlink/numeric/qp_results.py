@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from motorlink.errors import DesignError
-from motorlink.numeric.quasi_periodic import QuasiPeriodicResponse, _basis
+from motorlink.numeric.quasi_periodic import QuasiPeriodicResponse, synthesize
 from motorlink.numeric.spectral_lines import combination_label, parse_label
 
 __all__ = ["QuasiPeriodicBranch", "TorusSpecialPoint"]
@@ -44,10 +44,7 @@ class TorusSpecialPoint:
 
 def _torus_stats(indices, coef, nfine: int) -> tuple[np.ndarray, np.ndarray]:
     """Peak-to-peak (sup - inf over a fine torus grid: a quasi-periodic orbit is dense on it) and RMS."""
-    g = 2 * np.pi * np.arange(nfine) / nfine
-    a, b = np.meshgrid(g, g, indexing="ij")
-    E = _basis(indices, a.ravel(), b.ravel())
-    X = np.matmul(E[None], coef)  # (points, grid, nx) by BLAS
+    X = np.array([synthesize(indices, cf, (nfine, nfine)) for cf in coef])  # (points, grid, nx) by FFT
     ptp = X.max(axis=1) - X.min(axis=1)
     rms = np.sqrt(coef[:, 0] ** 2 + 0.5 * np.sum(coef[:, 1:] ** 2, axis=1))
     return ptp, rms

@@ -30,7 +30,7 @@ from motorlink.errors import ConvergenceError, DesignError
 from motorlink.numeric.base import FastFunction
 
 __all__ = ["QuasiPeriodicResponse", "TorusHarmonicBalance", "solve_quasi_periodic", "torus_indices",
-           "DENSE_LIMIT"]
+           "synthesize", "DENSE_LIMIT"]
 
 #: Systems up to this many unknowns are solved dense (LAPACK); larger ones by sparse LU (SuperLU).
 DENSE_LIMIT = 1200
@@ -51,6 +51,28 @@ def _basis(indices, th0, th1):
     ph = np.outer(th0, indices[1:, 0]) + np.outer(th1, indices[1:, 1])
     n = th0.size
     return np.concatenate([np.ones((n, 1)), np.stack([np.cos(ph), np.sin(ph)], axis=2).reshape(n, -1)], axis=1)
+
+
+def synthesize(indices: np.ndarray, coef: np.ndarray, shape: tuple[int, int], shift: float = 0.0) -> np.ndarray:
+    """Values (N0 N1, nx) of the torus expansion on the grid ``theta_j = 2 pi (n_j + shift) / N_j``.
+
+    By one inverse 2-D FFT (the trigonometric polynomial is exact on any grid with N_j > 2H): no
+    dense basis matrix.  ``coef`` is (2 len(indices) - 1, nx) as in :class:`QuasiPeriodicResponse`.
+    """
+    N0, N1 = map(int, shape)
+    H = int(np.max(np.abs(indices).sum(axis=1)))
+    if min(N0, N1) <= 2 * H:
+        raise DesignError(f"synthesize: grid {shape!r} too coarse for H = {H}; need each > {2 * H}")
+    nx = coef.shape[1]
+    k = indices[1:]
+    Z = np.zeros((N0, N1, nx), dtype=complex)
+    Z[0, 0] = coef[0]
+    half = 0.5 * (coef[1::2] - 1j * coef[2::2])  # weight of e^{+i k theta}
+    if shift:
+        half = half * np.exp(2j * np.pi * shift * (k[:, 0] / N0 + k[:, 1] / N1))[:, None]
+    Z[k[:, 0] % N0, k[:, 1] % N1] += half
+    Z[(-k[:, 0]) % N0, (-k[:, 1]) % N1] += np.conj(half)
+    return (np.fft.ifft2(Z, axes=(0, 1)).real * (N0 * N1)).reshape(N0 * N1, nx)
 
 
 class TorusHarmonicBalance:
@@ -116,9 +138,9 @@ class TorusHarmonicBalance:
         fx = problem.torus_rhs(th, x, p)
         jx = ca.jacobian(fx, x)
         jp = ca.jacobian(fx, p)
-        # the grid evaluations are expanded into one SX function each (no per-sample call overhead)
-        self._f = ca.Function("f", [th, x, p], [fx]).map("fm", "serial", self.M, [2], []).expand()
-        self._fj = ca.Function("fj", [th, x, p], [fx, ca.densify(jx)]).map("fjm", "serial", self.M, [2], []).expand()
+        # grid evaluations: one mapped call each, through preallocated buffers (FastFunction)
+        self._f = ca.Function("f", [th, x, p], [fx]).map("fm", "serial", self.M, [2], [])
+        self._fj = ca.Function("fj", [th, x, p], [fx, ca.densify(jx)]).map("fjm", "serial", self.M, [2], [])
         self._fp = ca.Function("fp", [th, x, p], [ca.densify(jp)]).map("fpm", "serial", self.M, [2], [])
         self._fx_sx = (th, x, p, fx)
         sp_jx = jx.sparsity()
@@ -267,23 +289,22 @@ class TorusHarmonicBalance:
     def error_estimate(self, c: np.ndarray, pv: np.ndarray) -> float:
         """Residual ``max |X' - f|`` on a 2x finer staggered grid, relative to ``max |X'|``."""
         coef = c.reshape(self.K, self.nx)
+        shape = (2 * self.M0, 2 * self.M1)
         if self._fine is None:
-            f0, f1 = np.meshgrid(2 * np.pi * (np.arange(2 * self.M0) + 0.5) / (2 * self.M0),
-                                 2 * np.pi * (np.arange(2 * self.M1) + 0.5) / (2 * self.M1), indexing="ij")
-            Ef = _basis(self.idx, f0.ravel(), f1.ravel())
-            fn = ca.Function("f", list(self._fx_sx[:3]), [self._fx_sx[3]]).map("ffine", "serial", Ef.shape[0], [2], [])
-            self._fine = (np.vstack([f0.ravel(), f1.ravel()]), Ef, fn)
-        grid, Ef, fn = self._fine
-        Xf = Ef @ coef
-        Xd = Ef @ (self.derivative_matrix(self.frequencies(pv)) @ coef)
-        Ff = np.asarray(fn(grid, Xf.T, pv)).T
+            f0, f1 = np.meshgrid(2 * np.pi * (np.arange(shape[0]) + 0.5) / shape[0],
+                                 2 * np.pi * (np.arange(shape[1]) + 0.5) / shape[1], indexing="ij")
+            npts = shape[0] * shape[1]
+            fn = ca.Function("f", list(self._fx_sx[:3]), [self._fx_sx[3]]).map("ffine", "serial", npts, [2], [])
+            self._fine = (np.vstack([f0.ravel(), f1.ravel()]).ravel(order="F"), FastFunction(fn))
+        grid, fn = self._fine
+        Xf = synthesize(self.idx, coef, shape, 0.5)
+        Xd = synthesize(self.idx, self.derivative_matrix(self.frequencies(pv)) @ coef, shape, 0.5)
+        Ff = fn(grid, Xf.ravel(), pv)[0].reshape(Xf.shape)
         return float(np.max(np.abs(Xd - Ff)) / (np.max(np.abs(Xd)) + 1e-300))
 
     def fine_samples(self, c: np.ndarray, factor: int = 2) -> np.ndarray:
         """States on a ``factor`` times finer grid of the torus: (factor^2 M, nx)."""
-        f0, f1 = np.meshgrid(2 * np.pi * np.arange(factor * self.M0) / (factor * self.M0),
-                             2 * np.pi * np.arange(factor * self.M1) / (factor * self.M1), indexing="ij")
-        return _basis(self.idx, f0.ravel(), f1.ravel()) @ c.reshape(self.K, self.nx)
+        return synthesize(self.idx, c.reshape(self.K, self.nx), (factor * self.M0, factor * self.M1))
 
     def line_amplitudes(self, c: np.ndarray) -> np.ndarray:
         """Amplitude (len(indices), nx) of each line ``k . Omega`` (|c_00| for k = 0)."""
