@@ -21,7 +21,11 @@ paper's signs; NOTES.md item 7: "los" is cos and K0ε2 multiplies the cos Ω0t t
                                                               ("magnetic_parametric")
            −C0 η̇ ]                                         -> damping c_r = 2 ξ_r ω_r ("damping")
 
-with b = φᵀMU_ε and u = U_ε1ᵀφ.  φᵀF_Dk(t) = Re(F0Dk e^{ikΩ1t}) = Re F0Dk cos kΩ1t −
+with b = φᵀMU_ε and u = U_ε1ᵀφ as printed. On the coupled rotor–linkage modes (the default with
+the motor, :mod:`motorlink.model.rotor`) the rotor coupling is exact in K0 = diag(ω_r²): u = 0,
+b = −J₀ψ_θ (the same torque projection, exactly), F0Dk includes the rotor row's share, C0 the
+electromechanical damping; the optional group ``configuration_parametric`` adds the variation
+of the coupled modes over the crank cycle, −Σ_k Re(P_k e^{ikΩ1t})η.  φᵀF_Dk(t) = Re(F0Dk e^{ikΩ1t}) = Re F0Dk cos kΩ1t −
 Im F0Dk sin kΩ1t.  The natural frequencies enter as symbols ``omega<m>`` (m: the mode
 number in the full modal system), Ω1, Ω0 as ``Omega1``, ``Omega0``, all with their values
 in ``parameters`` so that resonance is decided exactly on the symbols.
@@ -119,7 +123,9 @@ class ModalCoefficients:
     modes : 1-based mode numbers (in the full modal system) of the retained modes.
     omega, xi : (r,) ω_r [rad/s] and ξ_r.
     F0D : (N, r) complex: φᵀF_Dk(t) = Re(F0D_k e^{ikΩ1t}).
-    b : (r,) φᵀ M U_ε.   u : (r,) U_ε1ᵀ φ.
+    b : (r,) the rotor participation: the torque T enters mode r as −b_r T/J₀ (the paper's
+        φᵀMU_ε; on the coupled modes exactly −J₀ψ_θ).   u : (r,) U_ε1ᵀφ, the paper's O(ε) rotor
+        stiffness −b uᵀ (0 on the coupled modes and for the ideal drive).
     K01 : (3, r, r) K011, K012, K013.   K0eps : (3, r, r) K0ε1, K0ε2, K0ε3.
     crank_speed, magnetic_frequency : Ω1, Ω0 [rad/s] (nominal).
     force_scale : factor the F0D were multiplied by (see :meth:`scaled`).
@@ -183,8 +189,8 @@ class ModalCoefficients:
             "max|K0eps1|": float(np.abs(self.K0eps[0]).max()),
             "max|K0eps2|": float(np.abs(self.K0eps[1]).max()),
             "max|K0eps3|": float(np.abs(self.K0eps[2]).max()),
-            "max|phiT M U_eps|": float(np.abs(self.b).max()),
-            "max|U_eps1^T phi|": float(np.abs(self.u).max()),
+            "max|b| (rotor participation)": float(np.abs(self.b).max()),
+            "max|u| (O(eps) rotor stiffness)": float(np.abs(self.u).max()),
         }
 
 
@@ -809,7 +815,12 @@ def _resonant_mode(vector: Sequence[int]) -> int:
     for m in range(1, len(v) - 1):
         if v[1 + m] < 0:
             return m
-    raise DesignError(f"relation {tuple(vector)}: no natural frequency on the resonant side")
+    # e.g. Ω0 − 17Ω1 + ω1 ≈ 0, i.e. 17Ω1 − Ω0 ≈ ω1: the excitation is a difference whose
+    # Ω0 coefficient is negative; the mode then sits on the other side
+    for m in range(1, len(v) - 1):
+        if v[1 + m] > 0:
+            return m
+    raise DesignError(f"relation {tuple(vector)}: no natural frequency in it")
 
 
 def analyse_case(
