@@ -83,6 +83,7 @@ DIMENSIONS: dict[str, Dimension] = {
         Dimension("dimensionless", "a dimensionless number", "dimensionless", "0.6"),
         Dimension("stiffness_rotational", "a rotational stiffness", "N*m/rad", "1e4 N*m/rad", radian_power=-1),
         Dimension("stiffness", "a stiffness", "N/m", "1e6 N/m"),
+        Dimension("mass_length", "a mass moment (unbalance m_u r_u)", "kg*m", "1e-4 kg*m"),
     )
 }
 
@@ -109,6 +110,7 @@ _DISPLAY: dict[str, tuple[tuple[float, str], ...]] = {
     "force": ((0.0, "N"),),
     "stiffness_rotational": ((0.0, "N*m/rad"),),
     "stiffness": ((0.0, "N/m"),),
+    "mass_length": ((0.0, "kg*m"),),
 }
 
 _TURNS = re.compile(r"\bA(?:[\s*·\-]*turns?|t)\b")
@@ -219,12 +221,26 @@ def to_si(value: object, dimension: str, field: str) -> float:
         raise UnitError(f"{field} = {value!r}: {_expected(dim)}, got type {type(value).__name__}")
     if isinstance(value, (int, float)):
         return float(value)
+    result = _text_to_si(value, dimension)
+    if isinstance(result, _Refusal):
+        raise UnitError(f"{field} = {value!r}: {result}")
+    return result
+
+
+class _Refusal(str):
+    """Why a quantity string was refused (the message after ``field = value:``)."""
+
+
+@lru_cache(maxsize=4096)
+def _text_to_si(value: str, dimension: str) -> "float | _Refusal":
+    """:func:`to_si` of a string (cached: pint takes milliseconds per string, a design has ~50)."""
+    dim = DIMENSIONS[dimension]
     text = value.strip()
     if not text:
-        raise UnitError(f"{field} = {value!r}: {_expected(dim)}, got an empty string")
+        return _Refusal(f"{_expected(dim)}, got an empty string")
     problem = _text_problem(text)
     if problem:
-        raise UnitError(f"{field} = {value!r}: {problem}; {_expected(dim)}")
+        return _Refusal(f"{problem}; {_expected(dim)}")
     if dimension == "mmf":
         text = _TURNS.sub("A", text)  # "997 A-turns", "997 A*turn", "997 At" -> "997 A"
     ureg = unit_registry()
@@ -232,21 +248,21 @@ def to_si(value: object, dimension: str, field: str) -> float:
         q = ureg.Quantity(text)
     except Exception as exc:  # pint raises UndefinedUnitError, DefinitionSyntaxError, AssertionError ...
         reason = f"unknown unit ({exc})" if type(exc).__name__ == "UndefinedUnitError" else "cannot be parsed"
-        raise UnitError(f"{field} = {value!r}: {reason}; {_expected(dim)}") from None
+        return _Refusal(f"{reason}; {_expected(dim)}")
     if not hasattr(q, "to"):  # a bare number written as a string: SI
         q = ureg.Quantity(float(q), "dimensionless")
     if not isinstance(q.magnitude, (int, float)):
-        raise UnitError(f"{field} = {value!r}: not a single number; {_expected(dim)}")
+        return _Refusal(f"not a single number; {_expected(dim)}")
     if not dict(q.unit_items()):
         return float(q.magnitude)  # "0.6", "1e-3": SI as for a plain number
     target = ureg.Unit(dim.si_unit)
     if q.dimensionality != (1 * target).dimensionality:
-        raise UnitError(f"{field} = {value!r}: {_expected(dim)}; {q.units:~} is not {dim.description}")
+        return _Refusal(f"{_expected(dim)}; {q.units:~} is not {dim.description}")
     written_rad = _radian_power(q)
     if dimension == "dimensionless" and written_rad != 0:
-        raise UnitError(f"{field} = {value!r}: {_expected(dim)}; an angle unit is not allowed here")
+        return _Refusal(f"{_expected(dim)}; an angle unit is not allowed here")
     if dimension == "angle" and written_rad != 1:
-        raise UnitError(f"{field} = {value!r}: {_expected(dim)}; {q.units:~} is not an angle unit")
+        return _Refusal(f"{_expected(dim)}; {q.units:~} is not an angle unit")
     factor = _snap(float(ureg.Quantity(1.0, q.units).to(target).magnitude))  # g/cm^3 -> 1000, not 999.99..
     si = float(q.magnitude) * factor
     # pint treats the radian as dimensionless: a rotation frequency (Hz) given for an angular
@@ -257,7 +273,7 @@ def to_si(value: object, dimension: str, field: str) -> float:
     elif dimension == "frequency" and written_rad == 1:
         si /= 2.0 * math.pi
     if not math.isfinite(si):
-        raise UnitError(f"{field} = {value!r}: not a finite number")
+        return _Refusal("not a finite number")
     return si
 
 
