@@ -372,7 +372,7 @@ def _growth_rows(i, what, path, res, request, eps, order, mn) -> list[VerifyRow]
     X, exc = _excitation_map(res, sig, vals)
     problem = mn.problem_from_oscillator_file(path, frequency=X.name if _is_frequency(res, X) else None)
     p = _params_for(problem, eps, vals, {X.name})
-    mult = _floquet(problem, X.name, p, mn, forced=False)
+    mult = _floquet(problem, X.name, p, mn, forced=any(h != 0 for h in res.ordered.hard))
     rows = []
     for st in data["states"]:
         m, T = mult(exc(st["detuning"]))
