@@ -59,6 +59,7 @@ def main() -> None:
     rep = 3 if QUICK else 5
     t_hb, tor = median_time_and_result(lambda: mn.solve_quasi_periodic(pr, params=par, harmonics=9, stability=True),
                                        rep)
+    t_hb0 = median_time_and_result(lambda: mn.solve_quasi_periodic(pr, params=par, harmonics=9), rep)[0]
     top = [ln for ln in sorted(((tor.amplitude(int(k[0]), int(k[1])), tuple(int(v) for v in k))
                                 for k in tor.indices), reverse=True)[:5]]
     ks = [k for _, k in top]
@@ -67,9 +68,10 @@ def main() -> None:
     err = float(np.max(np.abs(amps / hb_amps - 1)))
     print("1. one torus, duffing_two_tone at Omega0 = 0.8 (5 largest lines)")
     print(f"   2-D HB (H = 9, 91 harmonics, with Hill stability): {t_hb * 1e3:8.1f} ms (median of {rep})")
+    print(f"   2-D HB alone (no stability):                        {t_hb0 * 1e3:8.1f} ms")
     print(f"   CVODES from rest, t = 1900, + windowed DTFT:        {t_ti * 1e3:8.1f} ms")
     print(f"   largest relative difference of the 5 line amplitudes: {err:.1e}")
-    print(f"   RATIO time integration / harmonic balance: {t_ti / t_hb:.1f}x")
+    print(f"   RATIO time integration / harmonic balance: {t_ti / t_hb:.1f}x with stability, {t_ti / t_hb0:.1f}x without")
 
     opts = TorusContinuationOptions(harmonics=7)
     t_br, br = median_time_and_result(lambda: continue_torus(pr, "Omega0", (0.6, 2.0), options=opts), 1 if QUICK else 3)
