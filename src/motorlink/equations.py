@@ -33,9 +33,14 @@ Rules
 -----
 * ``u'`` and ``u''`` are the first and second derivatives of coordinate ``u`` with respect
   to time ``t``; higher derivatives are not allowed.
-* Every other name in an equation must be a coordinate, ``t``, a SymPy function
-  (``cos``, ``sin``, ``exp``, ...) or a key of ``[parameters]`` (numbers). Names that
-  appear only in ``[resonance]`` relations (detunings such as ``sigma``) need no value.
+* Expressions are read by the restricted parser :mod:`motorlink.expression_parser`
+  (numbers, names, ``+ - * / **``, parentheses, ``u'``/``u''`` and the functions of
+  :data:`~motorlink.expression_parser.FUNCTIONS`); nothing in a file is evaluated.
+* Every other name in an equation must be a coordinate, ``t``, ``pi`` or a key of
+  ``[parameters]`` (numbers). Names that appear only in ``[resonance]`` relations
+  (detunings such as ``sigma``) need no value, but appear only multiplied by ``eps``.
+  Reserved: :data:`RESERVED`, names starting with ``__``, ``<c>_dot`` and ``<c>_ddot``.
+* The full format, with the ``[[evaluate]]`` vocabulary: ``docs/oscillator_files.md``.
 * An equation is ``lhs = rhs`` (stored as ``lhs - rhs``) or an expression meaning ``= 0``.
 * ``[resonance]`` holds ``detuning`` (one relation) or ``detunings`` (a list of relations
   holding at once), each ``"symbol = expression"``; other keys are kept as strings.

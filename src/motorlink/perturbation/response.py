@@ -33,8 +33,18 @@ multiple-scales solvability conditions of Eq. (36) for one resonance case) and g
 ``folds``
     The fold (jump) points: saddle-node points of the frequency response.
 ``stability_boundaries``
-    Detuning values where the trivial solution changes stability (transition curves),
-    symbolic and at the parameter values; optional ``parameters`` (e.g. ``{eps = 0.1}``).
+    Detuning values where the trivial solution changes stability (transition curves):
+    real crossings (``det J = 0``) and complex-pair crossings (Routh-Hurwitz), symbolic and
+    at the parameter values, labelled by the detuning's name; optional ``detuning``.
+``eigenvalues``
+    Slow-flow eigenvalues and growth rates at states: detuning sweep, ``state = "steady"``
+    (every fixed point; ``starts``, ``radius``, ``seed``) or ``"trivial"``.
+``first_order_solution``
+    The O(eps) correction ``u1`` of each coordinate, with its constant (mean drift) part.
+
+Search limits: ``a_max`` and ``search_points`` (``folds``, ``peak``, ``frequency_response``),
+``starts``, ``radius``, ``seed`` (``steady_states``, ``eigenvalues``). The full table with an
+example file of each kind is ``docs/oscillator_files.md``.
 
 Every numeric result also gives the excitation value of the resonance relation (e.g.
 ``Omega = w0 + eps*sigma``) at each detuning.
