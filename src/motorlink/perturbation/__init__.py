@@ -16,6 +16,7 @@ from .response import (
     SteadyState,
     evaluate_request,
     mms_command,
+    slow_flow_eigenvalues,
     stability_boundaries,
     steady_states,
 )
@@ -39,6 +40,7 @@ __all__ = [
     "SteadyState",
     "steady_states",
     "stability_boundaries",
+    "slow_flow_eigenvalues",
     "evaluate_request",
     "mms_command",
 ]
