@@ -59,6 +59,24 @@ def test_linear_torus_branch_in_a_frequency_and_in_an_amplitude_matches_the_rece
     assert bf.parameter[-1] == 1.0
 
 
+def test_tied_frequencies_follow_the_continuation_parameter():
+    """A 'crank speed' sweep with the second tone at a fixed irrational ratio: Omega1 = sqrt(5) * Omega0.
+    Both lines follow the receptance at their own frequency (closed form)."""
+    pr = linear_two_tone()
+    r = np.sqrt(5)
+    br = continue_torus(pr, "Omega0", (0.3, 0.8), tied={"Omega1": r},
+                        options=TorusContinuationOptions(harmonics=2, step=0.05, max_step=0.2))
+    assert br.status == "success" and br.tied == {"Omega1": r}
+    assert_allclose(br.frequencies[:, 1], r * br.parameter, rtol=1e-15)
+    assert_allclose(br.line_amplitude("Omega0"), 0.2 * receptance(br.parameter), rtol=1e-10)
+    assert_allclose(br.line_amplitude("Omega1"), 0.3 * receptance(r * br.parameter), rtol=1e-10)
+    assert br.torus(2).params["Omega1"] == pytest.approx(r * br.parameter[2])
+    with pytest.raises(DesignError, match="tied"):
+        continue_torus(pr, "Omega0", (0.3, 0.8), tied={"Omega0": 2.0})
+    with pytest.raises(DesignError, match="must stay > 0"):
+        continue_torus(pr, "F1", (0.0, 1.0), tied={"Omega1": 1.0})  # Omega1 = F1 would pass through 0
+
+
 @pytest.fixture(scope="module")
 def one_tone_limit():
     """The torus branch with F1 = 0 is the periodic Duffing FRC."""

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Mapping
 
 import numpy as np
 import scipy.sparse as sps
@@ -98,22 +99,33 @@ class TorusContinuationOptions:
 class _TorusTracer:
     """Bordered corrector and tangent on the torus system ``(c, lam)``."""
 
-    def __init__(self, hb: TorusHarmonicBalance, lam_index: int, pv: np.ndarray, opts: TorusContinuationOptions):
+    def __init__(self, hb: TorusHarmonicBalance, lam_index: int, pv: np.ndarray, opts: TorusContinuationOptions,
+                 tied: dict[int, float] | None = None):
         self.hb = hb
         self.j = lam_index
         self.p0 = pv.copy()
         self.o = opts
         self.n = hb.n
+        self.tied = dict(tied or {})  # parameter index -> factor: p_i = factor * lam
 
     def params(self, lam: float) -> np.ndarray:
         p = self.p0.copy()
         p[self.j] = lam
+        for i, f in self.tied.items():
+            p[i] = f * lam
         return p
+
+    def lam_derivative(self, c: np.ndarray, pv: np.ndarray) -> np.ndarray:
+        """dR/dlam, the tied parameters included (chain rule)."""
+        d = self.hb.parameter_derivative(c, pv, self.j)
+        for i, f in self.tied.items():
+            d = d + f * self.hb.parameter_derivative(c, pv, i)
+        return d
 
     def _bordered(self, w: np.ndarray, t: np.ndarray):
         pv = self.params(w[-1])
         R, Jc = self.hb.jacobian(w[:-1], pv)
-        Jl = self.hb.parameter_derivative(w[:-1], pv, self.j)
+        Jl = self.lam_derivative(w[:-1], pv)
         if sps.issparse(Jc):
             A = sps.bmat([[Jc, sps.csc_matrix(Jl[:, None])], [sps.csc_matrix(t[None, :-1]), t[-1]]], format="csc")
         else:
@@ -189,7 +201,7 @@ def _illinois(g, ga: float, gb: float, h: float, tol: float, max_iter: int = 40)
 
 def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, params=None,
                    options: TorusContinuationOptions | None = None, start: np.ndarray | None = None,
-                   raise_on_failure: bool = False):
+                   tied: Mapping[str, float] | None = None, raise_on_failure: bool = False):
     """Continue a quasi-periodic torus in ``parameter`` from ``lam_range[0]`` towards ``lam_range[1]``.
 
     Parameters
@@ -204,6 +216,10 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
     options : TorusContinuationOptions, optional
     start : ndarray, optional
         Initial coefficients (K nx,) of the torus at ``start`` (default: Newton from zero).
+    tied : Mapping[str, float], optional
+        Parameters that move with the continuation parameter, ``p = factor * lam`` (e.g. the
+        magnetic pulsation proportional to the crank speed through a gear ratio:
+        ``continue_torus(pr, "Omega1", (a, b), tied={"Omega0": 10.4})``).
     raise_on_failure : bool
         Raise ConvergenceError (with the branch so far as ``partial``) instead of returning it
         with ``status = "failed"``.
@@ -219,12 +235,20 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
         raise DesignError(f"lam_range = {lam_range!r}: need (start, end) with finite start != end")
     a, b = map(float, lam_range)
     j = problem.index(parameter)
+    tied_idx: dict[int, float] = {}
+    for nm, f in (tied or {}).items():
+        i = problem.index(nm)
+        if nm == parameter or not (isinstance(f, (int, float)) and math.isfinite(f)):
+            raise DesignError(f"tied[{nm!r}] = {f!r}: need another parameter than {parameter!r} and a finite factor")
+        tied_idx[i] = float(f)
     hb = TorusHarmonicBalance(problem, o.harmonics, o.samples)
     pv0 = problem.param_vector(params)
-    tr = _TorusTracer(hb, j, pv0, o)
+    tr = _TorusTracer(hb, j, pv0, o, tied_idx)
     for nm in problem.torus_frequencies:
-        if nm == parameter and min(a, b) <= 0:
-            raise DesignError(f"lam_range = {lam_range!r}: the torus frequency {nm} must stay > 0")
+        lo_hi = [tr.params(v)[problem.index(nm)] for v in (a, b)]
+        if min(lo_hi) <= 0:
+            raise DesignError(f"lam_range = {lam_range!r}: the torus frequency {nm} must stay > 0 "
+                              f"(it runs {lo_hi[0]:g} .. {lo_hi[1]:g})")
     c0, _ = hb.solve(start, tr.params(a), tolerance=o.tolerance)
     w = np.append(c0, a)
     e_l = np.zeros(hb.n + 1)
@@ -328,7 +352,7 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
             h = min(h * 1.5, o.max_step)
         elif it >= 6:
             h = max(h * 0.6, o.min_step)
-    branch = QuasiPeriodicBranch.from_points(hb, parameter, pts, specials, status, message, tr.p0)
+    branch = QuasiPeriodicBranch.from_points(hb, parameter, pts, specials, status, message, tr.p0, tied_idx)
     worst = float(np.max(branch.error_estimate))
     if status == "success" and worst > o.error_tolerance:
         i = int(np.argmax(branch.error_estimate))

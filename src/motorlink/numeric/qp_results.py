@@ -81,6 +81,8 @@ class QuasiPeriodicBranch:
     problem : PeriodicProblem or None (after loading)
     params : dict
         The other parameters of the branch.
+    tied : dict or None
+        Parameters moved with the continuation parameter, name -> factor (``p = factor * lam``).
     """
 
     parameter_name: str
@@ -102,10 +104,11 @@ class QuasiPeriodicBranch:
     harmonics: int = 0
     problem: Any = None
     params: dict | None = None
+    tied: dict | None = None
 
     @classmethod
     def from_points(cls, hb, parameter: str, pts: list, specials: list, status: str, message: str,
-                    p0: np.ndarray) -> "QuasiPeriodicBranch":
+                    p0: np.ndarray, tied: dict | None = None) -> "QuasiPeriodicBranch":
         pr = hb.problem
         j = pr.index(parameter)
         W = np.array([q["w"] for q in pts])
@@ -115,6 +118,8 @@ class QuasiPeriodicBranch:
         for lv in lam:
             pv = p0.copy()
             pv[j] = lv
+            for i, f in (tied or {}).items():
+                pv[i] = f * lv
             pvs.append(pv)
         freqs = np.array([hb.frequencies(pv) for pv in pvs])
         if pts and pts[0]["ex"] is not None:
@@ -126,9 +131,11 @@ class QuasiPeriodicBranch:
             stable = np.ones(len(pts), dtype=bool)
         err = np.array([hb.error_estimate(W[i, :-1], pvs[i]) for i in range(len(pts))])
         ptp, rms = _torus_stats(hb.idx, coef, 2 * max(hb.M0, hb.M1))
-        others = {k: float(v) for k, v in zip(pr.param_names, p0) if k != parameter}
+        tied_names = {pr.param_names[i] for i in (tied or {})}
+        others = {k: float(v) for k, v in zip(pr.param_names, p0) if k != parameter and k not in tied_names}
         return cls(parameter, lam, tuple(pr.torus_frequencies), freqs, hb.idx.copy(), coef, ex, stable, err, td,
-                   ptp, rms, tuple(specials), status, message, tuple(pr.state_names), hb.H, pr, others)
+                   ptp, rms, tuple(specials), status, message, tuple(pr.state_names), hb.H, pr, others,
+                   {pr.param_names[i]: float(f) for i, f in (tied or {}).items()} or None)
 
     # ------------------------------------------------------------------ access
     def __len__(self) -> int:
@@ -176,6 +183,8 @@ class QuasiPeriodicBranch:
         """The QuasiPeriodicResponse at point i (also after loading: it needs only the coefficients)."""
         params = dict(self.params or {})
         params[self.parameter_name] = float(self.parameter[i])
+        for nm, f in (self.tied or {}).items():
+            params[nm] = f * float(self.parameter[i])
         ex = None if self.exponents is None else self.exponents[i]
         return QuasiPeriodicResponse(self.problem, params, tuple(map(float, self.frequencies[i])), self.indices,
                                      self.coefficients[i], float(self.error_estimate[i]), ex)
@@ -259,7 +268,7 @@ class QuasiPeriodicBranch:
                                   [[[float(z.real), float(z.imag)] for z in row] for row in self.exponents]),
             "exponent_trace_defect": None if self.trace_defect is None else self.trace_defect.tolist(),
             "error_estimate": self.error_estimate.tolist(),
-            "params": dict(self.params or {}),
+            "params": dict(self.params or {}), "tied": dict(self.tied or {}),
             "coefficients": self.coefficients.tolist(),
             "special_points": [{"kind": s.kind, "type": s.kind, "parameter": s.parameter, "index": s.index,
                                 "peak_to_peak": self.peak_to_peak[s.index].tolist()} for s in self.special_points],
@@ -283,7 +292,8 @@ class QuasiPeriodicBranch:
                    np.array(d["frequencies"]), idx, np.array(d["coefficients"]), exa,
                    np.array(d["stable"], dtype=bool), np.array(d["error_estimate"]),
                    None if td is None else np.array(td), np.array(d["peak_to_peak"]), np.array(d["rms"]), sps,
-                   d["status"], d["message"], tuple(d["state_names"]), int(d["harmonics"]), None, d.get("params"))
+                   d["status"], d["message"], tuple(d["state_names"]), int(d["harmonics"]), None, d.get("params"),
+                   d.get("tied") or None)
 
     def save(self, path, *, overwrite: bool = False) -> Path:
         """Write the JSON of :meth:`to_dict` (refuses to overwrite an existing file unless asked)."""
