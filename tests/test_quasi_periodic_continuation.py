@@ -238,3 +238,20 @@ def test_cli_frc_quasi_periodic(capsys):
     assert "magnetic path" in capsys.readouterr().err
     assert main(["frc", TWO_TONE, "--quasi-periodic", "--range", "0.6:0.7", "--collocation", "10,3"]) == 1
     assert "not --collocation" in capsys.readouterr().err
+
+
+def test_stability_change_at_the_mathieu_tongue_edge():
+    """The torus of q'' + 0.02 q' + (1 + 0.2 cos Omega1 t) q = 0.1 cos Omega0 t continued in Omega1 into
+    the principal tongue: the located stability change equals the tongue edge where the Mathieu
+    monodromy gives log|mu|/T = 0 (brentq to 1e-13 on the scipy DOP853 monodromy).  Tolerance 1e-8
+    (measured 5e-14).  One exponent family crosses: mechanism 'single'."""
+    from scipy.optimize import brentq
+
+    from test_quasi_periodic import mathieu_monodromy_exponents, mathieu_torus
+
+    br = continue_torus(mathieu_torus(2.3), "Omega1", (2.3, 2.0), options=TorusContinuationOptions(harmonics=7))
+    edge = brentq(lambda W: mathieu_monodromy_exponents(W)[0], 2.0, 2.3, xtol=1e-13)
+    (sc,) = br.special_points
+    assert sc.kind == "stability_change" and sc.mechanism == "single"
+    assert abs(sc.parameter - edge) < 1e-8
+    assert br.stable[0] and not br.stable[-1]

@@ -341,8 +341,11 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
                 continue
             exv = stab(wv)
             record(wv, tv, exv)
+            mech = ""
+            if kind == "stability_change":
+                mech = "single" if abs(exa.unstable_count - exn.unstable_count) == 1 else "pair"
             specials.append(TorusSpecialPoint(kind, float(wv[-1]), len(pts) - 1,
-                                              None if exv is None else exv.exponents))
+                                              None if exv is None else exv.exponents, mech))
         if end is not None or status == "failed":
             if end is not None:
                 record(end[1], end[2], stab(end[1]))

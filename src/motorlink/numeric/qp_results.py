@@ -29,17 +29,25 @@ METHOD = "quasi_periodic_harmonic_balance"
 
 @dataclass(frozen=True, eq=False)
 class TorusSpecialPoint:
-    """A located special point of a torus branch: ``fold`` or ``stability_change``."""
+    """A located special point of a torus branch: ``fold`` or ``stability_change``.
+
+    ``mechanism`` of a stability change: ``"single"`` when the number of exponents with positive
+    real part changes by one (a self-conjugate exponent family, the torus analogue of a real
+    multiplier leaving the unit circle: branch point or torus doubling), ``"pair"`` when it changes
+    by two (a complex pair of families: secondary Hopf, a 3-torus is born); "" for folds.
+    """
 
     kind: str
     parameter: float
     index: int
     exponents: np.ndarray | None = None
+    mechanism: str = ""
 
     def __str__(self) -> str:
         ex = "" if self.exponents is None else (
             " (exponents " + ", ".join(f"{z.real:.4g}{z.imag:+.4g}i" for z in self.exponents) + ")")
-        return f"{self.kind} at {self.parameter:.10g}{ex}"
+        mech = f" [{self.mechanism}]" if self.mechanism else ""
+        return f"{self.kind}{mech} at {self.parameter:.10g}{ex}"
 
 
 def _torus_stats(indices, coef, nfine: int) -> tuple[np.ndarray, np.ndarray]:
@@ -271,6 +279,7 @@ class QuasiPeriodicBranch:
             "params": dict(self.params or {}), "tied": dict(self.tied or {}),
             "coefficients": self.coefficients.tolist(),
             "special_points": [{"kind": s.kind, "type": s.kind, "parameter": s.parameter, "index": s.index,
+                                "mechanism": s.mechanism,
                                 "peak_to_peak": self.peak_to_peak[s.index].tolist()} for s in self.special_points],
         }
 
@@ -286,7 +295,8 @@ class QuasiPeriodicBranch:
         exa = None if ex is None else np.array([[complex(a, b) for a, b in row] for row in ex])
         idx = np.array([ln["k"] for ln in d["lines"]], dtype=int)
         sps = tuple(TorusSpecialPoint(s["kind"], float(s["parameter"]), int(s["index"]),
-                                      None if exa is None else exa[int(s["index"])]) for s in d["special_points"])
+                                      None if exa is None else exa[int(s["index"])], s.get("mechanism", ""))
+                    for s in d["special_points"])
         td = d.get("exponent_trace_defect")
         return cls(d["parameter_name"], np.array(d["parameter"]), tuple(d["frequency_names"]),
                    np.array(d["frequencies"]), idx, np.array(d["coefficients"]), exa,
