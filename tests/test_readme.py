@@ -18,14 +18,17 @@ ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 
 
-def _python_blocks() -> list[str]:
-    return re.findall(r"```python\n(.*?)```", README, flags=re.S)
+def _api_example() -> str:
+    """The first Python block of the section '## From Python' (the API example)."""
+    assert "\n## From Python\n" in README, "the README has no section '## From Python'"
+    section = README.split("\n## From Python\n", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    assert blocks, "no Python block under '## From Python'"
+    return blocks[0]
 
 
 def test_python_example_runs(tmp_path):
-    blocks = _python_blocks()
-    assert len(blocks) == 1, "one Python example is expected under 'From Python'"
-    (tmp_path / "example.py").write_text(blocks[0], encoding="utf-8")
+    (tmp_path / "example.py").write_text(_api_example(), encoding="utf-8")
     proc = subprocess.run([sys.executable, "example.py"], cwd=tmp_path, capture_output=True, text=True, timeout=900,
                           env=dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1"))
     assert proc.returncode == 0, proc.stderr[-4000:]

@@ -800,10 +800,14 @@ def _sec_resonance(result: Any) -> str:
     summary_rest = ""
     if rest:
         live = [c for c in rest if c.excited]
-        summary_rest = (f" The other {len(rest)}: {len(live)} excited with a lower risk"
-                        + (f" (at most {100 * max(c.risk for c in live) / rmax:.2g}\\,\\% of the top)"
-                           if live and rmax > 0 else "")
-                        + f", {len(rest) - len(live)} not excited; all in {_file('tables/resonance_conditions.csv')}.")
+        parts = []
+        if live:
+            parts.append(f"{len(live)} excited with a lower risk"
+                         + (f" (at most {100 * max(c.risk for c in live) / rmax:.2g}\\,\\% of the top)"
+                            if rmax > 0 else ""))
+        if len(rest) > len(live):
+            parts.append(f"{len(rest) - len(live)} not excited")
+        summary_rest = f" The other {len(rest)}: " + ", ".join(parts) + f"; all in {_file('tables/resonance_conditions.csv')}."
     out.append(_longtable("rlllrrrrrr", ["rank", r"relation $\approx0$", "type", "$j$", "Hz",
                                          r"$\delta_{\min}$ [\%]", r"dwell [\%]", "$S$", r"$a_{\mathrm{peak}}$",
                                          r"risk [\%]"],
@@ -879,7 +883,7 @@ def _sec_mms(result: Any) -> str:
                               for e in c.expression.split(" & ")))
         off = c.paper is not None and not c.paper.holds_at_nominal
         out.append(rf"\subsection{{Case {n + 1}: {title} ({latex_escape(c.type)}, {latex_escape(c.origin)}"
-                   + ("; not near resonance" if off else "") + "})")
+                   + ("; not near resonance" if off else "") + ")}")
         if off:
             sig = ", ".join(f"{x / (2 * math.pi):+.2f}" for x in c.paper.nominal_detuning)
             out.append(r"\notebox{\textbf{Not near resonance at the operating speed:} the detuning there is "
