@@ -16,14 +16,17 @@ from motorlink.study import STATUS, evaluate_point, run, study_from_dict
 distributed = pytest.importorskip("distributed")
 
 
+_DATA = {
+    "name": "dask",
+    "design": "paper-1links",
+    "grid": [{"field": "material.braid_angle", "values": ["25 deg", "35 deg"]},
+             {"field": "operating.crank_speed", "from": "260 rpm", "to": "300 rpm", "steps": 2}],
+    "options": {"modes": 2, "crank_angles": 8},
+}
+
+
 def study(n_speeds: int = 2):
-    return study_from_dict({
-        "name": "dask",
-        "design": "paper-1links",
-        "grid": [{"field": "material.braid_angle", "values": ["25 deg", "35 deg"]},
-                 {"field": "operating.crank_speed", "from": "260 rpm", "to": "300 rpm", "steps": n_speeds}],
-        "options": {"modes": 2, "crank_angles": 8},
-    })
+    return study_from_dict({**_DATA, "grid": [_DATA["grid"][0], _DATA["grid"][1] | {"steps": n_speeds}]})
 
 
 @pytest.fixture(scope="module")
@@ -162,3 +165,51 @@ def test_ctrl_c_on_a_local_cluster_then_resume(tmp_path):
         if name != "compute_time":
             assert (done[name].values == ref[name].values).all() or np.array_equal(done[name].values, ref[name].values,
                                                                                   equal_nan=True), name
+
+
+class _CrashAt(distributed.WorkerPlugin):
+    """Test plugin: point ``index`` kills its worker process, on every (restarted) worker."""
+
+    name = "crash-at"
+
+    def __init__(self, index: int) -> None:
+        self.index = index
+
+    def setup(self, worker=None) -> None:
+        import motorlink.study.runner as runner
+
+        original = runner.evaluate_point
+        index = self.index
+
+        def evaluate_point(study, i, samples=None):
+            if i == index:
+                os._exit(1)  # a crash in native code, as far as Dask can tell
+            return original(study, i, samples)
+
+        runner.evaluate_point = evaluate_point
+
+
+@pytest.mark.slow
+def test_a_point_that_always_kills_its_worker_is_recorded_and_the_rest_finishes():
+    import sys
+
+    import cloudpickle
+    import dask
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    st = study()  # 4 points
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=50)
+        c = distributed.Client(cluster)
+        try:
+            c.register_plugin(_CrashAt(1))
+            ds = run(st, client=c, batch_size=2, progress=False)
+        finally:
+            c.close()
+            cluster.close()
+    status = ds["status"].values.ravel().tolist()
+    assert status == [STATUS["ok"], STATUS["failed"], STATUS["ok"], STATUS["ok"]], ds["reason"].values.ravel().tolist()
+    assert str(ds["reason"].values.ravel()[1]).startswith("KilledWorker")
+    check_serial(ds.isel(braid_angle=[1]), study_from_dict({**_DATA, "grid": [_DATA["grid"][0] | {"values": ["35 deg"]},
+                                                                              _DATA["grid"][1]]}))

@@ -5,12 +5,13 @@ written to Zarr as points finish, resumable.
   single-threaded; ``scheduler=ADDRESS`` (or ``client=``) uses any existing cluster.
 * Heavy objects (derived element models, assembled CasADi Functions, the harmonic-balance
   Functions) are built once per worker by :class:`StudyWorkerPlugin` (and the symbolic disk
-  cache), not pickled per task; the study itself is scattered once.
+  cache), not pickled per task; a task carries the study (a few kB) and its point indices.
 * Tasks are batches of points (default: about 8 per worker for the pending points, at
   most 64 points per batch) so that scheduling overhead stays small.
 * Every point gets a status (ok / partial / failed) and a reason; a failure does not
   stop the study.  A task that kills its worker is retried by Dask; one that kills
-  workers repeatedly is split into single points and, alone, recorded as failed.
+  workers repeatedly is split into single points; a single point that still does so in
+  three tasks is recorded as failed.
 * With ``out``, the store ``out/results.zarr`` is created before anything runs and each
   batch is written as it finishes (its status last); ``resume=True`` reopens it (the
   study's fingerprint must match) and computes only the points still pending.
@@ -37,6 +38,7 @@ __all__ = ["STATUS", "run", "evaluate_point", "StudyWorkerPlugin", "open_results
 #: Status codes of a point (variable ``status``; CF flag_values / flag_meanings).
 STATUS: dict[str, int] = {"pending": 0, "ok": 1, "partial": 2, "failed": 3}
 _REASON_LEN = 480
+_KILL_RETRIES = 2
 _THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -463,22 +465,26 @@ def _distributed(client: Any, st: Study, pending: np.ndarray, size: int,
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
-    shared = client.scatter(st, broadcast=True)
-    futures = {client.submit(_run_batch, shared, b, pure=False): b for b in _batches(pending, size)}
+    # the study travels with each task (a few kB): a scattered copy would be lost with the
+    # workers that hold it, and its dependants cancelled
+    shared = st
+    futures = {client.submit(_run_batch, shared, b, pure=False): (b, 0) for b in _batches(pending, size)}
     queue = as_completed(list(futures))
     for fut in queue:
-        batch = futures.pop(fut)
+        batch, attempt = futures.pop(fut)
         try:
             items = fut.result()
-        except KilledWorker as exc:
-            if len(batch) > 1:  # find the point that kills workers: one task per point
+        except KilledWorker:
+            # find the point that kills workers: one task per point; a single point is tried
+            # _KILL_RETRIES more times (a point that only shared a dying worker then succeeds)
+            if len(batch) > 1 or attempt < _KILL_RETRIES:
                 for i in batch:
                     f = client.submit(_run_batch, shared, [i], pure=False)
-                    futures[f] = [i]
+                    futures[f] = ([i], attempt + 1 if len(batch) == 1 else 0)
                     queue.add(f)
                 continue
-            items = [(batch[0], _failed(st, f"KilledWorker: the point killed {exc.args[0] if exc.args else 'its'} "
-                                            "worker processes (a crash in native code or out of memory?)"))]
+            items = [(batch[0], _failed(st, f"KilledWorker: the point killed its worker process in {attempt + 1} "
+                                            "tasks (a crash in native code, or out of memory?)"))]
         except Exception as exc:  # the task itself failed (not a point): record and go on
             items = [(i, _failed(st, f"{type(exc).__name__}: {exc}")) for i in batch]
         store_items(items)
