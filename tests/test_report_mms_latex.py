@@ -3,6 +3,9 @@
 --case was ignored for designs)."""
 from __future__ import annotations
 
+import contextlib
+import io
+import json
 import os
 import re
 import shutil
@@ -16,10 +19,28 @@ PDFLATEX = shutil.which("pdflatex")
 
 
 @pytest.fixture(scope="module")
-def mms_tex(tmp_path_factory):
+def mms_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("mms") / "mms.tex"
-    assert main(["mms", "paper-1links", "--case", "6*Omega1 - omega1", "--latex", str(out)]) == 0
-    return out
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["mms", "paper-1links", "--case", "6*Omega1 - omega1", "--latex", str(out), "--json"]) == 0
+    return out, json.loads(buf.getvalue())
+
+
+@pytest.fixture(scope="module")
+def mms_tex(mms_run):
+    return mms_run[0]
+
+
+def test_mms_reports_the_same_ranked_check_as_check(mms_run):
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["check", "paper-1links", "--json"]) == 0
+    check = json.loads(buf.getvalue())
+    mms = mms_run[1]["resonance_check"]
+    assert len(mms["conditions"]) == len(check["conditions"])
+    assert mms["ranking"] == check["ranking"]
+    assert [c["risk"] for c in mms["conditions"]] == [c["risk"] for c in check["conditions"]]
 
 
 def test_case_is_honoured_and_text_is_clean(mms_tex, capsys):

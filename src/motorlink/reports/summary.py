@@ -197,7 +197,8 @@ def check_design_command(
 def design_mms_analysis(design: Design, case: str | None = None):
     """``motorlink mms DESIGN [--case REL]``: the multiple-scales analysis of the design's Eq. (36)
     (:func:`motorlink.analysis.design_modal.paper_resonance_analysis`), of the one case ``case``
-    (e.g. ``"6*Omega1 - omega1"``) when given, with the check on the same 5 deg grid as ``check``."""
+    (e.g. ``"6*Omega1 - omega1"``) when given; its check over the cycle is the ranked one of
+    ``check`` (:func:`design_resonance_report`)."""
     from ..analysis.design_modal import design_case, paper_resonance_analysis
     from ..errors import DesignError
     from ..perturbation.frequency_factors import canonical_sign
@@ -205,7 +206,7 @@ def design_mms_analysis(design: Design, case: str | None = None):
 
     kw = {"check_angles": int(round(360 / CHECK_ANGLE_STEP_DEG))}
     if case is None:
-        return paper_resonance_analysis(design, **kw)
+        return _ranked(paper_resonance_analysis(design, **kw), design)
     text = case.replace("≈ 0", "").replace("≈0", "").strip()
     v = canonical_sign(parse_combination(text, CHECK_MODES))
     if v[0] == 0 and v[1] == 0:
@@ -215,4 +216,11 @@ def design_mms_analysis(design: Design, case: str | None = None):
         v = tuple(-x for x in v)
     kind = "super-harmonic" if v[0] == 0 else "combination"
     pc = design_case(f"{format_relation(v)} ≈ 0", [v], "user", kind)
-    return paper_resonance_analysis(design, cases=[pc], **kw)
+    return _ranked(paper_resonance_analysis(design, cases=[pc], **kw), design)
+
+
+def _ranked(analysis, design: Design):
+    """The analysis with its check over the cycle replaced by :func:`design_resonance_report`
+    (the same conditions, ranked by risk with the same numbers as ``check`` and ``analyze``)."""
+    analysis.report = design_resonance_report(design, tolerance=analysis.tolerance)
+    return analysis
