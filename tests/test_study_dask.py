@@ -25,8 +25,9 @@ _DATA = {
 }
 
 
-def study(n_speeds: int = 2):
-    return study_from_dict({**_DATA, "grid": [_DATA["grid"][0], _DATA["grid"][1] | {"steps": n_speeds}]})
+def study(n_speeds: int = 2, quantities: list[str] | None = None):
+    extra = {} if quantities is None else {"quantities": quantities}
+    return study_from_dict({**_DATA, **extra, "grid": [_DATA["grid"][0], _DATA["grid"][1] | {"steps": n_speeds}]})
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +64,7 @@ def test_two_workers_equal_the_serial_api(client):
 
 
 def test_a_worker_killed_during_a_task(client, tmp_path):
-    st = study(n_speeds=3)  # 6 points, one per task
+    st = study(n_speeds=3, quantities=["frequencies"])  # 6 points, one per task (the plumbing, not the numbers)
     pids = list(client.run(os.getpid).values())
     killed = []
 
