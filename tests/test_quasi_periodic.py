@@ -215,3 +215,17 @@ def test_exponents_split_at_a_combination_resonance_are_kept_apart():
     re = np.sort(r.exponents.real)
     assert_allclose(re.sum(), -0.1, atol=1e-10)
     assert 2e-3 < re[1] - re[0] < 6e-3
+
+
+def test_a_smaller_hill_basis_along_the_full_torus():
+    """Hill matrix with H_s < H harmonics along the H = 9 torus of the 2-DOF case: exponents converge
+    with H_s (measured |difference| 4e-5 at H_s = 3, 4e-8 at H_s = 5) at a fraction of the cost."""
+    pr = two_dof()
+    hb = TorusHarmonicBalance(pr, 9)
+    pv = pr.param_vector()
+    c, _ = hb.solve(None, pv)
+    full = np.sort(torus_exponents(hb, c, pv).exponents.real)
+    errs = [np.max(np.abs(np.sort(torus_exponents(hb, c, pv, harmonics=h).exponents.real) - full)) for h in (3, 5)]
+    assert errs[1] < 1e-6 and errs[1] < errs[0] / 100
+    with pytest.raises(DesignError, match="stability harmonics = 10"):
+        torus_exponents(hb, c, pv, harmonics=10)

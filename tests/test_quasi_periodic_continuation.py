@@ -53,10 +53,11 @@ def test_linear_torus_branch_in_a_frequency_and_in_an_amplitude_matches_the_rece
     assert np.all(br.stable) and not br.special_points
     assert_allclose(br.exponents.real, -0.05, atol=1e-12)
     # any parameter: the forcing amplitude of the second tone
-    bf = continue_torus(pr, "F1", (0.0, 1.0), options=opts)
+    bf = continue_torus(pr, "F1", (0.0, 1.0), options=TorusContinuationOptions(harmonics=2, stability_harmonics=1))
     assert_allclose(bf.line_amplitude("Omega1"), bf.parameter * receptance(pr.params["Omega1"]), rtol=1e-10,
                     atol=1e-14)
     assert bf.parameter[-1] == 1.0
+    assert_allclose(bf.exponents.real, -0.05, atol=1e-12)  # a one-harmonic Hill basis suffices here
 
 
 def test_tied_frequencies_follow_the_continuation_parameter():
@@ -180,6 +181,7 @@ def test_inaccurate_branch_says_so():
     ({"harmonics": 0}, "harmonics = 0"),
     ({"step": 1.0, "max_step": 0.5}, "min_step <= step <= max_step"),
     ({"max_points": 1}, "max_points = 1"),
+    ({"harmonics": 3, "stability_harmonics": 4}, "stability_harmonics = 4"),
 ])
 def test_bad_options(kw, message):
     with pytest.raises(DesignError, match=message):

@@ -55,6 +55,9 @@ class TorusContinuationOptions:
         Newton iterations per corrector.
     stability : bool
         Floquet exponents on every point.
+    stability_harmonics : int or None
+        Hill basis of the exponents (default: ``harmonics``); fewer is much cheaper for large
+        systems (see :func:`~.qp_stability.torus_exponents`), the trace defect says what it costs.
     detect : bool
         Locate folds and stability changes.
     locate_tolerance : float
@@ -73,6 +76,7 @@ class TorusContinuationOptions:
     tolerance: float = 1e-10
     max_iterations: int = 10
     stability: bool = True
+    stability_harmonics: int | None = None
     detect: bool = True
     locate_tolerance: float = 1e-9
     error_tolerance: float = 1e-3
@@ -92,6 +96,9 @@ class TorusContinuationOptions:
             v = getattr(self, nm)
             if not (isinstance(v, int) and v >= lo):
                 p.append(f"TorusContinuationOptions.{nm} = {v!r}: must be an integer >= {lo}")
+        sh = self.stability_harmonics
+        if sh is not None and not (isinstance(sh, int) and isinstance(self.harmonics, int) and 1 <= sh <= self.harmonics):
+            p.append(f"TorusContinuationOptions.stability_harmonics = {sh!r}: must be an integer in 1..harmonics")
         if p:
             raise DesignError(p)
 
@@ -265,7 +272,7 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
     specials: list = []
 
     def stab(wv):
-        return torus_exponents(hb, wv[:-1], tr.params(wv[-1])) if o.stability else None
+        return torus_exponents(hb, wv[:-1], tr.params(wv[-1]), harmonics=o.stability_harmonics) if o.stability else None
 
     def record(wv, tv, ex):
         pts.append({"w": wv, "t": tv, "ex": ex})

@@ -132,7 +132,7 @@ def _select(ev, w, cen, order, Om, nx, tol_rel):
     return np.array([z for z, _ in chosen]), np.array(cw), left_out
 
 
-def torus_exponents(hb, c: np.ndarray, pv: np.ndarray, *,
+def torus_exponents(hb, c: np.ndarray, pv: np.ndarray, *, harmonics: int | None = None,
                     copy_tolerances: tuple[float, ...] = COPY_TOLERANCES) -> TorusExponents:
     """Floquet exponents of the torus with coefficients c (Hill's method, see module docstring).
 
@@ -140,6 +140,10 @@ def torus_exponents(hb, c: np.ndarray, pv: np.ndarray, *,
     ----------
     hb : TorusHarmonicBalance
     c, pv : coefficients and parameter vector of a converged torus.
+    harmonics : int, optional
+        Size of the Hill basis (default: that of ``hb``).  A smaller one (the linearisation is still
+        taken along the full torus) divides the eigenproblem cost by ~(H / harmonics)^6 at the price
+        of the exponents' truncation error, which the trace defect reports.
     copy_tolerances : tuple of float
         An eigenvalue z is a copy ``w - i k . Omega`` of a chosen exponent w when the centroids of
         their eigenvectors' spectra differ by the integer vector k (rounded) and the real parts and
@@ -150,9 +154,10 @@ def torus_exponents(hb, c: np.ndarray, pv: np.ndarray, *,
         copies of an under-resolved torus.  The first selection whose trace defect is below
         ``1e-8 (1 + |<tr J>|)`` is kept, else the one with the smallest defect.
     """
-    _, Jc = hb.jacobian(c, pv, sparse=False)
+    hs = hb if harmonics is None else hb.reduced(harmonics)
+    _, Jc = hs.jacobian(None, pv, sparse=False, states=hb.states(c))
     ev, V = sla.eig(-Jc, check_finite=False)
-    w, cen = _spectral_weights(V, hb)
+    w, cen = _spectral_weights(V, hs)
     order = np.argsort(-w, kind="stable")
     Om = hb.frequencies(pv)
     # Liouville on the torus: sum of the exponents = torus average of tr J

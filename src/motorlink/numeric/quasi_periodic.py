@@ -208,16 +208,19 @@ class TorusHarmonicBalance:
         out[2::2, 2::2] = ss[1:, 1:]
         return out
 
-    def jacobian(self, c: np.ndarray, pv: np.ndarray, *, sparse: bool | None = None):
+    def jacobian(self, c: np.ndarray | None, pv: np.ndarray, *, sparse: bool | None = None,
+                 states: np.ndarray | None = None):
         """``(R, dR/dc)``; dR/dc dense (ndarray) or ``scipy.sparse.csc_matrix`` when ``sparse``.
 
-        ``sparse=None`` picks sparse above :data:`DENSE_LIMIT` unknowns.
+        ``sparse=None`` picks sparse above :data:`DENSE_LIMIT` unknowns.  With ``states`` (M, nx) on
+        this grid the Jacobian is taken along those states (e.g. a torus computed with more
+        harmonics: the Hill matrix of a smaller basis) and R is None.
         """
         K, nx = self.K, self.nx
-        C = c.reshape(K, nx)
-        F, J = self.rhs_and_jacobian_on_grid(self.E @ C, pv)  # J: (a, grid, b)
+        X = states if states is not None else self.E @ c.reshape(K, nx)
+        F, J = self.rhs_and_jacobian_on_grid(X, pv)  # J: (a, grid, b)
         D = self.derivative_matrix(self.frequencies(pv))
-        R = (D @ C - self.P @ F).ravel()
+        R = None if states is not None else (D @ c.reshape(K, nx) - self.P @ F).ravel()
         if sparse is None:
             sparse = self.n > DENSE_LIMIT
         blocks: list[list[Any]] = [[None] * nx for _ in range(nx)]
@@ -305,6 +308,18 @@ class TorusHarmonicBalance:
     def fine_samples(self, c: np.ndarray, factor: int = 2) -> np.ndarray:
         """States on a ``factor`` times finer grid of the torus: (factor^2 M, nx)."""
         return synthesize(self.idx, c.reshape(self.K, self.nx), (factor * self.M0, factor * self.M1))
+
+    def reduced(self, harmonics: int) -> "TorusHarmonicBalance":
+        """The discretisation with fewer harmonics on the SAME grid (cached): Hill matrices of a
+        smaller basis along this torus."""
+        if not (isinstance(harmonics, (int, np.integer)) and 1 <= harmonics <= self.H):
+            raise DesignError(f"stability harmonics = {harmonics!r}: must be an integer in 1..{self.H}")
+        if harmonics == self.H:
+            return self
+        cache = self.__dict__.setdefault("_reduced", {})
+        if harmonics not in cache:
+            cache[harmonics] = TorusHarmonicBalance(self.problem, int(harmonics), (self.M0, self.M1))
+        return cache[harmonics]
 
     def line_amplitudes(self, c: np.ndarray) -> np.ndarray:
         """Amplitude (len(indices), nx) of each line ``k . Omega`` (|c_00| for k = 0)."""
