@@ -78,6 +78,20 @@ def test_tied_frequencies_follow_the_continuation_parameter():
         continue_torus(pr, "F1", (0.0, 1.0), tied={"Omega1": 1.0})  # Omega1 = F1 would pass through 0
 
 
+def test_sparse_bordered_system_gives_the_dense_branch(monkeypatch):
+    """Above DENSE_LIMIT unknowns the corrector and tangent use scipy.sparse + SuperLU: forced here on a
+    small branch, it reproduces the dense one."""
+    import motorlink.numeric.quasi_periodic as qpm
+
+    pr = duffing_two_tone(0.2)
+    opts = TorusContinuationOptions(harmonics=3, step=0.05, stability=False)
+    dense = continue_torus(pr, "Omega0", (0.8, 0.9), options=opts)
+    monkeypatch.setattr(qpm, "DENSE_LIMIT", 10)
+    sparse = continue_torus(pr, "Omega0", (0.8, 0.9), options=opts)
+    assert len(sparse) == len(dense)
+    assert_allclose(sparse.coefficients, dense.coefficients, atol=1e-10)
+
+
 @pytest.fixture(scope="module")
 def one_tone_limit():
     """The torus branch with F1 = 0 is the periodic Duffing FRC."""
@@ -151,9 +165,13 @@ def test_branch_outputs(one_tone_limit, tmp_path):
     br, _ = one_tone_limit
     d = br.to_dict()
     frc_keys = {"parameter_name", "method", "status", "message", "parameter", "peak_to_peak", "stable",
-                "state_names", "floquet_exponents", "special_points"}
+                "state_names", "special_points", "success", "stop_reason", "requested_range", "covered_range",
+                "error_estimate", "error_tolerance", "error_estimates"}
+    assert frc_keys <= set(mn.frequency_response(mn.duffing_example(), "Omega", (0.5, 0.6)).to_dict())
     assert frc_keys <= set(d)
-    assert {"frequencies", "lines", "line_amplitudes"} <= set(d)
+    assert {"frequencies", "lines", "line_amplitudes", "floquet_exponents"} <= set(d)
+    assert d["requested_range"] == [0.8, 1.6] and d["stop_reason"] == "reached_end" and d["success"]
+    assert d["error_estimate"] == max(d["error_estimates"]) < d["error_tolerance"]
     assert d["special_points"][0]["type"] == "fold"
     back = QuasiPeriodicBranch.from_dict(json.loads(br.to_json()))
     assert_allclose(back.coefficients, br.coefficients)

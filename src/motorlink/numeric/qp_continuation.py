@@ -134,7 +134,8 @@ class _TorusTracer:
         R, Jc = self.hb.jacobian(w[:-1], pv)
         Jl = self.lam_derivative(w[:-1], pv)
         if sps.issparse(Jc):
-            A = sps.bmat([[Jc, sps.csc_matrix(Jl[:, None])], [sps.csc_matrix(t[None, :-1]), t[-1]]], format="csc")
+            A = sps.bmat([[Jc, sps.csc_matrix(Jl[:, None])], [sps.csc_matrix(t[None, :-1]), sps.csc_matrix([[t[-1]]])]],
+                         format="csc")
         else:
             A = np.block([[Jc, Jl[:, None]], [t[None, :]]])
         return R, A
@@ -363,6 +364,8 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
         elif it >= 6:
             h = max(h * 0.6, o.min_step)
     branch = QuasiPeriodicBranch.from_points(hb, parameter, pts, specials, status, message, tr.p0, tied_idx)
+    branch = replace(branch, requested_range=(a, b), error_tolerance=o.error_tolerance,
+                     stop_reason={"success": "reached_end"}.get(status, status))
     worst = float(np.max(branch.error_estimate))
     if status == "success" and worst > o.error_tolerance:
         i = int(np.argmax(branch.error_estimate))

@@ -6,8 +6,10 @@ every spectral line ``k0 Omega0 + k1 Omega1`` (labelled by :mod:`.spectral_lines
 peak-to-peak and RMS of each state over the torus.  ``to_dict()`` / ``to_json()`` follow the
 JSON of the periodic :class:`~motorlink.numeric.results.FrequencyResponse` (same keys where the
 meaning is the same: ``parameter_name``, ``method``, ``status``, ``message``, ``parameter``,
-``peak_to_peak``, ``stable``, ``state_names``, ``special_points``), with the torus-specific
-``frequencies``, ``lines``, ``line_amplitudes`` and ``floquet_exponents`` added.
+``peak_to_peak``, ``stable``, ``state_names``, ``special_points``, ``success``, ``stop_reason``,
+``requested_range``, ``covered_range``, ``error_estimate`` (the largest), ``error_tolerance``,
+``error_estimates`` (per point)), with the torus-specific ``frequencies``, ``lines``,
+``line_amplitudes``, ``floquet_exponents`` (instead of multipliers) and ``coefficients`` added.
 """
 from __future__ import annotations
 
@@ -91,6 +93,11 @@ class QuasiPeriodicBranch:
         The other parameters of the branch.
     tied : dict or None
         Parameters moved with the continuation parameter, name -> factor (``p = factor * lam``).
+    requested_range : (float, float)
+        The parameter range asked for (the points cover ``covered_range``).
+    error_tolerance : float
+        The largest error estimate of a ``"success"``.
+    stop_reason : {"reached_end", "max_points", "failed"}
     """
 
     parameter_name: str
@@ -113,6 +120,9 @@ class QuasiPeriodicBranch:
     problem: Any = None
     params: dict | None = None
     tied: dict | None = None
+    requested_range: tuple = ()
+    error_tolerance: float = float("nan")
+    stop_reason: str = ""
 
     @classmethod
     def from_points(cls, hb, parameter: str, pts: list, specials: list, status: str, message: str,
@@ -152,6 +162,10 @@ class QuasiPeriodicBranch:
     @property
     def success(self) -> bool:
         return self.status != "failed"
+
+    @property
+    def covered_range(self) -> tuple[float, float]:
+        return (float(self.parameter.min()), float(self.parameter.max())) if len(self) else (float("nan"),) * 2
 
     @property
     def folds(self) -> list:
@@ -275,7 +289,12 @@ class QuasiPeriodicBranch:
             "floquet_exponents": (None if self.exponents is None else
                                   [[[float(z.real), float(z.imag)] for z in row] for row in self.exponents]),
             "exponent_trace_defect": None if self.trace_defect is None else self.trace_defect.tolist(),
-            "error_estimate": self.error_estimate.tolist(),
+            "success": self.success, "stop_reason": self.stop_reason,
+            "requested_range": [float(v) for v in self.requested_range],
+            "covered_range": list(self.covered_range),
+            "error_estimate": float(np.max(self.error_estimate)) if len(self) else None,
+            "error_tolerance": float(self.error_tolerance) if np.isfinite(self.error_tolerance) else None,
+            "error_estimates": self.error_estimate.tolist(),
             "params": dict(self.params or {}), "tied": dict(self.tied or {}),
             "coefficients": self.coefficients.tolist(),
             "special_points": [{"kind": s.kind, "type": s.kind, "parameter": s.parameter, "index": s.index,
@@ -300,10 +319,12 @@ class QuasiPeriodicBranch:
         td = d.get("exponent_trace_defect")
         return cls(d["parameter_name"], np.array(d["parameter"]), tuple(d["frequency_names"]),
                    np.array(d["frequencies"]), idx, np.array(d["coefficients"]), exa,
-                   np.array(d["stable"], dtype=bool), np.array(d["error_estimate"]),
+                   np.array(d["stable"], dtype=bool), np.array(d["error_estimates"]),
                    None if td is None else np.array(td), np.array(d["peak_to_peak"]), np.array(d["rms"]), sps,
                    d["status"], d["message"], tuple(d["state_names"]), int(d["harmonics"]), None, d.get("params"),
-                   d.get("tied") or None)
+                   d.get("tied") or None, tuple(d.get("requested_range") or ()),
+                   float("nan") if d.get("error_tolerance") is None else float(d["error_tolerance"]),
+                   d.get("stop_reason", ""))
 
     def save(self, path, *, overwrite: bool = False) -> Path:
         """Write the JSON of :meth:`to_dict` (refuses to overwrite an existing file unless asked)."""
