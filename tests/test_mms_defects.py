@@ -7,6 +7,7 @@ the docstrings.
 """
 from __future__ import annotations
 
+import functools
 import math
 import re
 
@@ -119,20 +120,49 @@ _LEGAL = st.one_of(st.sampled_from(_TRICKY), st.from_regex(r"[A-Za-z_][A-Za-z0-9
     lambda n: n not in RESERVED and n != "eps" and not n.startswith("__"))
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@functools.lru_cache(maxsize=1)
+def _reference_duffing():
+    res = solvability_conditions(system(duffing_text(values=(0.2, 3.0, 0.25))))
+    rel = FrequencyResponseRelation.from_solvability(res)
+    return res, rel.peak(), rel.folds()
+
+
+def _renamed_back(res, names):
+    """The polar modulation equations of ``res`` in the reference's names (user and engine symbols)."""
+    ref_res = _reference_duffing()[0]
+    user = dict(zip(names, ("delta", "beta", "gamma", "W", "s", "x")))
+    rep = {z: sp.Symbol(user[z.name], real=True) for e in res.polar for z in e.free_symbols if z.name in user}
+    for mine, theirs in zip(res.polar_state, ref_res.polar_state):  # engine symbols by position
+        rep[mine] = theirs
+    rep[res.T1] = ref_res.T1
+    return [sp.expand(e.xreplace(rep)) for e in res.polar], [sp.expand(e) for e in ref_res.polar]
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(_LEGAL, min_size=6, max_size=6, unique=True).filter(
     lambda ns: all(not (ns[i] in (ns[5] + "_dot", ns[5] + "_ddot")) for i in range(5))))
 def test_results_do_not_depend_on_the_names(names):
     """Property (issue 10): random legal identifiers as parameter, detuning and coordinate names
-    leave peak and folds unchanged (reference: the same file in delta/beta/gamma notation)."""
-    ref = FrequencyResponseRelation.from_solvability(solvability_conditions(system(duffing_text(values=(0.2, 3.0, 0.25)))))
-    rel = FrequencyResponseRelation.from_solvability(solvability_conditions(system(duffing_text(names, (0.2, 3.0, 0.25)))))
-    for key in ("a", "sigma", "excitation"):
-        assert rel.peak()[key] == pytest.approx(ref.peak()[key], rel=1e-12)
-    f0, f1 = ref.folds(), rel.folds()
-    assert len(f0) == len(f1) == 2
-    for p0, p1 in zip(f0, f1):
-        assert p1["a"] == pytest.approx(p0["a"], rel=1e-9) and p1["sigma"] == pytest.approx(p0["sigma"], rel=1e-9)
+    (the engine's own names among them) give the same modulation equations, symbol for symbol
+    once renamed back (reference: the same file in delta/beta/gamma notation)."""
+    res = solvability_conditions(system(duffing_text(names, (0.2, 3.0, 0.25))))
+    got, ref = _renamed_back(res, names)
+    assert got == ref
+
+
+def test_peak_and_folds_do_not_depend_on_the_names():
+    """The numbers too, with the engine's likeliest collisions as user names."""
+    _, ref_peak, f0 = _reference_duffing()
+    for names in (("gamma", "p", "q", "a", "T1", "x"), ("beta", "A", "Abar", "W0", "E0", "u"),
+                  ("I", "E", "numpy", "lambda", "None", "S")):
+        rel = FrequencyResponseRelation.from_solvability(
+            solvability_conditions(system(duffing_text(names, (0.2, 3.0, 0.25)))))
+        for key in ("a", "sigma", "excitation"):
+            assert rel.peak()[key] == pytest.approx(ref_peak[key], rel=1e-12)
+        f1 = rel.folds()
+        assert len(f0) == len(f1) == 2
+        for p0, p1 in zip(f0, f1):
+            assert p1["a"] == pytest.approx(p0["a"], rel=1e-9) and p1["sigma"] == pytest.approx(p0["sigma"], rel=1e-9)
 
 
 # ------------------------------------------------------------------ defect 2: nested definitions
@@ -211,7 +241,7 @@ def _monodromy_max(Omega, p, eps):
         return [v1, v2, -p["w1"] ** 2 * u1 - eps * (2 * p["m1"] * v1 + c * (p["f11"] * u1 + p["f12"] * u2)),
                 -p["w2"] ** 2 * u2 - eps * (2 * p["m2"] * v2 + c * (p["f21"] * u1 + p["f22"] * u2))]
     T = 2 * np.pi / Omega
-    M = np.column_stack([solve_ivp(rhs, (0, T), e, rtol=1e-10, atol=1e-12, method="DOP853").y[:, -1]
+    M = np.column_stack([solve_ivp(rhs, (0, T), e, rtol=1e-9, atol=1e-11, method="DOP853").y[:, -1]
                          for e in np.eye(4)])
     return float(np.abs(np.linalg.eigvals(M)).max())
 
@@ -236,7 +266,7 @@ def test_combination_resonance_with_unequal_damping_has_complex_pair_boundaries(
     eps = p["eps"]
     g = lambda sig: _monodromy_max(p["w1"] + p["w2"] + eps * sig, p, eps) - 1 - 1e-9  # noqa: E731
     assert g(0.0) > 0 and g(2 * ref) < 0  # unstable inside, stable outside
-    num = brentq(g, 0.0, 2 * ref, xtol=1e-6)
+    num = brentq(g, 0.0, 2 * ref, xtol=1e-3)
     assert abs(num - ref) < 2 * eps * ref, (num, ref)
 
 

@@ -24,7 +24,7 @@ def test_mathieu_boundaries_against_dlmf():
     to 1e-7, and the first-order MMS one (1 -+ eps) differs by -eps^2/8 = -1.25e-3, i.e.
     -0.0125 in detuning units (about eps/8, well inside 3 eps)."""
     rep = verify_file(EX / "mathieu.toml")
-    rows = sorted(rep.rows, key=lambda r: r.mms)
+    rows = sorted((r for r in rep.rows if r.what == "stability_boundaries"), key=lambda r: r.mms)
     assert len(rows) == 2 and not rep.flagged and rep.order == 1
     e = 0.1
     dlmf = [1 - e - e**2 / 8 + e**3 / 64 - e**4 / 1536, 1 + e - e**2 / 8 - e**3 / 64 - e**4 / 1536]
@@ -56,10 +56,15 @@ def test_superharmonic_peak_is_flagged_and_not_expressible_kinds_are_listed():
     assert not sat.rows and sat.skipped and "not automated" in sat.skipped[0][2]
 
 
-def test_cli_verify_json():
-    out = subprocess.run([sys.executable, "-m", "motorlink.cli", "mms", str(EX / "mathieu.toml"), "--verify", "--json"],
+def test_cli_verify_json(tmp_path):
+    text = (EX / "mathieu.toml").read_text()
+    (tmp_path / "m.toml").write_text(text[: text.index("[[evaluate]]\n# u1")])  # without first_order_solution
+    out = subprocess.run([sys.executable, "-m", "motorlink.cli", "mms", str(tmp_path / "m.toml"), "--verify", "--json"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
-    assert data["verify"]["flagged"] == 0 and len(data["verify"]["rows"]) == 2
+    assert data["verify"]["flagged"] == 0 and len(data["verify"]["rows"]) == 5
+    growth = [r for r in data["verify"]["rows"] if r["what"] == "eigenvalues"]
+    # Mathieu growth rate eps/2 sqrt(1 - delta1^2) (N&M Sec. 5.2) against the Floquet exponent ln|mu|/T
+    assert growth[0]["mms"] == pytest.approx(0.05, rel=1e-12) and abs(growth[0]["numeric"] - 0.05) < 1e-3
     assert data["evaluate"][0]["data"]["values"][0]["detuning"] == "delta1"

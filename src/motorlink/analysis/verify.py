@@ -80,23 +80,28 @@ class VerifyReport:
 
     @property
     def flagged(self) -> list[VerifyRow]:
+        """The rows whose difference exceeds the expected order of the method."""
         return [r for r in self.rows if r.flagged]
 
     def to_dict(self) -> dict[str, Any]:
+        """Rows, requests not verified (with the reason) and the number flagged, for JSON."""
         return {"file": self.path, "eps": self.eps, "order": self.order, "flag_factor": FLAG_FACTOR,
                 "rows": [asdict(r) for r in self.rows],
                 "not_verified": [{"evaluate": i, "what": w, "why": why} for i, w, why in self.skipped],
                 "flagged": len(self.flagged)}
 
     def to_json(self) -> str:
+        """:meth:`to_dict` as JSON text."""
         return json.dumps(self.to_dict(), indent=2)
 
     def to_frame(self):
+        """The rows as a pandas DataFrame."""
         import pandas as pd
 
         return pd.DataFrame([asdict(r) for r in self.rows])
 
     def summary(self) -> str:
+        """One line per compared number, then the requests not verified."""
         lines = [f"verify {self.path}: multiple scales (order {self.order}) vs numerics at eps = {self.eps:g}; "
                  f"flagged when |difference| > {FLAG_FACTOR:g}*eps**{self.order} = "
                  f"{FLAG_FACTOR * self.eps ** self.order:.3g} (relative, or x max(1, |sigma|) in detuning units)"]

@@ -43,8 +43,17 @@ from ..equations import (
     resolve_relations,
 )
 from ..errors import DesignError, UnsupportedTermError
+from ..expression_parser import expression_names, parse_expression
 
 __all__ = ["WeaklyNonlinearSystem", "OrderedSystem", "to_exact", "exact_numbers", "equal_in_value", "fresh_name"]
+
+
+def _text_expr(text: str, key: str) -> sp.Expr:
+    """An expression given as text to the Python API, read by the restricted parser (every name
+    a real symbol); nothing is evaluated."""
+    names = {n: sp.Symbol(n, real=True) for n in expression_names(text)
+             if not (n.startswith("__") or n.endswith("__"))}
+    return parse_expression(text, key=key, names=names)
 
 
 def fresh_name(base: str, taken: set[str]) -> str:
@@ -323,6 +332,9 @@ class WeaklyNonlinearSystem:
         eps_sym = sp.Symbol(eps, real=True) if isinstance(eps, str) else sp.Symbol(eps.name, real=True)
         out = []
         for k, eq in enumerate(equations):
+            if isinstance(eq, str):
+                raise DesignError(f"from_equations: equation {k} is text {eq[:60]!r}; give SymPy expressions "
+                                  "(text is read only from oscillator files, by the restricted parser)")
             e = eq.lhs - eq.rhs if isinstance(eq, sp.Eq) else sp.sympify(eq)
             # unify symbols: every free symbol becomes a real symbol of the same name
             e = e.xreplace({s: sp.Symbol(s.name, real=True) for s in e.free_symbols})
@@ -398,7 +410,7 @@ class WeaklyNonlinearSystem:
         names : coordinate names (default ``eta1 ... etaN``).
         detunings : default resonance relations.
         """
-        om = [to_exact(sp.sympify(w) if isinstance(w, str) else w)
+        om = [to_exact(_text_expr(w, "from_modal: omegas") if isinstance(w, str) else w)
               for w in np.atleast_1d(np.asarray(omegas, dtype=object)).ravel()]
         # symbolic frequencies: one real symbol per name (as in parameters and relations)
         om = [w.xreplace({z: sp.Symbol(z.name, real=True) for z in w.free_symbols}) for w in om]
@@ -434,10 +446,7 @@ class WeaklyNonlinearSystem:
 
         def freq(f, what):
             if isinstance(f, str):
-                try:
-                    f = sp.sympify(f)
-                except (sp.SympifyError, SyntaxError) as exc:
-                    raise DesignError(f"from_modal: {what} frequency {f!r} is not an expression") from exc
+                f = _text_expr(f, f"from_modal: {what} frequency")
             if isinstance(f, sp.Basic):
                 # one symbol per name: every frequency symbol is real (as in the relations)
                 return f.xreplace({z: sp.Symbol(z.name, real=True) for z in f.free_symbols})
@@ -494,8 +503,9 @@ class WeaklyNonlinearSystem:
         names = {s.name for s in self.parameters}
         for i, rel in enumerate(case):
             if isinstance(rel, tuple) and len(rel) == 2 and isinstance(rel[0], sp.Symbol):
+                rhs = _text_expr(rel[1], f"case[{i}]") if isinstance(rel[1], str) else sp.sympify(rel[1])
                 out.append((sp.Symbol(rel[0].name, real=True),
-                            sp.sympify(rel[1]).xreplace({s: sp.Symbol(s.name, real=True) for s in sp.sympify(rel[1]).free_symbols})))
+                            rhs.xreplace({s: sp.Symbol(s.name, real=True) for s in rhs.free_symbols})))
             else:
                 out.append(parse_relation(str(rel), key=f"case[{i}]", names=names))
         lhs = [s for s, _ in out]

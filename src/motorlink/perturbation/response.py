@@ -626,7 +626,8 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
     ``det J`` that are crossings, truncated to the order solved), ``values`` (one dict per
     boundary at the parameter values: ``{<detuning name>: value, "excitation": ..., "kind":
     "real" | "complex pair", "changes_stability": bool}``), ``hurwitz`` (``Delta_(n-1)``),
-    ``degenerate`` (a root where stability does not change), ``notes``.
+    ``degenerate`` (a root where stability does not change), ``notes``. ``hurwitz`` is
+    evaluated at the parameter values (a polynomial in the detuning) when they are all given.
     """
     sig = _detuning_symbol(res, detuning)
     if sig is None:
@@ -639,7 +640,9 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
     eps = res.ordered.eps
     det = sp.factor(sp.expand(J0.det()))
     notes: list[str] = []
-    roots = [sp.simplify(r) for r in sp.solve(det, sig)] if det.has(sig) else []
+    roots = sp.solve(det, sig) if det.has(sig) else []
+    # simplified for display when small (simplify of a large quartic root costs seconds, adds nothing)
+    roots = [sp.simplify(r) if sp.count_ops(r) <= 60 else r for r in roots]
     if res.order == 2:
         # reconstitution gives extra roots of size 1/eps, outside the validity of the expansion
         kept = []
@@ -659,16 +662,17 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
     exc_sym, exc = _excitation(res, sig, vals)
     n = J0.shape[0]
     lam = sp.Dummy("lam")
-    cp = sp.Poly(sp.expand((lam * sp.eye(n) - J0).det()), lam)
-    coeffs = cp.all_coeffs()
-    hurwitz = _hurwitz(coeffs, n - 1) if n >= 2 else sp.Integer(1)
     Jnum = J0.xreplace(exact)
     left = Jnum.free_symbols - {sig}
+    # the characteristic polynomial at the (exact) parameter values: a polynomial in the detuning
+    cp = sp.Poly(sp.expand((lam * sp.eye(n) - (Jnum if not left else J0)).det(method="berkowitz")), lam)
+    coeffs = cp.all_coeffs()
+    hurwitz = _hurwitz(coeffs, n - 1) if n >= 2 else sp.Integer(1)
     candidates: list[tuple[float, str, sp.Expr | None]] = []
     if not left:
         for kind, poly_expr in (("real", sp.numer(sp.together(coeffs[-1]))),
                                 ("complex pair", sp.numer(sp.together(hurwitz)))):
-            pe = sp.expand(poly_expr.xreplace(exact))
+            pe = sp.expand(poly_expr)
             if not pe.has(sig):
                 continue
             try:
