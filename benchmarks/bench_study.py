@@ -32,18 +32,20 @@ def per_design_cost() -> float:
     opts = QuantityOptions()  # the default set: 5 modes, 36 angles, margin, response
     designs = [st.design(i) for i in range(st.size)]
     evaluate_design(designs[0], opts)  # warm: element models, Functions, factor tables
-    totals, stages = [], {}
+    totals, cpu, stages = [], [], {}
     for d in designs[1:13]:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         _, tm, problems = evaluate_design(d, opts)
         totals.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         assert not problems, problems
         for k, v in tm.items():
             stages.setdefault(k, []).append(v)
     med = statistics.median(totals)
     print(f"per-design cost, default quantities (5 modes, 36 crank angles, margin, response), warm, 1 process:")
     print(f"  median {med:.3f} s over {len(totals)} designs (target <= {TARGET_S} s: "
-          f"{'met' if med <= TARGET_S else 'NOT met'}, ratio {med / TARGET_S:.2f})")
+          f"{'met' if med <= TARGET_S else 'NOT met'}, ratio {med / TARGET_S:.2f}); CPU time median "
+          f"{statistics.median(cpu):.3f} s (less sensitive to the other users of the machine)")
     for k, v in stages.items():
         print(f"    {k:9s} {statistics.median(v):.4f} s  ({100 * statistics.median(v) / med:4.1f} %)")
     return med
