@@ -308,3 +308,16 @@ def test_progress_line_shows_done_failures_and_time_left():
     bar.update(4, 1, force=True)
     line = buf.getvalue()
     assert "4/10 done, 1 failed" in line and "designs/s" in line and "ETA 3s" in line, line
+
+
+@pytest.mark.parametrize("path", sorted(Path("examples/studies").glob("*.toml")))
+def test_example_study_files_are_valid(path):
+    st = load_study(path)
+    assert st.size >= 2 and st.options.quantities
+
+
+def test_too_large_a_study_is_refused_before_anything_runs():
+    with pytest.raises(DesignError, match="at most 1000000"):
+        study_from_dict({"design": "paper-1links",
+                         "grid": [{"field": "links.crank.length", "from": "200 mm", "to": "220 mm", "steps": 2000},
+                                  {"field": "links.coupler.length", "from": "580 mm", "to": "590 mm", "steps": 1000}]})

@@ -64,6 +64,8 @@ _SAMPLES = ("count", "seed", "field")
 _SAMPLED = ("field", "distribution", "mean", "std", "low", "high", "median", "sigma", "unit", "name")
 _OPTIONS = ("modes", "crank_angles", "tolerance", "forcing_tolerance", "kmax", "response_modes", "response_method",
             "harmonics", "angle", "frc_band", "frc_points")
+#: Largest number of designs in one study (the runner holds about 2 kB per design in memory).
+MAX_DESIGNS = 1_000_000
 _HINT = "fix the fields named above; see docs/studies.md for the layout of a study file"
 
 
@@ -493,8 +495,8 @@ def study_from_dict(data: Mapping[str, Any], *, name: str = "study", base_dir: s
                 if k not in _SAMPLES:
                     problems.append(_unknown(str(k), _SAMPLES, "samples."))
             count = samp.get("count")
-            if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 10_000_000:
-                problems.append(f"samples.count = {count!r}: must be an integer in [1, 10000000]")
+            if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_DESIGNS:
+                problems.append(f"samples.count = {count!r}: must be an integer in [1, {MAX_DESIGNS}]")
                 count = 0
             seed = samp.get("seed")
             if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -516,8 +518,9 @@ def study_from_dict(data: Mapping[str, Any], *, name: str = "study", base_dir: s
     if "sample" in names:
         problems.append("name 'sample': reserved for the sample dimension")
     size = int(np.prod([len(a.values_si) for a in grid if a] + ([count] if sampled else []) or [1]))
-    if size > 10_000_000:
-        problems.append(f"the study has {size} designs; at most 10000000")
+    if size > MAX_DESIGNS:
+        problems.append(f"the study has {size} designs; at most {MAX_DESIGNS} in one study (the runner keeps "
+                        "about 2 kB per design in memory); split it into several studies")
     nm = data.get("name", name)
     if not isinstance(nm, str) or not nm:
         problems.append(f"name = {nm!r}: must be a non-empty string")
