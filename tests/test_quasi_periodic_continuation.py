@@ -275,3 +275,29 @@ def test_stability_change_at_the_mathieu_tongue_edge():
     assert sc.kind == "stability_change" and sc.mechanism == "single"
     assert abs(sc.parameter - edge) < 1e-8
     assert br.stable[0] and not br.stable[-1]
+
+
+def test_secondary_hopf_of_a_torus_at_the_quenching_threshold():
+    """Van der Pol q'' - mu (1 - q^2) q' + q = F0 cos(Omega0 t) + 10 cos(Omega1 t), Omega0 = 3.1,
+    Omega1 = 3.1 sqrt(2) (no resonance of the free frequency 1 with any line or combination up to
+    order 2).  First-order averaging of the variational equation (the free oscillation in the
+    non-resonant forced field, Nayfeh & Mook 1979 ch. 4, asynchronous quenching): growth rate
+    (mu / 2)(1 - (A0^2 + A1^2) / 2), A_i the line amplitudes.  The torus is stable while the lines
+    quench the free oscillation; lowering F0 it loses stability by a complex pair (mechanism 'pair':
+    a 3-torus is born) where the rate crosses 0.  Tolerances: the rate 1e-5 absolute (O(mu^2)
+    = 4e-4 times a small coefficient; measured 3e-7), the threshold 1e-4 relative (measured 4e-6)."""
+    mu = 0.02
+    pr = mn.PeriodicProblem.from_second_order(
+        [[1.0]], [[0.0]], [[1.0]], nonlinear=lambda q, v, t, p: [-p["mu"] * (1 - q[0] ** 2) * v[0]],
+        forcing=[("Omega0", ("F0", [1.0]), [0.0]), ("Omega1", [10.0], [0.0])],
+        params={"Omega0": 3.1, "Omega1": 3.1 * np.sqrt(2), "F0": 16.0, "mu": mu}, frequency="Omega0",
+        torus=("Omega0", "Omega1"))
+    br = continue_torus(pr, "F0", (16.0, 6.0), options=TorusContinuationOptions(harmonics=5, step=0.1, max_step=0.5))
+    rate = 0.5 * mu * (1 - 0.5 * (br.line_amplitude("Omega0") ** 2 + br.line_amplitude("Omega1") ** 2))
+    assert_allclose(br.exponents.real.max(axis=1), rate, atol=1e-5)
+    (sc,) = br.special_points
+    assert sc.kind == "stability_change" and sc.mechanism == "pair"
+    i = int(np.flatnonzero(np.diff(np.sign(rate)))[0])
+    f_avg = br.parameter[i] - rate[i] * (br.parameter[i + 1] - br.parameter[i]) / (rate[i + 1] - rate[i])
+    assert abs(sc.parameter / f_avg - 1) < 1e-4
+    assert br.stable[0] and not br.stable[-1]
