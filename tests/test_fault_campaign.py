@@ -651,7 +651,11 @@ def test_analyze_output_folder_lifecycle(tmp_path):
     # Ctrl-C in the middle of a --force run: the old output stays complete and alone
     before = sorted(p.name for p in (tmp_path / "out-2").rglob("*"))
     proc = _analyze(tmp_path / "out-2", "--force", wait=False)
-    time.sleep(20)
+    for _ in range(600):  # interrupt once it is writing (its staging folder exists), whatever the load
+        if any(p.name.startswith(".out-2.motorlink-partial-") for p in tmp_path.iterdir()):
+            break
+        time.sleep(0.2)
+    time.sleep(2)
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=300)
     after = sorted(p.name for p in (tmp_path / "out-2").rglob("*"))
@@ -659,7 +663,10 @@ def test_analyze_output_folder_lifecycle(tmp_path):
     record("Ctrl-C", proc.returncode == 130 and before == after and not leftovers, f"{proc.returncode} {leftovers}")
     # two concurrent runs into one folder: one is refused with a clear message
     a = _analyze(tmp_path / "conc", wait=False)
-    time.sleep(5)
+    for _ in range(600):  # the second run starts while the first holds the lock
+        if (tmp_path / ".conc.motorlink.lock").exists():
+            break
+        time.sleep(0.2)
     b = _analyze(tmp_path / "conc")
     a_out, a_err = a.communicate(timeout=1200)
     record("concurrent run refused", b.returncode == 1 and "another motorlink run" in b.stderr and a.returncode == 0
