@@ -245,7 +245,7 @@ def test_combination_arguments_and_bad_files(tmp_path):
         torus_problem_from_oscillator_file(TWO_TONE, frequencies="Omega0,W9")
 
 
-def test_cli_frc_quasi_periodic(capsys):
+def test_cli_frc_quasi_periodic(capsys, tmp_path):
     rc = main(["frc", TWO_TONE, "--quasi-periodic", "--parameter", "Omega0", "--range", "0.6:0.7",
                "--harmonics", "3", "--json"])
     assert rc == 0
@@ -254,6 +254,12 @@ def test_cli_frc_quasi_periodic(capsys):
     assert d["frequency_names"] == ["Omega0", "Omega1"] and all(d["stable"])
     rc = main(["frc", TWO_TONE, "--quasi-periodic", "Omega0,Omega1", "--range", "0.6:0.65", "--harmonics", "3"])
     assert rc == 0 and "QuasiPeriodicBranch" in capsys.readouterr().out
+    assert main(["frc", TWO_TONE, "--quasi-periodic", "--range", "0.6:0.65", "--harmonics", "3", "--coordinate", "u_dot",
+                 "--plot", str(tmp_path / "v.png")]) == 0
+    assert (tmp_path / "v.png").stat().st_size > 1000
+    capsys.readouterr()
+    assert main(["frc", TWO_TONE, "--quasi-periodic", "--range", "0.6:0.65", "--coordinate", "w"]) == 1
+    assert "not a state" in capsys.readouterr().err
     assert main(["frc", "paper-1links", "--quasi-periodic", "--range", "1:2"]) == 1
     assert "magnetic path" in capsys.readouterr().err
     assert main(["frc", TWO_TONE, "--quasi-periodic", "--range", "0.6:0.7", "--collocation", "10,3"]) == 1

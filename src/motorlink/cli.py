@@ -215,7 +215,7 @@ def _cmd_frc(args: argparse.Namespace) -> str:
 
         return qp_frc_command(args.source, args.parameter, args.range, frequencies=args.quasi_periodic,
                               harmonics=args.harmonics, collocation=args.collocation, as_json=args.json,
-                              plot=args.plot, design=_is_design(args.source))
+                              plot=args.plot, design=_is_design(args.source), coordinate=args.coordinate)
     if _is_design(args.source):
         from .analysis.design_response import paper_frequency_response
 

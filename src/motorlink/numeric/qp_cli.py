@@ -131,12 +131,13 @@ def torus_problem_from_oscillator_file(path, *, frequencies: Sequence[str] | str
 
 def qp_frc_command(source: str, parameter: str | None, range_, *, frequencies: str | None = None,
                    harmonics: int | None = None, collocation=None, as_json: bool = False, plot: str | None = None,
-                   design: bool = False) -> str:
+                   design: bool = False, coordinate: Sequence[str | int] | None = None) -> str:
     """``motorlink frc FILE --quasi-periodic [W0,W1] --parameter NAME --range A:B [--harmonics H]``.
 
     Continues the quasi-periodic torus of an oscillator file in NAME (default: the first torus
     frequency) with 2-D harmonic balance (H harmonics, default :data:`DEFAULT_HARMONICS`) and
-    Hill stability; returns the summary text or the JSON; writes the figure to ``plot``.
+    Hill stability; returns the summary text or the JSON; writes the figure to ``plot`` (peak-to-peak
+    of the first state of ``coordinate``, a name or an index; default the first state).
     """
     from motorlink.numeric.cli import parse_range
     from motorlink.numeric.qp_continuation import TorusContinuationOptions, continue_torus
@@ -155,9 +156,23 @@ def qp_frc_command(source: str, parameter: str | None, range_, *, frequencies: s
     problem = torus_problem_from_oscillator_file(source, frequencies=None if auto else frequencies)
     parameter = parameter or problem.torus_frequencies[0]
     problem.index(parameter)
+    state = _state_index(problem, coordinate[0]) if coordinate else 0
     a, b = parse_range(range_)
     H = DEFAULT_HARMONICS if harmonics is None else harmonics
     branch = continue_torus(problem, parameter, (a, b), options=TorusContinuationOptions(harmonics=int(H)))
     if plot:
-        branch.plot(plot)
+        branch.plot(plot, coordinate=state)
     return branch.to_json() if as_json else branch.summary()
+
+
+def _state_index(problem, state) -> int:
+    names = list(problem.state_names)
+    if str(state) in names:
+        return names.index(str(state))
+    try:
+        i = int(state)
+    except (TypeError, ValueError):
+        i = -1
+    if not 0 <= i < len(names):
+        raise DesignError(f"--coordinate {state!r}: not a state; states are {names} (or indices 0..{len(names) - 1})")
+    return i
