@@ -161,14 +161,16 @@ class HarmonicBalanceDiscretization(Discretization):
         self.variational = st == "variational" or (st == "auto" and self.nx >= 16)
 
     def variational_collocation(self):
-        """The collocation (degree 4, ``stability_intervals`` intervals) whose monodromy at the HB
+        """The collocation (degree 4, ``stability_intervals`` intervals, default ``max(20, 8 H)``) whose monodromy at the HB
         orbit gives the multipliers of ``stability = "variational"`` (built once, cached)."""
         from dataclasses import replace
 
         from motorlink.numeric.options import CollocationOptions
         from motorlink.numeric.solvers import make_discretization
 
-        N = self.options.stability_intervals or max(10, 2 * self.H)
+        # the variational equations carry the orbit's harmonics (cubic terms: up to 3H): degree-4
+        # collocation needs ~8 intervals per harmonic for multipliers to ~1e-6 (measured)
+        N = self.options.stability_intervals or max(20, 8 * self.H)
         return make_discretization(self.problem, self.parameter, params=dict(zip(self.problem.param_names, self.p_base)),
                                    collocation=replace(CollocationOptions(), intervals=N, degree=4))
 

@@ -91,7 +91,7 @@ class HarmonicBalanceOptions:
         (collocation of ``dx' = J(t) dx`` with ``stability_intervals`` intervals of degree 4, eigenvalues
         of an nx x nx matrix).  "auto" picks "variational" for nx >= 16.
     stability_intervals : int
-        Intervals of that collocation (>= 2; default 0: ``max(10, 2 H)``).
+        Intervals of that collocation (>= 2; default 0: ``max(20, 8 H)``, multipliers to ~1e-6).
     """
 
     harmonics: int = 7
