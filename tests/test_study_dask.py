@@ -93,6 +93,7 @@ def test_a_worker_killed_during_a_task(client, tmp_path):
     check_serial(ds, st)
 
 
+@pytest.mark.slow
 def test_cli_against_a_scheduler_address_with_resume(client, tmp_path, capsys):
     """``motorlink study FILE --scheduler ADDRESS --out DIR``, then ``--resume`` (nothing left)."""
     from motorlink.cli import main

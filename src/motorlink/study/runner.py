@@ -82,13 +82,18 @@ class StudyWorkerPlugin(WorkerPlugin):
     """Builds a study's heavy objects once per worker process (element models, CasADi
     Functions of the assembly and of the harmonic balance) by evaluating the base design;
     sets BLAS to one thread.  Registered with ``client.register_plugin``; a worker that
-    joins later (or is restarted after a crash) runs it too."""
+    joins later (or is restarted after a crash) runs it too; registering it again for the same
+    base design and options does nothing (idempotent, named by their hash)."""
 
-    name = "motorlink-study"
+    idempotent = True  # a worker that already has it (same base design and options) is not warmed again
 
     def __init__(self, study: Study) -> None:
+        import hashlib
+
         self.base = study.base
         self.options = study.options
+        key = hashlib.sha256(repr((study.base, study.options)).encode()).hexdigest()[:16]
+        self.name = f"motorlink-study-{key}"
 
     def setup(self, worker: Any = None) -> None:
         for k, v in _THREAD_ENV.items():
@@ -416,7 +421,8 @@ def run(study: Study | str | Path, client: Any = None, *, out: str | Path | None
             if client is None:
                 client = _make_client(st, workers, scheduler, own)
             else:
-                client.register_plugin(StudyWorkerPlugin(st), name=StudyWorkerPlugin.name)
+                plugin = StudyWorkerPlugin(st)
+                client.register_plugin(plugin, name=plugin.name)
             n_workers = max(1, len(client.scheduler_info().get("workers", {})))
             t0 = time.perf_counter()
             bar.t0 = t0
@@ -456,7 +462,8 @@ def _make_client(st: Study, workers: int | None, scheduler: str | None, own: lis
         own.append(cluster)
         client = Client(cluster)
     own.append(client)
-    client.register_plugin(StudyWorkerPlugin(st), name=StudyWorkerPlugin.name)
+    plugin = StudyWorkerPlugin(st)
+    client.register_plugin(plugin, name=plugin.name)
     return client
 
 
