@@ -68,3 +68,14 @@ def test_cli_verify_json(tmp_path):
     # Mathieu growth rate eps/2 sqrt(1 - delta1^2) (N&M Sec. 5.2) against the Floquet exponent ln|mu|/T
     assert growth[0]["mms"] == pytest.approx(0.05, rel=1e-12) and abs(growth[0]["numeric"] - 0.05) < 1e-3
     assert data["evaluate"][0]["data"]["values"][0]["detuning"] == "delta1"
+
+
+def test_subharmonic_response_is_verified_on_the_period_3_orbit():
+    """Omega ~ 3 w0 (N&M Sec. 4.1.3, eps = 0.05): Newton on the period-3 orbit from the numeric
+    period-1 orbit plus the multiple-scales free oscillation. Away from the minimum amplitude the
+    first-order amplitude is within 1.5 % of the numeric harmonic Omega/3 (the shooting check of
+    tests/test_mms_textbook.py measured 1.4 % at sigma = 2)."""
+    rep = verify_file(EX / "duffing_subharmonic.toml")
+    rows = [r for r in rep.rows if "sub-harmonic amplitude" in r.quantity]
+    assert len(rows) == 4 and not rep.flagged
+    assert all(abs(r.difference) < 0.02 for r in rows[1:])

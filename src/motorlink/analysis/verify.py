@@ -16,9 +16,10 @@ continuation, Floquet multipliers), with their difference:
 * ``eigenvalues`` with ``state = "trivial"``: the Floquet exponent ``ln|mu|/T`` against the
   growth rate ``eps max Re(lambda)``.
 
-Kinds the numeric engine cannot express (``steady_states`` of several modes,
-``first_order_solution``, sub-harmonic responses that need a branch switch) are listed as
-such. A difference is flagged when it exceeds ``3 eps**order`` (relative for amplitudes; in
+A sub-harmonic response (``Omega ~ m omega``, one oscillator) is checked by Newton on the
+period-m orbit started from the numeric period-1 orbit plus the multiple-scales free
+oscillation. Kinds the numeric engine cannot express here (``steady_states`` of several modes,
+``first_order_solution``, eigenvalues of non-trivial states) are listed as such. A difference is flagged when it exceeds ``3 eps**order`` (relative for amplitudes; in
 detuning units ``(Omega - Omega_r)/eps``, relative to ``max(1, |sigma|)``, for frequencies):
 a first-order expansion is wrong by O(eps), a second-order one by O(eps**2)
 (docs/validation.md gives the measured constants, 0.5-1.5).
@@ -193,9 +194,12 @@ def _response_rows(i, what, path, res, request, eps, order, mn) -> list[VerifyRo
     X0 = exc(0.0)
     ratio = om / X0
     n = round(ratio)
+    m = round(1 / ratio) if ratio > 0 else 0
+    if n < 1 and m > 1 and abs(1 / ratio - m) <= 1e-9 * m:
+        return _subharmonic_rows(i, what, path, res, rel, request, eps, order, mn, X, exc, m)
     if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
-        raise _Skip(f"the response at omega = {om:g} is not a harmonic of the excitation {X} = {X0:g} "
-                    "(a sub-harmonic branch needs a branch switch; not automated)")
+        raise _Skip(f"the response at omega = {om:g} is not a harmonic or a sub-harmonic of the excitation "
+                    f"{X} = {X0:g}")
     params = request.get("parameters") or {}
     closed = len(rel.branches) == 2
     try:
@@ -281,6 +285,68 @@ def _single_valued_amplitudes(i, what, rel, params, exc, lo, hi, frc, amp, X, ep
         except ConvergenceError:
             continue
         rows.append(_row(i, what, f"amplitude at {X} = {x:.6g}", float(d["a"][0]), amp(w), "relative", eps, order))
+    return rows
+
+
+def _subharmonic_rows(i, what, path, res, rel, request, eps, order, mn, X, exc, m, count=4) -> list[VerifyRow]:
+    """Sub-harmonic response (``Omega ~ m omega``) of one oscillator: Newton on the period-m orbit.
+
+    The guess is the numeric period-1 orbit (the hard-forced response) plus the multiple-scales
+    free oscillation ``a cos(Omega t/m + beta0)``, ``beta0 = gamma/c`` from ``gamma = c beta + s T1``
+    at ``t = 0``; the amplitude compared is harmonic 1 of the period-m orbit (frequency Omega/m).
+    An orbit that falls back to the period-1 response (harmonic 1 below 10 % of a) is flagged.
+    """
+    if what != "frequency_response" or res.ordered.n != 1:
+        raise _Skip("sub-harmonic responses are verified for frequency_response of one oscillator only")
+    key = next(k for k in request if k == rel.detuning.name)
+    spec = request[key]
+    grid = (np.linspace(float(spec["from"]), float(spec["to"]), 201) if isinstance(spec, dict)
+            else np.asarray(spec, float))
+    params = request.get("parameters") or {}
+    d = rel.amplitudes(grid, params)
+    nontrivial = [(s_, a_) for s_, a_, st_ in zip(d["sigma"], d["a"], d["stable"]) if st_ and a_ > 0]
+    if not nontrivial:
+        raise _Skip("the multiple-scales response has no stable non-trivial sub-harmonic state on the sweep")
+    vals = _values(res, request)
+    problem = mn.problem_from_oscillator_file(path, frequency=X.name)
+    p = _params_for(problem, eps, vals, {X.name})
+    opts = mn.CollocationOptions(intervals=40, degree=5)
+    d1 = mn.CollocationDiscretization(problem, X.name, params=p, options=opts).build()
+    dm = mn.CollocationDiscretization(problem.with_subharmonic(m), X.name, params=p, options=opts).build()
+    c = sp.expand(res.gamma_definitions[0]).coeff(res.beta[0])
+    cg = sp.lambdify((rel.amplitude, rel.detuning), rel.cos_gamma.xreplace(
+        {k: v for k, v in vals.items() if k not in (rel.amplitude, rel.detuning)}), "numpy", dummify=True)
+    sg = sp.lambdify((rel.amplitude, rel.detuning), rel.sin_gamma.xreplace(
+        {k: v for k, v in vals.items() if k not in (rel.amplitude, rel.detuning)}), "numpy", dummify=True)
+    picks = [nontrivial[int(k)] for k in np.linspace(0, len(nontrivial) - 1, count).round().astype(int)]
+    rows = []
+    for s_, a_ in dict(picks).items():
+        x = exc(float(s_))
+        w1 = d1.initial_guess(x)
+        w1, _ = d1.solve_fixed(w1)
+        t1, X1 = d1.samples(w1, fine=True)
+        T = float(d1.period(w1))
+        gam = math.atan2(float(sg(a_, s_)), float(cg(a_, s_)))
+        beta0 = gam / float(c)
+        tau = np.linspace(0.0, 1.0, 40 * m * 5 + 1)
+        t = tau * m * T
+        base = np.column_stack([np.interp(np.mod(t, T), t1, X1[:, j], period=T) for j in range(X1.shape[1])])
+        nu = x / m
+        base[:, 0] += a_ * np.cos(nu * t + beta0)
+        base[:, 1] += -a_ * nu * np.sin(nu * t + beta0)
+        try:
+            w, _ = dm.solve_fixed(dm.initial_guess(x, (tau, base)))
+        except ConvergenceError:
+            rows.append(VerifyRow(i, what, f"sub-harmonic amplitude at {X} = {x:.6g}", float(a_), float("nan"),
+                                  float("nan"), "relative", 0.0, True))
+            continue
+        a_num = float(abs(dm.harmonics(w, 1)[1, 0]))
+        if a_num < 0.1 * a_:
+            rows.append(VerifyRow(i, what, f"sub-harmonic amplitude at {X} = {x:.6g} (Newton fell back to the "
+                                  "period-1 orbit)", float(a_), a_num, float("nan"), "relative", 0.0, True))
+            continue
+        rows.append(_row(i, what, f"sub-harmonic amplitude at {X} = {x:.6g}", float(a_), a_num, "relative", eps,
+                         order))
     return rows
 
 
