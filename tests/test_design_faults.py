@@ -118,7 +118,7 @@ def test_unitless_lengths_are_refused_with_the_unit_meant():
 
 def test_power_factor_above_one_is_refused():
     # P/(sqrt3 V I) = 750 / (1.7320508 * 380 * 0.5) = 2.2795 (hand calculation); I > 750/(sqrt3*380) = 1.1395 A
-    with pytest.raises(DesignError, match=r"motor.rated_current = 0.5 A: implies a power factor .* = 2.279 > 1.*1.14 A"):
+    with pytest.raises(DesignError, match=r"motor.rated_current = 0.5 A with motor.rated_power = 750 W .*power factor .* = 2.279 > 1.*1.14 A"):
         design_from_dict(_data(**{"motor.rated_current": "0.5 A"}))
 
 

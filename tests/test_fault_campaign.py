@@ -752,7 +752,8 @@ def test_fuzzed_designs_load_cleanly_or_name_the_field(tmp_path):
                 warnings.simplefilter("ignore")
                 d = design_from_dict(data)
         except DesignError as exc:
-            if path not in str(exc):
+            parent, _, key = path.rpartition(".")
+            if path not in str(exc) and not (f"{parent}:" in str(exc) and key in str(exc)):  # "table: key ..." too
                 counts["defect"] += 1
                 defects.append(f"{path}={value!r}: error does not name the field: {str(exc)[:200]}")
             else:

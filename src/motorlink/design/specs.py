@@ -798,10 +798,10 @@ def _plausibility_problems(d: "Design") -> list[str]:
     if _finite(m.rated_power, m.rated_voltage, m.rated_current):
         apparent = math.sqrt(3.0) * m.rated_voltage * m.rated_current
         if m.rated_power > apparent:
-            p.append(f"motor.rated_current = {m.rated_current:.6g} A: implies a power factor P_N/(sqrt3 V I) = "
-                     f"{m.rated_power / apparent:.4g} > 1 even at 100 % efficiency (rated_power = "
-                     f"{m.rated_power:.6g} W, rated_voltage = {m.rated_voltage:.6g} V line-to-line); the line current "
-                     f"must exceed {m.rated_power / (math.sqrt(3.0) * m.rated_voltage):.4g} A")
+            p.append(f"motor.rated_current = {m.rated_current:.6g} A with motor.rated_power = {m.rated_power:.6g} W "
+                     f"and motor.rated_voltage = {m.rated_voltage:.6g} V (line-to-line): implies a power factor "
+                     f"P_N/(sqrt3 V I) = {m.rated_power / apparent:.4g} > 1 even at 100 % efficiency; the line "
+                     f"current must exceed {m.rated_power / (math.sqrt(3.0) * m.rated_voltage):.4g} A")
     return p
 
 
