@@ -189,6 +189,21 @@ def test_branch_outputs(one_tone_limit, tmp_path):
     assert QuasiPeriodicBranch.load(p).status == br.status
 
 
+def test_refine_a_branch_from_a_coarse_torus():
+    """Start a finer continuation on the UPPER branch of a coarse one (Newton from zero finds another
+    torus there): the finer branch starts on the same torus (amplitudes within the coarse error)."""
+    pr = duffing_two_tone(0.2)
+    coarse = continue_torus(pr, "Omega0", (0.9, 1.4), options=TorusContinuationOptions(harmonics=3, stability=False))
+    upper = [i for i in range(len(coarse)) if coarse.parameter[i] > 1.125 and coarse.line_amplitude("Omega0")[i] > 2]
+    i = upper[0]
+    w = float(coarse.parameter[i])
+    fine = continue_torus(pr, "Omega0", (w, 1.13), start=coarse.torus(i),
+                          options=TorusContinuationOptions(harmonics=5, stability=False))
+    assert abs(fine.line_amplitude("Omega0")[0] - coarse.line_amplitude("Omega0")[i]) < 1e-2
+    from_zero = continue_torus(pr, "Omega0", (w, 1.13), options=TorusContinuationOptions(harmonics=5, stability=False))
+    assert abs(from_zero.line_amplitude("Omega0")[0] - fine.line_amplitude("Omega0")[0]) > 0.5  # another torus
+
+
 def test_inaccurate_branch_says_so():
     br = continue_torus(duffing_two_tone(0.4, alpha=1.0), "Omega0", (0.9, 1.0),
                         options=TorusContinuationOptions(harmonics=1, stability=False, error_tolerance=1e-6))

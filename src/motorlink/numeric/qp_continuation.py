@@ -222,8 +222,10 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
     params : Mapping[str, float], optional
         Values of the other parameters.
     options : TorusContinuationOptions, optional
-    start : ndarray, optional
-        Initial coefficients (K nx,) of the torus at ``start`` (default: Newton from zero).
+    start : ndarray or QuasiPeriodicResponse, optional
+        Initial guess at ``lam_range[0]``: coefficients (K nx,), or a torus of any truncation (e.g. a
+        point of a coarser branch, ``branch.torus(i)``; common lines are copied).  Default: Newton
+        from zero.
     tied : Mapping[str, float], optional
         Parameters that move with the continuation parameter, ``p = factor * lam`` (e.g. the
         magnetic pulsation proportional to the crank speed through a gear ratio:
@@ -257,6 +259,8 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
         if min(lo_hi) <= 0:
             raise DesignError(f"lam_range = {lam_range!r}: the torus frequency {nm} must stay > 0 "
                               f"(it runs {lo_hi[0]:g} .. {lo_hi[1]:g})")
+    if start is not None and hasattr(start, "coefficients"):
+        start = hb.coefficients_from(start)
     c0, _ = hb.solve(start, tr.params(a), tolerance=o.tolerance)
     w = np.append(c0, a)
     e_l = np.zeros(hb.n + 1)

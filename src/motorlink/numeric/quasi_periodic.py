@@ -321,6 +321,20 @@ class TorusHarmonicBalance:
             cache[harmonics] = TorusHarmonicBalance(self.problem, int(harmonics), (self.M0, self.M1))
         return cache[harmonics]
 
+    def coefficients_from(self, torus: "QuasiPeriodicResponse") -> np.ndarray:
+        """Coefficients (K nx,) of another torus (any H) in this basis: common lines copied, others 0."""
+        coef = np.asarray(torus.coefficients, dtype=float)
+        if coef.shape[1] != self.nx:
+            raise DesignError(f"start torus has {coef.shape[1]} states; the problem has {self.nx}")
+        pos = {(int(k[0]), int(k[1])): i for i, k in enumerate(self.idx)}
+        out = np.zeros((self.K, self.nx))
+        out[0] = coef[0]
+        for j, k in enumerate(torus.indices[1:], start=1):
+            i = pos.get((int(k[0]), int(k[1])))
+            if i is not None:
+                out[2 * i - 1], out[2 * i] = coef[2 * j - 1], coef[2 * j]
+        return out.ravel()
+
     def line_amplitudes(self, c: np.ndarray) -> np.ndarray:
         """Amplitude (len(indices), nx) of each line ``k . Omega`` (|c_00| for k = 0)."""
         C = c.reshape(self.K, self.nx)
