@@ -270,13 +270,15 @@ def test_figures_of_a_map_and_a_sampled_study(tmp_path):
     ds = run(st, workers=0, progress=False)
     paths = ds.study.plot_all(tmp_path)
     names = sorted(p.name for p in paths)
-    assert names == ["frequency_bands.png", "histograms.png", "margin_map_mode1.png", "margin_map_mode2.png",
-                     "percentile_bands.png"]
+    assert names == ["frequency_bands.png", "histograms.png", "in_band_map_mode1.png", "in_band_map_mode2.png",
+                     "margin_map_mode1.png", "margin_map_mode2.png", "percentile_bands.png"]
     assert all(p.stat().st_size > 10_000 for p in paths)
     with pytest.raises(FileExistsError):
         ds.study.plot_all(tmp_path)
     with pytest.raises(DesignError, match="two distinct grid axes"):
         ds.study.margin_map("braid_angle", "braid_angle")
+    with pytest.raises(DesignError, match="mode = 9"):
+        ds.study.in_band_map(mode=9)
 
 
 def test_frc_peak_equals_the_response_of_designs_at_those_speeds():

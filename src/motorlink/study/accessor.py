@@ -12,7 +12,7 @@ __all__ = ["StudyAccessor"]
 
 @xr.register_dataset_accessor("study")
 class StudyAccessor:
-    """``ds.study.margin_map(...)``, ``ds.study.frequency_bands(...)``, ``ds.study.histograms()``,
+    """``ds.study.margin_map(...)``, ``ds.study.in_band_map(...)``, ``ds.study.frequency_bands(...)``, ``ds.study.histograms()``,
     ``ds.study.percentile_bands(...)``, ``ds.study.plot_all(folder)``, ``ds.study.failures()``,
     ``ds.study.summary()``."""
 
@@ -24,6 +24,13 @@ class StudyAccessor:
         from ..reports.plotting.study import plot_margin_map
 
         return plot_margin_map(self._ds, x, y, mode=mode, path=path, **kw)
+
+    def in_band_map(self, x: str | None = None, y: str | None = None, *, mode: int = 1, path: Any = None,
+                    **kw: Any) -> Any:
+        """Fraction of the cycle in the resonance band of ``mode`` over two grid axes."""
+        from ..reports.plotting.study import plot_in_band_map
+
+        return plot_in_band_map(self._ds, x, y, mode=mode, path=path, **kw)
 
     def frequency_bands(self, x: str | None = None, *, path: Any = None, **kw: Any) -> Any:
         """Frequency bands of every mode against a grid axis (a Campbell-type picture)."""

@@ -2,6 +2,8 @@
 
 * :func:`plot_margin_map` — the resonance margin of one mode over two grid axes, the
   forbidden region (margin below the tolerance) hatched, the base design marked.
+* :func:`plot_in_band_map` — the fraction of the crank cycle each mode spends inside the
+  ±tolerance band of a forced factor, over two grid axes.
 * :func:`plot_frequency_bands` — the band [min, max] over the crank cycle of every mode
   against a grid axis, with the crank harmonics kΩ1 (a Campbell-type picture over design space).
 * :func:`plot_sample_histograms` — histograms of the frequencies and margins over the samples,
@@ -22,7 +24,7 @@ import numpy as np
 from ...errors import DesignError
 from .style import COLORS, new_figure, save_figure
 
-__all__ = ["plot_margin_map", "plot_frequency_bands", "plot_sample_histograms", "plot_percentile_bands", "plot_study"]
+__all__ = ["plot_margin_map", "plot_in_band_map", "plot_frequency_bands", "plot_sample_histograms", "plot_percentile_bands", "plot_study"]
 
 
 def _axes_meta(ds: Any) -> dict[str, dict]:
@@ -61,6 +63,74 @@ def _need(ds: Any, names: tuple[str, ...], what: str) -> None:
         raise DesignError(f"{what}: the study has no {', '.join(missing)} (add it to quantities)")
 
 
+def _draw_map(ds: Any, name: str, x: str | None, y: str | None, mode: int, how: str, *, cmap: str,
+              label: str, hatch: Any, hatch_label: str, what: str, path: Any, ax: Any,
+              level: float | None = None) -> Any:
+    """A map of ``ds[name]`` (mode ``mode``) over two grid axes; other dims reduced by ``how``;
+    cells where ``hatch(values)`` is true hatched (``hatch`` None: none); ``level`` marked on the
+    colour bar; failed points crossed; base design starred."""
+    _need(ds, (name,), what)
+    dims = _grid_dims(ds)
+    x = x or (dims[0] if dims else None)
+    y = y or (dims[1] if len(dims) > 1 else None)
+    if x is None or y is None or x == y or x not in dims or y not in dims:
+        raise DesignError(f"{what}: needs two distinct grid axes x, y among {dims} (got x={x!r}, y={y!r})")
+    if mode not in ds["mode"].values:
+        raise DesignError(f"mode = {mode!r}: must be one of {ds['mode'].values.tolist()}")
+    da, reduced = _reduce(ds[name].sel(mode=mode), [x, y], how)
+    Z = np.array(da.transpose(y, x).values, float)
+    failed, _ = _reduce(ds["status"] == 3, [x, y], "max")
+    failed = failed.transpose(y, x).values.astype(bool)
+    none = np.isinf(Z)
+    xv, yv = ds[x].values.astype(float), ds[y].values.astype(float)
+    if ax is None:
+        fig, ax = new_figure(width=6.0, height=4.4)
+    else:
+        fig = ax.figure
+    import matplotlib.patches as mpatches
+    import matplotlib.pyplot as plt
+
+    cm = plt.get_cmap(cmap).with_extremes(bad="#d9d9d9")
+    finite = Z[np.isfinite(Z)]
+    vmax = float(finite.max()) if finite.size and finite.max() > 0 else 1.0
+    if level is not None:
+        vmax = max(vmax, 2 * level)
+    mesh = ax.pcolormesh(xv, yv, np.ma.masked_invalid(np.where(none, np.nan, Z)), cmap=cm, vmin=0.0,
+                         vmax=vmax, shading="nearest")
+    cb = fig.colorbar(mesh, ax=ax)
+    cb.set_label(label)
+    if level is not None:
+        cb.ax.axhline(level, color="w", linewidth=1.5)
+    marked = np.where(np.isfinite(Z), hatch(Z), False) if hatch is not None else np.zeros(Z.shape, bool)
+    dx = np.diff(xv).min() / 2 if xv.size > 1 else 0.5
+    dy = np.diff(yv).min() / 2 if yv.size > 1 else 0.5
+    for (j, i) in zip(*np.nonzero(marked)):
+        ax.add_patch(plt.Rectangle((xv[i] - dx, yv[j] - dy), 2 * dx, 2 * dy, fill=False, hatch="///",
+                                   edgecolor="w", linewidth=0.0))
+    if np.any(failed):
+        jj, ii = np.nonzero(failed)
+        ax.plot(xv[ii], yv[jj], "x", color=COLORS[1], markersize=7, mew=1.6, linestyle="none", label="failed point")
+    bx, by = _base_value(ds, x), _base_value(ds, y)
+    if bx is not None and by is not None:
+        ax.plot([bx], [by], marker="*", color="w", markeredgecolor="k", markersize=14, linestyle="none",
+                label="base design")
+    handles, _ = ax.get_legend_handles_labels()
+    if hatch is not None:
+        handles.append(mpatches.Patch(facecolor="none", edgecolor="k", hatch="///", label=hatch_label))
+    if np.any(none):
+        handles.append(mpatches.Patch(facecolor="#d9d9d9", label="no forced factor"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.14), ncol=3, fontsize=7, frameon=False)
+    ax.set_xlabel(_label(ds, x))
+    ax.set_ylabel(_label(ds, y))
+    title = f"{ds.attrs.get('study_name', 'study')}: {what}, mode {mode}"
+    if reduced:
+        title += f" ({'minimum' if how == 'min' else 'maximum'} over {', '.join(reduced)})"
+    ax.set_title(title, fontsize=9)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
 def plot_margin_map(ds: Any, x: str | None = None, y: str | None = None, *, mode: int = 1,
                     tolerance: float | None = None, path: Any = None, ax: Any = None) -> Any:
     """Resonance margin of ``mode`` over the grid axes ``x`` and ``y`` (default the first two).
@@ -70,66 +140,23 @@ def plot_margin_map(ds: Any, x: str | None = None, y: str | None = None, *, mode
     a forced frequency factor comes within the tolerance of ω_mode somewhere on the crank
     cycle.  Failed points are crossed, the base design is the star.
     """
-    _need(ds, ("resonance_margin",), "margin map")
-    dims = _grid_dims(ds)
-    x = x or (dims[0] if dims else None)
-    y = y or (dims[1] if len(dims) > 1 else None)
-    if x is None or y is None or x == y or x not in dims or y not in dims:
-        raise DesignError(f"margin map: needs two distinct grid axes x, y among {dims} (got x={x!r}, y={y!r})")
-    if mode not in ds["mode"].values:
-        raise DesignError(f"mode = {mode!r}: must be one of {ds['mode'].values.tolist()}")
     tol = float(ds.attrs.get("tolerance", 0.05) if tolerance is None else tolerance)
-    da, reduced = _reduce(ds["resonance_margin"].sel(mode=mode), [x, y], "min")
-    da = da.transpose(y, x)
-    failed, _ = _reduce(ds["status"] == 3, [x, y], "max")
-    failed = failed.transpose(y, x).values.astype(bool)
-    Z = np.array(da.values, float)
-    none_forced = np.isinf(Z)
-    xv, yv = ds[x].values.astype(float), ds[y].values.astype(float)
-    if ax is None:
-        fig, ax = new_figure(width=6.0, height=4.4)
-    else:
-        fig = ax.figure
-    import matplotlib.pyplot as plt
+    return _draw_map(ds, "resonance_margin", x, y, mode, "min", cmap="viridis",
+                     label=f"resonance margin of mode {mode} (relative)", hatch=lambda z: z < tol,
+                     hatch_label=f"margin < {tol:g} (forbidden)", what="resonance margin", path=path, ax=ax,
+                     level=tol)
 
-    cmap = plt.get_cmap("viridis").with_extremes(bad="#d9d9d9")
-    finite = Z[np.isfinite(Z)]
-    vmax = max(float(finite.max()) if finite.size else 1.0, 2 * tol)
-    mesh = ax.pcolormesh(xv, yv, np.ma.masked_invalid(np.where(none_forced, np.nan, Z)), cmap=cmap, vmin=0.0,
-                         vmax=vmax, shading="nearest")
-    cb = fig.colorbar(mesh, ax=ax)
-    cb.set_label(f"resonance margin of mode {mode} (relative)")
-    cb.ax.axhline(tol, color="w", linewidth=1.5)
-    forbidden = np.where(np.isfinite(Z), (Z < tol).astype(float), 0.0)
-    if np.any(forbidden > 0):
-        dx = np.diff(xv).min() / 2 if xv.size > 1 else 0.5
-        dy = np.diff(yv).min() / 2 if yv.size > 1 else 0.5
-        for (j, i) in zip(*np.nonzero(forbidden > 0)):
-            ax.add_patch(plt.Rectangle((xv[i] - dx, yv[j] - dy), 2 * dx, 2 * dy, fill=False, hatch="///",
-                                       edgecolor="w", linewidth=0.0))
-    if np.any(failed):
-        jj, ii = np.nonzero(failed)
-        ax.plot(xv[ii], yv[jj], "x", color=COLORS[1], markersize=7, mew=1.6, linestyle="none", label="failed point")
-    bx, by = _base_value(ds, x), _base_value(ds, y)
-    if bx is not None and by is not None:
-        ax.plot([bx], [by], marker="*", color="w", markeredgecolor="k", markersize=14, linestyle="none",
-                label="base design")
-    import matplotlib.patches as mpatches
 
-    handles, labels = ax.get_legend_handles_labels()
-    handles.append(mpatches.Patch(facecolor="none", edgecolor="k", hatch="///", label=f"margin < {tol:g} (forbidden)"))
-    if np.any(none_forced):
-        handles.append(mpatches.Patch(facecolor="#d9d9d9", label="no forced factor"))
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.14), ncol=3, fontsize=7, frameon=False)
-    ax.set_xlabel(_label(ds, x))
-    ax.set_ylabel(_label(ds, y))
-    title = f"{ds.attrs.get('study_name', 'study')}: resonance margin, mode {mode}"
-    if reduced:
-        title += f" (minimum over {', '.join(reduced)})"
-    ax.set_title(title, fontsize=9)
-    if path is not None:
-        save_figure(fig, path)
-    return fig
+def plot_in_band_map(ds: Any, x: str | None = None, y: str | None = None, *, mode: int = 1, path: Any = None,
+                     ax: Any = None) -> Any:
+    """Fraction of the crank cycle that mode ``mode`` spends within ±tolerance of a forced factor,
+    over two grid axes (other dims: the maximum).  Where the margin is 0 everywhere (a band over
+    the cycle wider than Ω1), this is the map to read."""
+    tol = float(ds.attrs.get("tolerance", 0.05))
+    return _draw_map(ds, "in_band_fraction", x, y, mode, "max", cmap="magma_r",
+                     label=f"fraction of the cycle within ±{tol:g} of a forced factor, mode {mode}",
+                     hatch=None, hatch_label="", what="time in the resonance band",
+                     path=path, ax=ax)
 
 
 def plot_frequency_bands(ds: Any, x: str | None = None, *, kmax: int | None = None, path: Any = None,
@@ -282,6 +309,7 @@ def plot_study(ds: Any, folder: str | Path) -> list[Path]:
     if len(dims) >= 2 and "resonance_margin" in ds:
         for m in ds["mode"].values:
             jobs.append((f"margin_map_mode{m}.png", lambda p, m=int(m): plot_margin_map(ds, mode=m, path=p)))
+            jobs.append((f"in_band_map_mode{m}.png", lambda p, m=int(m): plot_in_band_map(ds, mode=m, path=p)))
     if dims and "frequency_min" in ds:
         jobs.append(("frequency_bands.png", lambda p: plot_frequency_bands(ds, path=p)))
     if "sample" in ds.dims and ("frequency_mean" in ds or "resonance_margin" in ds):
