@@ -323,3 +323,20 @@ def test_too_large_a_study_is_refused_before_anything_runs():
         study_from_dict({"design": "paper-1links",
                          "grid": [{"field": "links.crank.length", "from": "200 mm", "to": "220 mm", "steps": 2000},
                                   {"field": "links.coupler.length", "from": "580 mm", "to": "590 mm", "steps": 1000}]})
+
+
+def test_a_design_file_next_to_the_study_and_a_partial_point(tmp_path):
+    """The base design may be a file beside the study; a point whose response cannot be computed
+    (an odd coupler mesh has no midpoint node) keeps its frequencies and is marked partial."""
+    from motorlink.design import write_preset
+
+    write_preset("paper-1links", tmp_path / "mine.toml")
+    f = tmp_path / "s.toml"
+    f.write_text('design = "mine.toml"\nquantities = ["frequencies", "response"]\n'
+                 '[[grid]]\nfield = "mesh.coupler"\nvalues = [4, 5]\n[options]\nmodes = 2\ncrank_angles = 8\n')
+    st = load_study(f)
+    assert st.base.name == "paper-1links" and st.grid[0].kind == "int"
+    ds = run(st, workers=0, progress=False)
+    assert ds["status"].values.tolist() == [STATUS["ok"], STATUS["partial"]]
+    assert "midpoint" in str(ds["reason"].values[1])
+    assert np.all(np.isfinite(ds["frequency_min"].values)) and np.isnan(ds["response_rms"].values[1])

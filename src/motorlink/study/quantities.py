@@ -490,8 +490,12 @@ def evaluate_design(design: Any, options: QuantityOptions) -> tuple[dict[str, np
     if "response" in q or "frc_peak" in q:
         cr = modal_coefficients(ms, tuple(range(1, r_resp + 1)))
         H = options.harmonics or N + 2
-        resp = _Response(system, cr, ms.phi[:, :r_resp], H, options.angle, options.response_method)
         t0 = time.perf_counter()
+        try:
+            resp = _Response(system, cr, ms.phi[:, :r_resp], H, options.angle, options.response_method)
+        except DesignError as exc:  # e.g. no coupler-midpoint node: the other quantities stand
+            problems.append(f"response: {str(exc).splitlines()[0]}")
+            return values, timing, problems
         if "response" in q:
             try:
                 rms, peak, err = resp.at(design.operating.crank_speed)
