@@ -207,3 +207,7 @@ def test_simulation_shorter_than_a_revolution():
     with pytest.raises(DesignError, match=r"1\.2e\+07 samples"):
         limits.check_simulation(120.0, 1e5, 288 * 2 * math.pi / 60, 20)
     limits.check_simulation(60 / 288, 1000.0, 288 * 2 * math.pi / 60, 20)  # exactly one revolution is fine
+    # the Python API integrates short spans (min_revolutions=0), but not fewer than 2 samples
+    limits.check_simulation(0.008, 1000.0, 288 * 2 * math.pi / 60, 20, min_revolutions=0)
+    with pytest.raises(DesignError, match=r"1e-06 output samples; at least 2"):
+        limits.check_simulation(1e-9, 1000.0, 288 * 2 * math.pi / 60, 20, min_revolutions=0)

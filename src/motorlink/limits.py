@@ -158,6 +158,11 @@ def check_simulation(duration: float, sample_rate: float, crank_speed: float, n_
             f"({crank_speed * 30 / math.pi:.4g} rpm); the response and its spectrum need at least one revolution "
             f"(default: 10 revolutions = {10 * period:.4g} s)")
     samples = duration * sample_rate
+    if samples < 2:
+        raise DesignError(
+            f"duration = {duration:.4g} s at {sample_rate:.4g} samples/s: {samples:.3g} output samples; at least 2 are "
+            f"needed (duration >= {2 / sample_rate:.4g} s), and a spectrum needs at least one crank revolution "
+            f"({period:.4g} s)")
     if limits_enforced() and samples > MAX_SAMPLES:
         raise DesignError(
             f"duration = {duration:.4g} s at {sample_rate:.4g} samples/s: {samples:.3g} samples of {n_states} states "
