@@ -47,13 +47,25 @@ def test_duffing_backbone_error_is_the_lindstedt_term():
 
 def test_superharmonic_peak_is_flagged_and_not_expressible_kinds_are_listed():
     """Duffing super-harmonic (3 Omega ~ w0, eps = 0.02): the first-order peak amplitude is 19 % above
-    the numeric one (harmonic 3 of the response), more than 3 eps = 6 %: flagged. A steady_states
-    request of two modes is listed as not verified, with the reason."""
+    the numeric one (harmonic 3 of the response), more than 3 eps = 6 %: flagged. A
+    first_order_solution request is listed as not verified, with the reason."""
     rep = verify_file(EX / "duffing_superharmonic.toml")
     peak = next(r for r in rep.rows if r.quantity == "peak amplitude")
     assert peak.flagged and peak.difference < -0.1
-    sat = verify_file(EX / "internal_resonance_saturation.toml")
-    assert not sat.rows and sat.skipped and "not automated" in sat.skipped[0][2]
+    m = verify_file(EX / "quadratic_cubic_backbone.toml")
+    assert any(w == "first_order_solution" and "not a number" in why for _, w, why in m.skipped)
+
+
+@pytest.mark.slow
+def test_saturation_steady_states_on_the_period_2_orbit():
+    """1:2 internal resonance (N&M Sec. 6.5, eps = 0.05): Newton on the period-2 orbit from the
+    multiple-scales fixed point. At sigma2 = 0 (exact tuning) the saturated a2 = 4 sqrt(mu1^2) = 0.2
+    (N&M) and the numeric harmonic Omega of u2 agrees to 0.2 %; u1 (harmonic Omega/2) to 1e-4."""
+    rep = verify_file(EX / "internal_resonance_saturation.toml")
+    assert len(rep.rows) == 6 and not rep.flagged
+    at0 = [r for r in rep.rows if r.quantity.endswith("Omega = 2")]
+    u2 = next(r for r in at0 if "u2" in r.quantity)
+    assert u2.mms == pytest.approx(0.2, rel=1e-9) and u2.numeric == pytest.approx(0.2, rel=5e-3)
 
 
 def test_cli_verify_json(tmp_path):
@@ -70,6 +82,7 @@ def test_cli_verify_json(tmp_path):
     assert data["evaluate"][0]["data"]["values"][0]["detuning"] == "delta1"
 
 
+@pytest.mark.slow
 def test_subharmonic_response_is_verified_on_the_period_3_orbit():
     """Omega ~ 3 w0 (N&M Sec. 4.1.3, eps = 0.05): Newton on the period-3 orbit from the numeric
     period-1 orbit plus the multiple-scales free oscillation. Away from the minimum amplitude the

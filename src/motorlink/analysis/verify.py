@@ -18,8 +18,9 @@ continuation, Floquet multipliers), with their difference:
 
 A sub-harmonic response (``Omega ~ m omega``, one oscillator) is checked by Newton on the
 period-m orbit started from the numeric period-1 orbit plus the multiple-scales free
-oscillation. Kinds the numeric engine cannot express here (``steady_states`` of several modes,
-``first_order_solution``, eigenvalues of non-trivial states) are listed as such. A difference is flagged when it exceeds ``3 eps**order`` (relative for amplitudes; in
+oscillation; ``steady_states`` (any number of modes) by Newton on the period-m orbit from the
+multiple-scales fixed point. Kinds the numeric engine cannot express here
+(``first_order_solution``, eigenvalues of non-trivial states) are listed as such. A difference is flagged when it exceeds ``3 eps**order`` (relative for amplitudes; in
 detuning units ``(Omega - Omega_r)/eps``, relative to ``max(1, |sigma|)``, for frequencies):
 a first-order expansion is wrong by O(eps), a second-order one by O(eps**2)
 (docs/validation.md gives the measured constants, 0.5-1.5).
@@ -350,6 +351,87 @@ def _subharmonic_rows(i, what, path, res, rel, request, eps, order, mn, X, exc, 
     return rows
 
 
+def _relation_values(res, vals: dict, X: sp.Symbol, det: dict) -> dict[str, float]:
+    """Values of the symbols defined by relations other than ``X`` (``w2 = 2*w1 + eps*sigma1``), at the
+    parameter values and detuning values ``det`` (the numeric problem needs them as parameters)."""
+    out = {}
+    sub = {k: v for k, v in vals.items()}
+    sub.update(det)
+    for s_, e_ in res.ordered.relations:
+        if s_ == X:
+            continue
+        v = e_.xreplace(sub)
+        if not v.free_symbols:
+            out[s_.name] = float(v)
+    return out
+
+
+def _steady_rows(i, what, path, res, request, eps, order, mn, count=3) -> list[VerifyRow]:
+    """Fixed points of several modes: Newton on the numeric period-m orbit from the multiple-scales
+    state ``u_r = p_r cos(W_r t) + q_r sin(W_r t)``, ``W_r = omega_r + eps nu_r`` (a rational multiple of
+    the excitation frequency); each mode's amplitude against the harmonic W_r of the orbit."""
+    from fractions import Fraction
+
+    dets = [z.name for z in res.detunings]
+    sweep = next((k for k in request if k in dets), None)
+    sig = next(z for z in res.detunings if z.name == sweep)
+    vals = _values(res, request)
+    X, exc = _excitation_map(res, sig, vals)
+    if not _is_frequency(res, X):
+        raise _Skip(f"{X} is not an excitation frequency of the equations")
+    states = [st_ for st_ in evaluate_request(res, request).data["states"]
+              if st_.stable and all(a_ > 0 for a_ in st_.amplitudes)]
+    if not states:
+        states = [st_ for st_ in evaluate_request(res, request).data["states"] if st_.stable and max(st_.amplitudes) > 0]
+    if not states:
+        raise _Skip("no stable non-trivial fixed point on the sweep")
+    picks = [states[int(k)] for k in np.unique(np.linspace(0, len(states) - 1, count).round().astype(int))]
+    problem = mn.problem_from_oscillator_file(path, frequency=X.name)
+    rows = []
+    exact = {k: to_exact(v) for k, v in vals.items()}
+    for st_ in picks:
+        x = exc(st_.detuning)
+        det = {sig: to_exact(st_.detuning)}
+        p = _params_for(problem, eps, vals, {X.name})
+        p.update({k: v for k, v in _relation_values(res, exact, X, det).items() if k in problem.param_names})
+        W = []
+        for r in range(res.ordered.n):
+            om = res.ordered.omegas[r].xreplace({**exact, **det})
+            om = om.xreplace({s_: e_.xreplace({**exact, **det}) for s_, e_ in res.ordered.relations})
+            nu = sp.sympify(res.nu[r]).xreplace({**exact, **det})
+            W.append(float(om + eps * nu))
+        ratios = [Fraction(w / x).limit_denominator(12) for w in W]
+        if any(abs(float(q) - w / x) > 1e-6 for q, w in zip(ratios, W)):
+            raise _Skip(f"mode frequencies {W} are not rational multiples of {X} = {x:g}")
+        m = 1
+        for q in ratios:
+            m = m * q.denominator // math.gcd(m, q.denominator)
+        opts = mn.CollocationOptions(intervals=30 * m, degree=5)
+        dm = mn.CollocationDiscretization(problem.with_subharmonic(m), X.name, params=p, options=opts).build()
+        T = 2 * math.pi / x
+        tau = np.linspace(0.0, 1.0, 60 * m + 1)
+        t = tau * m * T
+        n = res.ordered.n
+        G = np.zeros((t.size, 2 * n))
+        for r in range(n):
+            G[:, r] = st_.p[r] * np.cos(W[r] * t) + st_.q[r] * np.sin(W[r] * t)
+            G[:, n + r] = W[r] * (-st_.p[r] * np.sin(W[r] * t) + st_.q[r] * np.cos(W[r] * t))
+        try:
+            w, _ = dm.solve_fixed(dm.initial_guess(x, (tau, G)))
+        except ConvergenceError:
+            rows.append(VerifyRow(i, what, f"orbit at {X} = {x:.6g}", 0.0, float("nan"), float("nan"), "relative",
+                                  0.0, True))
+            continue
+        kmax = max(int(q * m) for q in ratios)
+        H = dm.harmonics(w, kmax)
+        for r in range(n):
+            k = int(ratios[r] * m)
+            a_num = float(abs(H[k, r]))
+            rows.append(_row(i, what, f"amplitude of {res.ordered.coordinates[r]} at {X} = {x:.6g}",
+                             float(st_.amplitudes[r]), a_num, "relative", eps, order))
+    return rows
+
+
 # ------------------------------------------------------------------ backbone
 def _backbone_rows(i, what, path, res, request, eps, order, mn) -> list[VerifyRow]:
     r = request.get("mode") or 0
@@ -454,9 +536,9 @@ def _growth_rows(i, what, path, res, request, eps, order, mn) -> list[VerifyRow]
 
 
 _VERIFY = {"frequency_response": _response_rows, "peak": _response_rows, "folds": _response_rows,
-           "backbone": _backbone_rows, "stability_boundaries": _boundary_rows, "eigenvalues": _growth_rows}
+           "backbone": _backbone_rows, "stability_boundaries": _boundary_rows, "eigenvalues": _growth_rows,
+           "steady_states": _steady_rows}
 _NOT_EXPRESSIBLE = {
-    "steady_states": "fixed points of several modes need numeric orbits on each branch (not automated)",
     "first_order_solution": "an expression, not a number (compare the harmonics of a numeric orbit by hand)",
 }
 
