@@ -580,8 +580,8 @@ def _stage_modal(result: AnalysisResult, st: _Settings) -> str:
     for r in range(modal.count):
         ax.bar(k + (r - (modal.count - 1) / 2) * w, amp[:, r], width=w, color=COLORS[r % len(COLORS)],
                label=f"mode {r + 1}")
-    ax.set_xlabel("harmonic k of the crank speed (frequency k Ω1)")
-    ax.set_ylabel("|F0Dk| (modal force)")
+    ax.set_xlabel(r"harmonic $k$ of the crank speed (frequency $k\Omega_1$)")
+    ax.set_ylabel(r"$|F_{0Dk}|$ (modal force)")
     ax.set_yscale("log")
     ax.set_xticks(k)
     ax.legend()

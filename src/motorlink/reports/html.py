@@ -28,7 +28,7 @@ h3{font-size:1.12rem;margin-top:1.6rem}.meta{text-align:center;color:#444}
 .abstract{margin:1.2rem 3rem;font-size:.95rem}.abstract b{display:block;text-align:center}
 nav.toc{border:1px solid #ddd;background:#fafafa;padding:.6rem 1.2rem;margin:1.5rem 0}
 nav.toc ol{margin:.2rem 0;padding-left:1.4rem;list-style:none}nav.toc li{margin:.1rem 0}
-.eq{display:flex;align-items:center;margin:.8rem 0;overflow-x:auto}.eq math{flex:1}
+.eq{display:flex;align-items:center;margin:.8rem 0;padding:.15rem 0;overflow-x:auto;overflow-y:hidden}.eq math{flex:1}
 .eqno{min-width:4.5rem;text-align:right;color:#333}
 table{border-collapse:collapse;margin:.8rem auto;font-size:.88rem}caption{caption-side:top;padding:.3rem;
 font-size:.9rem}th,td{padding:.15rem .5rem;border-top:1px solid #ddd;vertical-align:top;text-align:left}

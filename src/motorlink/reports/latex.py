@@ -881,17 +881,19 @@ def _sec_mms(result: Any) -> str:
         title = (case_title_latex(c.paper.case.vectors) if c.paper is not None else
                  " \\& ".join(f"${relation_latex(e.replace('≈ 0', '').strip())}\\approx0$"
                               for e in c.expression.split(" & ")))
-        off = c.paper is not None and not c.paper.holds_at_nominal
+        from .summary import case_is_off_resonance
+
+        off = case_is_off_resonance(result, c)
         out.append(rf"\subsection{{Case {n + 1}: {title} ({latex_escape(c.type)}, {latex_escape(c.origin)}"
                    + ("; not near resonance" if off else "") + ")}")
         if off:
             sig = ", ".join(f"{x / (2 * math.pi):+.2f}" for x in c.paper.nominal_detuning)
-            out.append(r"\notebox{\textbf{Not near resonance at the operating speed:} the detuning there is "
-                       f"$\\sigma/2\\pi={sig}$\\,Hz"
+            out.append(r"\notebox{\textbf{Not near resonance at the operating speed:} at no crank angle within the "
+                       f"band; at crank angle 0 the detuning is $\\sigma/2\\pi={sig}$\\,Hz"
                        + (f" (${100 * c.relative_detuning:+.0f}$\\,\\% of $\\omega_j$)" if math.isfinite(c.relative_detuning)
                           else "")
-                       + f", outside the $\\pm{100 * getattr(result.data.get('paper_analysis'), 'tolerance', 0.05):g}$\\,\\% "
-                       "band. It is derived because the paper names it; its curves below are at the crank speed where "
+                       + f" (band $\\pm{100 * getattr(result.data.get('paper_analysis'), 'tolerance', 0.05):g}$\\,\\%). "
+                       "It is derived because the paper names it; its curves below are at the crank speed where "
                        "it would hold, not at the operating speed, and it is not among the ranked risks.}")
         where = ("at the nominal speeds with the matrices frozen at crank angle 0 (the check over the cycle does "
                  "not find it within the tolerance)" if c.detuning_at_nominal else

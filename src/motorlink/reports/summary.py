@@ -224,3 +224,24 @@ def _ranked(analysis, design: Design):
     (the same conditions, ranked by risk with the same numbers as ``check`` and ``analyze``)."""
     analysis.report = design_resonance_report(design, tolerance=analysis.tolerance)
     return analysis
+
+
+def case_is_off_resonance(result, case) -> bool:
+    """Whether a case of an analysis run (:class:`~motorlink.reports.analyze.ResonanceCaseResult`)
+    is not near resonance at the operating speed: one of its relations is not found by the
+    check over the crank cycle (it holds at no crank angle within the tolerance)."""
+    from ..perturbation.resonance import format_relation
+
+    rep = result.data.get("resonance")
+    if rep is None:
+        return False
+    paper = getattr(case, "paper", None)
+    vectors = list(paper.case.vectors) if paper is not None else ([case.coefficients] if case.coefficients else [])
+    n = rep.n_modes
+    for v in vectors:
+        v = tuple(v)
+        if any(v[2 + n:]):  # a relation on modes the check does not cover: cannot say
+            return False
+        if rep.find(format_relation(v[: 2 + n])) is None:
+            return True
+    return False

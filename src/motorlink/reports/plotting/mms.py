@@ -183,6 +183,11 @@ def annotate_frc(ax: Any, case: Any, result: Any, relation_tex: str) -> None:
     folds = [p for p in getattr(case.numeric, "special_points", ()) or () if getattr(p, "kind", "") == "fold"]
     unstable = case.response is not None and not bool(np.all(case.response["stable"]))
     linear = not folds and not unstable
+    from ..summary import case_is_off_resonance
+
+    off = case_is_off_resonance(result, case)
+    notes = (["not near resonance at the operating speed: curve at the crank speed where it would hold"] if off else [])
+    notes += ["linear at this forcing: single-valued, no fold"] if linear else []
     ax.set_title(f"{result.design.name}: {case.type} resonance ${relation_tex} \\approx 0$"
-                 + ("\nlinear at this forcing: single-valued, no fold" if linear else ""))
+                 + "".join("\n" + n for n in notes), fontsize=8.5)
     ax.legend(loc="upper left", fontsize=7)
