@@ -170,7 +170,10 @@ def _is_frequency(res, X: sp.Symbol) -> bool:
     return False
 
 
-def _params_for(problem, eps: float, vals: dict, skip: set) -> dict:
+def _params_for(problem, eps: float, vals: dict, skip: set, res=None, det: dict | None = None) -> dict:
+    """Parameter values for the numeric problem: the file's (and overrides), eps, and the values of
+    symbols defined by other relations (``w2 = 2*w1 + eps*sigma1``), which the numeric engine would
+    otherwise set to 1.0. A defined symbol that depends on an unknown (the swept detuning) is refused."""
     names = set(problem.param_names)
     out = {}
     for k, v in vals.items():
@@ -178,6 +181,17 @@ def _params_for(problem, eps: float, vals: dict, skip: set) -> dict:
             out[k.name] = float(v)
     if "eps" in names:
         out["eps"] = eps
+    if res is not None:
+        exact = {k: to_exact(v) for k, v in vals.items()}
+        exact[res.ordered.eps] = to_exact(eps)
+        for s_, e_ in res.ordered.relations:
+            if s_.name in skip or s_.name not in names:
+                continue
+            v = e_.xreplace({**exact, **(det or {})})
+            if v.free_symbols:
+                raise _Skip(f"the relation {s_} = {sp.sstr(e_)} depends on {sorted(z.name for z in v.free_symbols)}, "
+                            "which has no value here; give it in the request's parameters")
+            out[s_.name] = float(v)
     return out
 
 
@@ -227,7 +241,7 @@ def _response_rows(i, what, path, res, request, eps, order, mn) -> list[VerifyRo
         span = max(1.0, max(sigs) - min(sigs))
         lo, hi = min(sigs) - span, max(sigs) + span
     problem = mn.problem_from_oscillator_file(path, frequency=X.name)
-    p = _params_for(problem, eps, vals, {X.name})
+    p = _params_for(problem, eps, vals, {X.name}, res)
     rng = tuple(sorted((exc(lo), exc(hi))))
     frc = mn.frequency_response(problem, X.name, rng, params=p, coordinate=r,
                                 options=mn.ContinuationOptions(step=0.02, max_step=0.05))
@@ -310,7 +324,7 @@ def _subharmonic_rows(i, what, path, res, rel, request, eps, order, mn, X, exc, 
         raise _Skip("the multiple-scales response has no stable non-trivial sub-harmonic state on the sweep")
     vals = _values(res, request)
     problem = mn.problem_from_oscillator_file(path, frequency=X.name)
-    p = _params_for(problem, eps, vals, {X.name})
+    p = _params_for(problem, eps, vals, {X.name}, res)
     opts = mn.CollocationOptions(intervals=40, degree=5)
     d1 = mn.CollocationDiscretization(problem, X.name, params=p, options=opts).build()
     dm = mn.CollocationDiscretization(problem.with_subharmonic(m), X.name, params=p, options=opts).build()
@@ -351,21 +365,6 @@ def _subharmonic_rows(i, what, path, res, rel, request, eps, order, mn, X, exc, 
     return rows
 
 
-def _relation_values(res, vals: dict, X: sp.Symbol, det: dict) -> dict[str, float]:
-    """Values of the symbols defined by relations other than ``X`` (``w2 = 2*w1 + eps*sigma1``), at the
-    parameter values and detuning values ``det`` (the numeric problem needs them as parameters)."""
-    out = {}
-    sub = {k: v for k, v in vals.items()}
-    sub.update(det)
-    for s_, e_ in res.ordered.relations:
-        if s_ == X:
-            continue
-        v = e_.xreplace(sub)
-        if not v.free_symbols:
-            out[s_.name] = float(v)
-    return out
-
-
 def _steady_rows(i, what, path, res, request, eps, order, mn, count=3) -> list[VerifyRow]:
     """Fixed points of several modes: Newton on the numeric period-m orbit from the multiple-scales
     state ``u_r = p_r cos(W_r t) + q_r sin(W_r t)``, ``W_r = omega_r + eps nu_r`` (a rational multiple of
@@ -392,8 +391,7 @@ def _steady_rows(i, what, path, res, request, eps, order, mn, count=3) -> list[V
     for st_ in picks:
         x = exc(st_.detuning)
         det = {sig: to_exact(st_.detuning)}
-        p = _params_for(problem, eps, vals, {X.name})
-        p.update({k: v for k, v in _relation_values(res, exact, X, det).items() if k in problem.param_names})
+        p = _params_for(problem, eps, vals, {X.name}, res, det)
         W = []
         for r in range(res.ordered.n):
             om = res.ordered.omegas[r].xreplace({**exact, **det})
@@ -446,7 +444,7 @@ def _backbone_rows(i, what, path, res, request, eps, order, mn) -> list[VerifyRo
     if not a_max > 0:
         raise _Skip("the largest amplitude is not positive")
     problem = mn.problem_from_oscillator_file(path)
-    p = _params_for(problem, eps, vals, set())
+    p = _params_for(problem, eps, vals, set(), res)
     bb = mn.backbone(problem, mode=r, amplitude_max=a_max, coordinate=r, params=p)
     expr = res.backbone(r).xreplace({k: v for k, v in vals.items() if k != res.ordered.eps})
     expr = expr.xreplace({res.ordered.eps: eps})
@@ -489,7 +487,7 @@ def _boundary_rows(i, what, path, res, request, eps, order, mn) -> list[VerifyRo
     X, exc = _excitation_map(res, sig, vals)
     forced = any(h != 0 for h in res.ordered.hard)
     problem = mn.problem_from_oscillator_file(path, frequency=X.name if _is_frequency(res, X) else None)
-    p = _params_for(problem, eps, vals, {X.name})
+    p = _params_for(problem, eps, vals, {X.name}, res)
     mult = _floquet(problem, X.name, p, mn, forced)
 
     def g(x):
@@ -524,7 +522,7 @@ def _growth_rows(i, what, path, res, request, eps, order, mn) -> list[VerifyRow]
     vals = _values(res, request)
     X, exc = _excitation_map(res, sig, vals)
     problem = mn.problem_from_oscillator_file(path, frequency=X.name if _is_frequency(res, X) else None)
-    p = _params_for(problem, eps, vals, {X.name})
+    p = _params_for(problem, eps, vals, {X.name}, res)
     mult = _floquet(problem, X.name, p, mn, forced=any(h != 0 for h in res.ordered.hard))
     rows = []
     for st in data["states"]:
