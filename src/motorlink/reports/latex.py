@@ -358,13 +358,13 @@ def read_assumptions(root: str | Path | None = None) -> tuple[list[dict[str, str
 
 #: The key assumptions, stated when no docs/assumptions.md is found (an installed package).
 KEY_ASSUMPTIONS: tuple[tuple[str, str], ...] = (
-    ("Euler-Bernoulli beam (paper note 2)", "the strain is u' - y w'' over the section, so the links have bending stiffness"),
-    ("Poisson ratios (paper note 8)", "'v2f = 0.25, v2m = 0.35' are the Poisson ratios of fibre and matrix"),
+    ("Euler–Bernoulli beam (paper note 2)", "the axial strain is u′ − y·w″ over the section, so the links have bending stiffness"),
+    ("Poisson ratios (paper note 8)", "v2f = 0.25 and v2m = 0.35 are the Poisson ratios ν of fibre and matrix"),
     ("Fibre data (paper note 9)", "standard T300 constants"),
-    ("Section orientation (paper note 10)", "the 5 mm side lies in the plane of motion, I = b h^3/12"),
+    ("Section orientation (paper note 10)", "the 5 mm side lies in the plane of motion, I = b·h³/12"),
     ("Crank root (paper note 11)", "the crank is clamped to the motor shaft"),
-    ("Motor data (paper note 13)", "F1m, F2m and phi estimated from the ratings"),
-    ("Speeds (paper note 14)", "Omega1 and Omega0 are inputs (4.8 Hz and 50 Hz in the example)"),
+    ("Motor data (paper note 13)", "F1m, F2m and φ estimated from the ratings"),
+    ("Speeds (paper note 14)", "Ω₁ and Ω₀ are inputs (4.8 Hz and 50 Hz in the example)"),
     ("Frozen configuration (paper note 18)", "frequencies over the whole crank cycle; Eq. (34) frozen at one angle"),
 )
 
