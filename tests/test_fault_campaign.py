@@ -388,9 +388,9 @@ _DENIED: set[str] = set()
 
 
 def _deny_reading(tmp: Path) -> None:
-    """Make the case's files unreadable.  chmod 000 does not stop root (CI runs as root), so
-    reading them is refused by the OS call the loaders make (the harness patches os.open's
-    Python-level callers through io.open below)."""
+    """Make the case's files unreadable: chmod 000, and, since that does not stop root (CI
+    runs as root), the fixture below makes open()/read_text() of these paths raise
+    PermissionError(13) as the OS does for other users."""
     for p in tmp.iterdir():
         p.chmod(0o000)
         _DENIED.add(str(p))
