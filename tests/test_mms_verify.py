@@ -72,7 +72,7 @@ def test_cli_verify_json(tmp_path):
     text = (EX / "mathieu.toml").read_text()
     (tmp_path / "m.toml").write_text(text[: text.index("[[evaluate]]\n# u1")])  # without first_order_solution
     out = subprocess.run([sys.executable, "-m", "motorlink.cli", "mms", str(tmp_path / "m.toml"), "--verify", "--json"],
-                         capture_output=True, text=True, timeout=300)
+                         check=False, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["verify"]["flagged"] == 0 and len(data["verify"]["rows"]) == 5

@@ -395,7 +395,7 @@ def check_relation_names(relations: list[tuple[sp.Symbol, sp.Expr]], eps: sp.Sym
             raise DesignError(
                 f"{where} names {bad}, which have no value in [parameters] and are not defined by another "
                 f"relation, outside the terms multiplied by {eps.name}; give them a value, correct the name, "
-                f"or write them as detunings ({eps.name}*{bad[0]}). {_RELATION_FORM}")
+                f"or write them as detunings ({eps.name}*{bad[0]}); {_RELATION_FORM}")
 
 
 def parse_oscillator_text(text: str, *, source: Path | None = None) -> OscillatorFile:

@@ -40,8 +40,13 @@ import sympy as sp
 from scipy.optimize import brentq
 
 from ..equations import TIME, load_oscillator_file
-from ..errors import ConvergenceError, DerivationError, DesignError, MotorlinkError
-from ..perturbation import FrequencyResponseRelation, WeaklyNonlinearSystem, evaluate_request, solvability_conditions
+from ..errors import ConvergenceError, DerivationError, DesignError
+from ..perturbation import (
+    FrequencyResponseRelation,
+    WeaklyNonlinearSystem,
+    evaluate_request,
+    solvability_conditions,
+)
 from ..perturbation.oscillators import to_exact
 
 __all__ = ["VerifyRow", "VerifyReport", "verify_file", "FLAG_FACTOR"]
@@ -577,7 +582,6 @@ def verify_file(path: str | Path, *, order: int | None = None, case: Any = None,
         except _Skip as exc:
             report.skipped.append((i, what, str(exc)))
         except (DerivationError, ConvergenceError) as exc:
+            # the multiple-scales side has no such answer for this case, or a numeric solve failed: say so
             report.skipped.append((i, what, f"{type(exc).__name__}: {exc}"))
-        except MotorlinkError:
-            raise
     return report

@@ -973,7 +973,7 @@ def slow_flow_eigenvalues(res: SolvabilityResult, detuning_values: Sequence[floa
     z0 = {z: 0 for z in res.cartesian_state}
     if any(sp.expand(e.subs(z0)) != 0 for e in res.cartesian):
         raise DerivationError("the trivial state p = q = 0 is not a fixed point of this case (forced): use state = 'steady'")
-    f, j = _cart_functions(res, sig, vals)
+    _, j = _cart_functions(res, sig, vals)
     n = len(res.cartesian_state)
     for sv in np.atleast_1d(np.asarray(detuning_values, float)):
         extra = (sv,) if sig is not None else ()
