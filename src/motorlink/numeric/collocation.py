@@ -466,11 +466,13 @@ class CollocationDiscretization(Discretization):
         return a1, _peak_to_peak(X)
 
     def _defect_maps(self):
-        """Lagrange values and tau-derivatives at the defect points: the midpoints between the
-        consecutive nodes ``0, c_1, .., c_d, 1`` of each interval (never a collocation node)."""
+        """Lagrange values and tau-derivatives at the defect points: the midpoints of the first and
+        the last gap between the nodes ``0, c_1, .., c_d, 1`` of each interval (never a collocation
+        node; two points per interval keep the estimate cheap next to the branch)."""
         if getattr(self, "_defect", None) is None:
             nodes = np.append(self.tau, 1.0)
             s = 0.5 * (nodes[:-1] + nodes[1:])
+            s = np.unique(s[[0, -1]])
             self._defect = (s,) + _lagrange(self.tau, s)
         return self._defect
 
@@ -479,8 +481,8 @@ class CollocationDiscretization(Discretization):
 
         The collocation polynomial satisfies the ODE exactly at the collocation nodes only; between
         them its defect ``x_tau - T f(T tau, x)`` is O(h^d) (Ascher, Mattheij & Russell 1995,
-        Sec. 5.6).  Returned: ``max |defect| / max(|x_tau|, |T f|)`` over the midpoints between
-        consecutive nodes of every interval (all states), per solution.  It is an indicator of mesh
+        Sec. 5.6).  Returned: ``max |defect| / max(|x_tau|, |T f|)`` at the midpoints of the end gaps
+        between the nodes of every interval (all states), per solution.  It is an indicator of mesh
         adequacy (it over-estimates the O(h^2d) mesh-point error), cheap enough for every point; the
         error of a branch is measured by the refined-mesh comparison
         (:func:`motorlink.numeric.base.refined_error`).

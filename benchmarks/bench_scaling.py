@@ -1,0 +1,148 @@
+"""Cost per continuation point against the size of the system (issue 15, goals 1, 2 and 6).
+
+Chain of N Duffing oscillators (:func:`motorlink.numeric.chain_example`, K(t) = K0 + K1 cos 2 Omega t,
+cubic springs, forcing at Omega, 2 Omega, 3 Omega), N = 10, 24, 50, 100, a frequency-response
+curve with stability at every point, the same continuation settings (every method computes the
+same points: checked).  For each N and method: time per point (median of repeats, single thread), the share of
+the corrector and of the stability, and the ratio against motorlink's previous dense method in
+this same run (collocation: the condensation, ``linear_solver="condensed"``; harmonic balance:
+CasADi's sparse LU and Hill's method, ``linear_solver="sparse", stability="hill"``).  Then the fitted
+exponents ``t ~ N^p`` and a table against harmonics and intervals.
+
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_scaling.py [--quick]``.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+import warnings
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import motorlink.numeric as mn  # noqa: E402
+from _timing import median_time_and_result  # noqa: E402
+
+QUICK = "--quick" in sys.argv
+SIZES = (10, 24, 50) if QUICK else (10, 24, 50, 100)
+H_STEP = 0.02  # first arclength step (adaptive up to 0.1): the same points for every method
+
+
+class Meter:
+    """Wall time spent in a discretisation's Newton steps and in its multipliers."""
+
+    def __init__(self, disc):
+        self.corrector = self.stability = 0.0
+        for name, slot in (("step", "corrector"), ("multipliers", "stability"), ("point_multipliers", "stability")):
+            fn = getattr(disc, name)
+
+            def timed(*a, _fn=fn, _slot=slot, **k):
+                t0 = time.perf_counter()
+                out = _fn(*a, **k)
+                setattr(self, _slot, getattr(self, _slot) + time.perf_counter() - t0)
+                return out
+            setattr(disc, name, timed)
+
+    def undo(self, disc):
+        for name in ("step", "multipliers", "point_multipliers"):
+            disc.__dict__.pop(name, None)
+
+
+def configs():
+    co = mn.CollocationOptions(intervals=10, degree=4)
+    hb = mn.HarmonicBalanceOptions(harmonics=3)
+    return [
+        ("collocation 10x4", "collocation", dict(collocation=co), True),
+        ("collocation 10x4 previous (dense condensation)", "collocation",
+         dict(collocation=mn.CollocationOptions(intervals=10, degree=4, linear_solver="condensed")), True),
+        ("HB H=3", "harmonic_balance", dict(harmonic_balance=hb), True),
+        ("HB H=3 previous (sparse LU + Hill)", "harmonic_balance",
+         dict(harmonic_balance=mn.HarmonicBalanceOptions(harmonics=3, linear_solver="sparse", stability="hill")), True),
+        ("HB H=3, stability off", "harmonic_balance", dict(harmonic_balance=hb), False),
+        ("HB H=3 previous, stability off", "harmonic_balance",
+         dict(harmonic_balance=mn.HarmonicBalanceOptions(harmonics=3, linear_solver="sparse", stability="hill")), False),
+    ]
+
+
+def per_point(pr, method, kw, stability, points, repeats):
+    """(seconds per point, corrector share, stability share, branch, levels used) of an FRC from
+    Omega = 0.3: the time of ``3 + points`` points minus that of 3 points, over ``points`` (the start,
+    solved at fixed Omega from zero, and the end-of-branch work are not counted)."""
+    def run(P, meter=None):
+        o = mn.ContinuationOptions(step=H_STEP, max_step=0.1, max_points=P, stability=stability, accuracy_check=False)
+        return mn.frequency_response(pr, "Omega", (0.3, 2.0), method=method, options=o, **kw)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        run(3)  # build, warm
+        disc = mn.make_discretization(pr, "Omega", method=method, **kw)
+        t0, short = median_time_and_result(lambda: run(3), repeats)
+        meter = Meter(disc)
+        t1, frc = median_time_and_result(lambda: run(3 + points), repeats)
+        meter.undo(disc)
+    n = len(frc) - len(short)
+    total = meter.corrector + meter.stability
+    share = (meter.corrector / total, meter.stability / total) if total > 0 else (np.nan, np.nan)
+    return (t1 - t0) / n, share, frc, getattr(disc, "levels", None) is not None
+
+
+def main():
+    print(f"motorlink scaling benchmark (OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}, "
+          f"quick={QUICK}): chain of N Duffing oscillators, FRC from Omega = 0.3, first step {H_STEP}, "
+          "stability at every point unless said")
+    table = {}
+    print(f"{'N':>4s}  {'method':48s} {'ms/point':>9s} {'corrector':>9s} {'stability':>9s} {'levels':>6s} "
+          f"{'vs previous':>11s}")
+    for N in SIZES:
+        pr = mn.chain_example(N, Omega=0.3)
+        prev = {}
+        for name, method, kw, stab in configs():
+            slow = "previous" in name and N >= 50
+            points = 3 if (slow and N >= 100) else (5 if slow else 8)
+            repeats = 1 if slow or N >= 50 else 3
+            t, (sc, ss), frc, lev = per_point(pr, method, kw, stab, points, repeats)
+            table[(name, N)] = t
+            base = name.replace(" previous (dense condensation)", "").replace(" previous (sparse LU + Hill)", "") \
+                .replace(" previous", "")
+            ratio = ""
+            if "previous" in name and (base, N) in table:
+                ratio = f"{t / table[(base, N)]:9.1f}x"
+            prev[name] = frc
+            print(f"{N:4d}  {name:48s} {t * 1e3:9.2f} {100 * sc:8.0f}% {100 * ss:8.0f}% {str(lev):>6s} {ratio:>11s}",
+                  flush=True)
+        # the new and the previous methods computed the same points: same verdicts?
+        for a, b in (("collocation 10x4", "collocation 10x4 previous (dense condensation)"),
+                     ("HB H=3", "HB H=3 previous (sparse LU + Hill)")):
+            fa, fb = prev[a], prev[b]
+            k = min(len(fa), len(fb))
+            dl = float(np.max(np.abs(fa.parameter[:k] - fb.parameter[:k])))
+            same = bool(np.array_equal(fa.stable[:k], fb.stable[:k]))
+            print(f"      {a}: first {k} points vs previous: max |d Omega| {dl:.1e}, same stability verdicts: {same}")
+    print("\nfitted exponents t/point ~ N^p (least squares over N = " + ", ".join(map(str, SIZES)) + "):")
+    names = [c[0] for c in configs()]
+    for name in names:
+        ts = np.array([table[(name, N)] for N in SIZES])
+        p = np.polyfit(np.log(SIZES), np.log(ts), 1)[0]
+        p_hi = np.polyfit(np.log(SIZES[-2:]), np.log(ts[-2:]), 1)[0]
+        print(f"  {name:48s} p = {p:5.2f} (last two sizes: {p_hi:5.2f})")
+    print("  goal: p <= 1.3 for collocation and HB with stability")
+    N = 24
+    pr = mn.chain_example(N, Omega=0.3)
+    print(f"\ncost per point at N = {N} against intervals and harmonics (stability on):")
+    for label, method, kw in ([(f"collocation {k}x4", "collocation", dict(collocation=mn.CollocationOptions(intervals=k)))
+                               for k in (10, 20, 40)] +
+                              [(f"HB H={h}", "harmonic_balance", dict(harmonic_balance=mn.HarmonicBalanceOptions(harmonics=h)))
+                               for h in (3, 5, 7)]):
+        t, (sc, ss), frc, lev = per_point(pr, method, kw, True, 6, 1 if QUICK else 3)
+        d = mn.make_discretization(pr, "Omega", method=method, **kw)
+        print(f"  {label:20s} unknowns {d.n:6d}  {t * 1e3:8.2f} ms/point  (corrector {100 * sc:.0f} %, stability "
+              f"{100 * ss:.0f} %, levels {lev})")
+    print("\npyHarm-os: not compared in this run (see docs/validation.md: installable from PyPI, input deck for "
+          "the chain not written)")
+
+
+if __name__ == "__main__":
+    main()
