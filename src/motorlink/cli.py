@@ -210,12 +210,18 @@ def _cmd_mms(args: argparse.Namespace) -> str:
 
 
 def _cmd_frc(args: argparse.Namespace) -> str:
+    if args.quasi_periodic and _is_design(args.source):
+        from .analysis.cli_torus import design_torus_command
+
+        return design_torus_command(_load(args.source), args.parameter, args.range, frequencies=args.quasi_periodic,
+                                    harmonics=args.harmonics, collocation=args.collocation, as_json=args.json,
+                                    plot=args.plot, lines=args.coordinate)
     if args.quasi_periodic:
         from .numeric.qp_cli import qp_frc_command
 
         return qp_frc_command(args.source, args.parameter, args.range, frequencies=args.quasi_periodic,
                               harmonics=args.harmonics, collocation=args.collocation, as_json=args.json,
-                              plot=args.plot, design=_is_design(args.source), coordinate=args.coordinate)
+                              plot=args.plot, coordinate=args.coordinate)
     if _is_design(args.source):
         from .analysis.design_response import paper_frequency_response
 
@@ -382,7 +388,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--case", help="a design's resonance case, e.g. '6*Omega1 - omega1' (designs)")
     sp.add_argument("--quasi-periodic", nargs="?", const="auto", metavar="W0,W1",
                     help="continue the quasi-periodic torus of an oscillator file with two incommensurate "
-                         "excitation frequencies W0, W1 (default: the two that multiply t); 2-D harmonic balance")
+                         "excitation frequencies W0, W1 (default: the two that multiply t); 2-D harmonic balance. "
+                         "For a design (eccentricity, flexible shaft): the (Omega0, Omega1) torus of Eq. (36), "
+                         "--parameter Omega1|Omega0 (Hz) or e_static|e_dynamic (um), --coordinate LINE plots lines")
     g = sp.add_mutually_exclusive_group()
     g.add_argument("--harmonics", type=int, help="harmonic balance with H harmonics")
     g.add_argument("--collocation", help="collocation N,D (intervals, degree)")

@@ -27,11 +27,16 @@ from motorlink.numeric.problem import (
     parametric_duffing_example,
     problem_from_oscillator_file,
 )
+from motorlink.numeric.qp_cli import torus_problem_from_oscillator_file
+from motorlink.numeric.qp_continuation import TorusContinuationOptions, continue_torus
+from motorlink.numeric.qp_results import QuasiPeriodicBranch
+from motorlink.numeric.qp_stability import lyapunov_exponents, torus_exponents
 from motorlink.numeric.quasi_periodic import QuasiPeriodicResponse, solve_quasi_periodic
 from motorlink.numeric.results import Backbone, FrequencyResponse, PeriodicOrbit, SpecialPoint
 from motorlink.numeric.shooting import ShootingDiscretization
 from motorlink.numeric.simulate import TimeResponse, simulate, steady_state
 from motorlink.numeric.solvers import SOLVERS, list_solvers, make_discretization, solve_orbit
+from motorlink.numeric.spectral_lines import label_line, label_spectrum_peaks
 from motorlink.numeric.spectrum import Spectrum, amplitude_spectrum, find_peaks, label_peaks
 
 __all__ = [
@@ -47,4 +52,6 @@ __all__ = [
     "Spectrum", "amplitude_spectrum", "find_peaks", "label_peaks",
     "frc_command", "backbone_command",
     "solve_quasi_periodic", "QuasiPeriodicResponse",
+    "continue_torus", "TorusContinuationOptions", "QuasiPeriodicBranch", "torus_exponents", "lyapunov_exponents",
+    "label_line", "label_spectrum_peaks", "torus_problem_from_oscillator_file",
 ]

@@ -131,23 +131,19 @@ def torus_problem_from_oscillator_file(path, *, frequencies: Sequence[str] | str
 
 def qp_frc_command(source: str, parameter: str | None, range_, *, frequencies: str | None = None,
                    harmonics: int | None = None, collocation=None, as_json: bool = False, plot: str | None = None,
-                   design: bool = False, coordinate: Sequence[str | int] | None = None) -> str:
+                   coordinate: Sequence[str | int] | None = None) -> str:
     """``motorlink frc FILE --quasi-periodic [W0,W1] --parameter NAME --range A:B [--harmonics H]``.
 
     Continues the quasi-periodic torus of an oscillator file in NAME (default: the first torus
     frequency) with 2-D harmonic balance (H harmonics, default :data:`DEFAULT_HARMONICS`) and
     Hill stability; returns the summary text or the JSON; writes the figure to ``plot`` (peak-to-peak
-    of the first state of ``coordinate``, a name or an index; default the first state).
+    of the first state of ``coordinate``, a name or an index; default the first state).  A DESIGN
+    (``frc DESIGN --quasi-periodic``) is dispatched by :mod:`motorlink.cli` to
+    :mod:`motorlink.analysis.cli_torus` (the numeric engine does not import the design glue).
     """
     from motorlink.numeric.cli import parse_range
     from motorlink.numeric.qp_continuation import TorusContinuationOptions, continue_torus
 
-    if design:
-        raise DesignError(f"frc {source} --quasi-periodic: a design's quasi-periodic response needs the magnetic "
-                          "path (flexible shaft, eccentricity) that couples Omega0 to the linkage modes; in the "
-                          "paper's model every Omega0 term is zero on them",
-                          hint="use an oscillator file with two excitation frequencies, e.g. "
-                               "examples/oscillators/duffing_two_tone.toml")
     if collocation is not None:
         raise DesignError("--quasi-periodic uses 2-D harmonic balance: give --harmonics H, not --collocation")
     if range_ is None:
