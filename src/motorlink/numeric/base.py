@@ -342,6 +342,19 @@ class Discretization:
         """Discretisation error estimate (relative); NaN where none is available."""
         return float("nan")
 
+    def rhs_many(self, t: np.ndarray, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """``f(t_i, X_i, P_i)`` for many samples (t: (m,), X: (m, nx), P: (m, np)) in one call of a
+        mapped CasADi Function (built once per sample count, evaluated through buffers); (m, nx)."""
+        m = len(t)
+        cache = self.__dict__.setdefault("_rhs_maps", {})
+        if m not in cache:
+            if len(cache) > 8:
+                cache.clear()
+            cache[m] = FastFunction(self.problem.rhs.map(m))
+        (out,) = cache[m](np.asarray(t, dtype=float), np.asarray(X, dtype=float).ravel(),
+                          np.asarray(P, dtype=float).ravel())
+        return out.reshape(m, self.nx).copy()
+
     def error_estimates_many(self, ws: np.ndarray) -> np.ndarray:
         """:meth:`error_estimate` of many solutions (rows of ws); subclasses vectorise it."""
         return np.array([self.error_estimate(w) for w in np.atleast_2d(ws)], dtype=float)

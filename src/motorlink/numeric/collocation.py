@@ -496,10 +496,9 @@ class CollocationDiscretization(Discretization):
         Xt = np.matmul(dL, U) * N  # d/dtau
         T = np.array([self.period(w) for w in ws])
         tau = ((np.arange(N)[:, None] + s[None, :]) / N).ravel()
-        pm = np.repeat(np.array([self.full_params(w) for w in ws]), N * m, axis=0).T
+        pm = np.repeat(np.array([self.full_params(w) for w in ws]), N * m, axis=0)
         mu = np.repeat(ws[:, self.n_states] if self.mode == "backbone" else np.zeros(P), N * m)
-        f = np.asarray(self.problem.rhs.map(P * N * m)((tau[None, :] * T[:, None]).ravel(),
-                                                       X.reshape(-1, nx).T, pm)).T.reshape(P, N, m, nx)
+        f = self.rhs_many((tau[None, :] * T[:, None]).ravel(), X.reshape(-1, nx), pm).reshape(P, N, m, nx)
         if self.mode == "backbone":
             g = np.asarray(self.problem.unfolding.map(P * N * m)(X.reshape(-1, nx).T)).T.reshape(P, N, m, nx)
             f = f + mu.reshape(P, N, m, 1) * g

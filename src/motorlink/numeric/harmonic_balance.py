@@ -276,9 +276,9 @@ class HarmonicBalanceDiscretization(Discretization):
         T = np.array([self.period(w) for w in ws])
         X = np.matmul(E, Cf)  # (P, m, nx)
         Xd = (2 * np.pi / T)[:, None, None] * np.matmul(E @ Dm, Cf)
-        pm = np.repeat(np.array([self.full_params(w) for w in ws]), m, axis=0).T
+        pm = np.repeat(np.array([self.full_params(w) for w in ws]), m, axis=0)
         ts = ((np.arange(m) / m)[None, :] * T[:, None]).ravel()
-        F = np.asarray(self.problem.rhs.map(P * m)(ts, X.reshape(-1, nx).T, pm)).T.reshape(P, m, nx)
+        F = self.rhs_many(ts, X.reshape(-1, nx), pm).reshape(P, m, nx)
         res = np.max(np.abs(Xd - F), axis=(1, 2)) / (np.max(np.abs(Xd), axis=(1, 2)) + 1e-300)
         amp = np.hypot(Cf[:, 1::2], Cf[:, 2::2])  # (P, H, nx)
         decay = np.max(amp[:, -1], axis=1) / (np.max(amp, axis=(1, 2)) + 1e-300)
