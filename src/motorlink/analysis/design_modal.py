@@ -135,6 +135,9 @@ class ModalCoefficients:
         None (diagonal 2ξω). The multiple-scales mapping keeps its diagonal (off-diagonal damping
         is non-resonant at first order unless two retained modes are in 1:1 resonance).
     parametric : (P, r, r) complex, Σ_k Re(P_k e^{ikΩ1t}) (ModalSystem.parametric), or None.
+    magnetic_lines, magnetic_F0D : the eccentricity / unbalance forcing lines (a, n) at
+        a ω0 + n Ω1 = (a/2)Ω0 + nΩ1 and their (L, r) complex modal amplitudes (hard forcing, like
+        F0Dk; :mod:`motorlink.model.magnetic_path`).
     """
 
     modes: tuple[int, ...]
@@ -151,6 +154,13 @@ class ModalCoefficients:
     F0D_mean: np.ndarray | None = None
     damping_matrix: np.ndarray | None = None
     parametric: np.ndarray | None = None
+    magnetic_lines: tuple[tuple[int, int], ...] = ()
+    magnetic_F0D: np.ndarray | None = None
+
+    @property
+    def has_omega0_forcing(self) -> bool:
+        """Whether a forcing line contains Ω0 (then the response is quasi-periodic in Ω1)."""
+        return any(a != 0 for a, _ in self.magnetic_lines)
 
     @property
     def count(self) -> int:
@@ -233,6 +243,9 @@ def modal_coefficients(modal_system: Any, modes: Sequence[int] | None = None, *,
         else np.asarray(modal_system.damping_matrix, float)[ix],
         parametric=None if getattr(modal_system, "parametric", None) is None
         else _clean(np.asarray(modal_system.parametric)[(slice(None),) + ix], zero_tolerance),
+        magnetic_lines=tuple(getattr(modal_system, "magnetic_lines", ()) or ()),
+        magnetic_F0D=None if getattr(modal_system, "magnetic_F0D", None) is None
+        else np.asarray(modal_system.magnetic_F0D)[:, i],
     )
 
 
@@ -280,6 +293,13 @@ def modal_oscillators(
             forcing.append((_exact(Fk.real), k * OMEGA1, 0))
         if np.any(Fk.imag != 0):
             forcing.append((_exact(Fk.imag), k * OMEGA1, sp.pi / 2))
+    if c.magnetic_F0D is not None:
+        for (a, n), Fl in zip(c.magnetic_lines, c.magnetic_F0D):
+            w = sp.Rational(a, 2) * OMEGA0 + n * OMEGA1
+            if np.any(Fl.real != 0):
+                forcing.append((_exact(Fl.real), w, 0))
+            if np.any(Fl.imag != 0):
+                forcing.append((_exact(Fl.imag), w, sp.pi / 2))
     linear = []
     L = c.linear(terms)
     if np.any(L != 0):
@@ -364,6 +384,10 @@ def modal_rhs(
     F = ca.mtimes(ca.DM(c.F0D.real.T), ca.cos(k * W1 * t)) - ca.mtimes(ca.DM(c.F0D.imag.T), ca.sin(k * W1 * t))
     if forcing == "speed_squared":  # the F0D hold force_scale * F_D(crank_speed)
         F = F * ((W1 / float(c.crank_speed)) ** 2 / float(c.force_scale))
+    if c.magnetic_F0D is not None:  # eccentricity / unbalance lines (a/2)Ω0 + nΩ1 (hard, not scaled)
+        for (a, n), Fl in zip(c.magnetic_lines, c.magnetic_F0D):
+            w = 0.5 * a * W0 + n * W1
+            F = F + ca.DM(Fl.real) * ca.cos(w * t) - ca.DM(Fl.imag) * ca.sin(w * t)
     weak = ca.mtimes(ca.DM(c.linear(terms)), x)
     cw, sw = ca.cos(W0 * t), ca.sin(W0 * t)
     if "magnetic_parametric" in terms:
@@ -412,7 +436,8 @@ def modal_problem(
     terms = _check_terms(epsilon_terms)
     c = _as_coefficients(modal_system, modes)
     has_w0 = (("magnetic_parametric" in terms and np.any(c.K01[1:] != 0))
-              or ("rotor_parametric" in terms and np.any(c.b != 0) and np.any(c.K0eps[1:] != 0)))
+              or ("rotor_parametric" in terms and np.any(c.b != 0) and np.any(c.K0eps[1:] != 0))
+              or (c.has_omega0_forcing and c.magnetic_F0D is not None and np.any(c.magnetic_F0D != 0)))
     if frequency == "Omega1" and has_w0:
         raise DesignError("modal_problem: the retained modes carry Ω0 terms (K012, K013 or K0ε2, K0ε3 ≠ 0), so the "
                           "response to kΩ1 and Ω0 is quasi-periodic; drop 'magnetic_parametric'/'rotor_parametric' "
@@ -502,7 +527,12 @@ def _relation(vector: Sequence[int], sigma: sp.Symbol, substitute: dict | None =
     return var, sp.expand(sol)
 
 
-def design_case(name, vectors, source, type_, detuning_names=None) -> PaperCase:
+def design_case(name: str, vectors: Sequence[Sequence[int]], source: str, type_: str,
+                detuning_names: Sequence[str] | None = None) -> PaperCase:
+    """A resonance case of a design: ``vectors`` are integer relations over
+    (Ω0, Ω1, ω1, …, ωn) with ``vector · frequencies = εσ`` (one per simultaneous condition), each
+    solved for Ω0 if it appears, else Ω1 (the excitation is moved, the structure kept).
+    ``source`` says where the case comes from (``"paper"``, ``"check"``, ``"user"``)."""
     sig = tuple(sp.Symbol(nm, real=True) for nm in (detuning_names or (
         ["sigma"] if len(vectors) == 1 else [f"sigma{i + 1}" for i in range(len(vectors))])))
     rels = []

@@ -29,6 +29,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, DesignError
 from ..limits import check_simulation
+from ..numeric.spectral_lines import label_line
 
 __all__ = [
     "DesignTimeResponse",
@@ -94,12 +95,17 @@ def _candidates(omega0_hz: float, omega1_hz: float, natural_hz: Sequence[float],
 
 def label_frequency(frequency_hz: float, omega0_hz: float, omega1_hz: float, natural_hz: Sequence[float], *,
                     kmax: int = 12, tolerance_hz: float = 0.25, harmonic_tolerance_hz: float | None = None,
-                    effective_hz: Sequence[float] = (), candidates=None) -> tuple[str, str, tuple[str, ...]]:
+                    effective_hz: Sequence[float] = (), candidates=None,
+                    omega0_lines: bool = True) -> tuple[str, str, tuple[str, ...]]:
     """The explanation of a spectral line at ``frequency_hz``.
 
     1. A harmonic kΩ1 (k ≤ ``kmax``) within ``harmonic_tolerance_hz`` (default a tenth of
        ``tolerance_hz``): forced lines sit exactly on the excitation frequencies;
-    2. otherwise the simplest candidate of :func:`_candidates` within ``tolerance_hz``
+    2. with ``omega0_lines``, likewise a line mΩ0 + nΩ1 of the quasi-periodic response
+       (|m| ≤ 2, |m| + |n| ≤ ``kmax`` + 2; the simplest by
+       :func:`motorlink.numeric.spectral_lines.label_line`), labelled ``Omega0 - Omega1``,
+       ``Omega0 + 2*Omega1``, ``2*Omega1 - Omega0`` …;
+    3. otherwise the simplest candidate of :func:`_candidates` within ``tolerance_hz``
        (smallest complexity, then nearest).
 
     Returns ``(label, family, alternatives)``; ``("", "", ())`` when nothing is within tolerance.
@@ -113,6 +119,12 @@ def label_frequency(frequency_hz: float, omega0_hz: float, omega1_hz: float, nat
     if 1 <= k <= kmax and abs(k * omega1_hz - frequency_hz) <= htol:
         lab = "Omega1" if k == 1 else f"{k}*Omega1"
         return lab, "k*Omega1", tuple(n[2] for n in near if n[2] != lab)[:4]
+    if omega0_lines and omega0_hz > 0 and omega1_hz > 0 and frequency_hz > htol:
+        line = label_line(frequency_hz, {"Omega0": omega0_hz, "Omega1": omega1_hz}, max_order=max(int(kmax), 1) + 2,
+                          rtol=0.0, atol=htol)
+        if line is not None and 1 <= abs(line.coefficients[0]) <= 2:
+            fam = next((n[3] for n in near if n[2] == line.label), "m*Omega0+n*Omega1")
+            return line.label, fam, tuple(n[2] for n in near if n[2] != line.label)[:4]
     if not near:
         return "", "", ()
     best = min(near, key=lambda n: (n[1], n[0]))
@@ -218,7 +230,8 @@ def amplitude_spectrum(t: np.ndarray, y: np.ndarray, *, omega0_hz: float, omega1
                     ai = math.exp(lb - 0.25 * (la - lc) * d)
             lab, fam, alt = label_frequency(fi, omega0_hz, omega1_hz, natural_hz, kmax=kmax,
                                             tolerance_hz=max(df, 0.005 * fi),
-                                            harmonic_tolerance_hz=0.1 * df + 0.001 * fi, candidates=cands)
+                                            harmonic_tolerance_hz=0.1 * df + 0.001 * fi, candidates=cands,
+                                            omega0_lines=omega0_factors)
             peaks.append(SpectrumPeak(float(fi), float(ai), lab, fam, alt))
     return DesignSpectrum(f, amp, tuple(peaks), name, float(omega0_hz), float(omega1_hz),
                           tuple(float(x) for x in natural_hz), float(df), tuple(float(x) for x in effective_hz))
@@ -477,7 +490,8 @@ def simulate_design(
     fx = np.ix_(forced, forced)
     omega0_active = bool(np.any(call.K01[1][fx] != 0) or np.any(call.K01[2][fx] != 0)
                          or (np.any(call.b[forced] != 0) and (np.any(call.K0eps[1][fx] != 0)
-                                                               or np.any(call.K0eps[2][fx] != 0))))
+                                                               or np.any(call.K0eps[2][fx] != 0)))
+                         or (call.has_omega0_forcing and np.any(call.magnetic_F0D != 0)))
     rotor_angle = None
     if model == "full" and system.include_motor:
         # the rotor angle is a state: θ = angle + Ω1 t + δ (model/coupled_motion.py)

@@ -21,6 +21,7 @@ from .specs import (
     OperatingPoint,
     Options,
     ShaftSpec,
+    EccentricitySpec,
 )
 from .units import format_quantity, to_si
 
@@ -30,6 +31,7 @@ __all__ = [
     "BraidedComposite",
     "LinkSpec",
     "ShaftSpec",
+    "EccentricitySpec",
     "MotorSpec",
     "Linkage",
     "OperatingPoint",

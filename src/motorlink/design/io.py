@@ -50,6 +50,7 @@ from .specs import (
     OperatingPoint,
     Options,
     ShaftSpec,
+    EccentricitySpec,
 )
 from .units import DIMENSIONS, format_quantity, to_si
 
@@ -87,7 +88,11 @@ SHAFT = {
     "youngs_modulus": "pressure",
     "shear_modulus": "pressure",
     "density": "density",
+    "model": "str",
+    "bearing_stiffness": "stiffness",
+    "rotor_diametral_inertia": "inertia",
 }
+ECCENTRICITY = {"static": "length", "static_angle": "angle", "dynamic": "length", "dynamic_angle": "angle"}
 MOTOR = {
     "core_length": "length",
     "stator_inner_diameter": "length",
@@ -109,6 +114,8 @@ MOTOR = {
     "rated_voltage": "voltage",
     "rated_current": "current",
     "breakdown_torque_ratio": "dimensionless",
+    "eccentricity": ECCENTRICITY,
+    "unbalance": "mass_length",
 }
 LINK = {"length": "length", "width": "length", "thickness": "length", "bending_side": "str", "material": MATERIAL}
 LINKS = {"crank": LINK, "coupler": LINK, "rocker": LINK}
@@ -313,6 +320,7 @@ def design_from_dict(data: Mapping[str, Any], *, name: str | None = None) -> Des
         link_specs[link] = LinkSpec(material=_material(default_material, override), **kw)
     motor_kw = dict(top.get("motor", {}))
     shaft = ShaftSpec(**motor_kw.pop("shaft", {}))
+    motor_kw["eccentricity"] = EccentricitySpec(**motor_kw.pop("eccentricity", {}))
     parts = {
         "name": name if name is not None else top.get("name", "design"),
         "description": top.get("description", ""),

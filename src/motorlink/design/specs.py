@@ -230,6 +230,41 @@ class LinkSpec:
         return p + self.material.problems(f"{prefix}.material")
 
 
+SHAFT_MODELS = ("paper", "flexible")
+
+
+@dataclass(frozen=True)
+class EccentricitySpec:
+    """Air-gap eccentricity of the rotor (issue 11; not in the paper, default none).
+
+    ``static`` e_s [m] at ``static_angle`` β_s [rad] (fixed in the stator, global X, Y axes);
+    ``dynamic`` e_d [m], turning with the rotor at ``dynamic_angle`` β_d from the rotor angle.
+    The air-gap eccentricity is E(t) = e_s(cos β_s, sin β_s) + e_d(cos(θ + β_d), sin(θ + β_d)) + (U1, U2).
+    """
+
+    static: float = 0.0
+    static_angle: float = 0.0
+    dynamic: float = 0.0
+    dynamic_angle: float = 0.0
+
+    @property
+    def any(self) -> bool:
+        """Whether there is any eccentricity."""
+        return self.static != 0.0 or self.dynamic != 0.0
+
+    def problems(self, prefix: str = "motor.eccentricity") -> list[str]:
+        p: list[str] = []
+        for f in ("static", "dynamic"):
+            v = getattr(self, f)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0):
+                p.append(f"{prefix}.{f} = {v!r}: must be a finite length >= 0 m")
+        for f in ("static_angle", "dynamic_angle"):
+            v = getattr(self, f)
+            if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
+                p.append(f"{prefix}.{f} = {v!r}: must be a finite angle")
+        return p
+
+
 @dataclass(frozen=True)
 class ShaftSpec:
     """Motor shaft of the shaft-disk model (Section 2.1, Fig. 2).
@@ -237,6 +272,14 @@ class ShaftSpec:
     ``l11``: left bearing → rotor centre, ``l12``: rotor centre → right bearing,
     ``l13``: right bearing → shaft output (where the crank is fixed). Uniform
     circular section of ``diameter``.
+
+    ``model``: ``"paper"`` (the Appendix shape functions: the rotor moves between rigid
+    bearings, the overhang and the crank root do not translate) or ``"flexible"`` (Euler–
+    Bernoulli shaft elements left bearing – rotor – right bearing – output in both bending
+    planes; the crank root follows the shaft output: :mod:`motorlink.model.flexible_shaft`).
+    ``bearing_stiffness`` [N/m] of each bearing in each direction (``inf``: rigid; flexible
+    model only). ``rotor_diametral_inertia`` [kg m²] on the rotor node's bending slopes
+    (flexible model only; 0: a point mass).
     """
 
     l11: float = 0.070
@@ -246,6 +289,9 @@ class ShaftSpec:
     youngs_modulus: float = 210e9
     shear_modulus: float = 81e9
     density: float = 7850.0
+    model: str = "paper"
+    bearing_stiffness: float = math.inf
+    rotor_diametral_inertia: float = 0.0
 
     @property
     def length(self) -> float:
@@ -270,6 +316,14 @@ class ShaftSpec:
         p: list[str] = []
         for f in ("l11", "l12", "l13", "diameter", "youngs_modulus", "shear_modulus", "density"):
             _positive(p, f"{prefix}.{f}", getattr(self, f))
+        if self.model not in SHAFT_MODELS:
+            p.append(f"{prefix}.model = {self.model!r}: must be one of {SHAFT_MODELS}")
+        kb = self.bearing_stiffness
+        if not (isinstance(kb, (int, float)) and not isinstance(kb, bool) and kb > 0 and not math.isnan(kb)):
+            p.append(f"{prefix}.bearing_stiffness = {kb!r}: must be > 0 N/m (inf = rigid bearings)")
+        Id = self.rotor_diametral_inertia
+        if not (isinstance(Id, (int, float)) and not isinstance(Id, bool) and math.isfinite(Id) and Id >= 0):
+            p.append(f"{prefix}.rotor_diametral_inertia = {Id!r}: must be a finite number >= 0 kg m^2")
         return p
 
 
@@ -297,6 +351,8 @@ class MotorSpec:
     shaft : :class:`ShaftSpec`.
     rated_power, rated_speed, rated_voltage, rated_current : ratings [W, rad/s, V, A]
         (informational; used to estimate F1m, F2m, φ).
+    eccentricity : :class:`EccentricitySpec` (static and dynamic air-gap eccentricity).
+    unbalance : m_u r_u [kg m], a rotating force m_u r_u Ω1² on the rotor (direct drive).
     breakdown_torque_ratio : T_b/T_n of the Kloss torque–speed curve (> 1; default 2.2,
         typical of small 4-pole IEC motors), for the electromechanical damping of the rotor
         angle rate (:func:`motorlink.model.coupling.electromechanical_damping`).
@@ -322,6 +378,8 @@ class MotorSpec:
     rated_voltage: float = 380.0
     rated_current: float = 2.01
     breakdown_torque_ratio: float = 2.2
+    eccentricity: EccentricitySpec = field(default_factory=EccentricitySpec)
+    unbalance: float = 0.0
 
     def __post_init__(self) -> None:
         if self.stator_mmf is None and self.rotor_mmf is None and self.current_phase is None:
@@ -383,6 +441,14 @@ class MotorSpec:
                 p.append(f"{prefix}.{f} = {v!r}: must be an integer in [1, {top}]")
         if not (isinstance(self.slip, (int, float)) and 0.0 <= self.slip < 1.0):
             p.append(f"{prefix}.slip = {self.slip!r}: must lie in [0, 1)")
+        p += self.eccentricity.problems(f"{prefix}.eccentricity")
+        u = self.unbalance
+        if not (isinstance(u, (int, float)) and not isinstance(u, bool) and math.isfinite(u) and u >= 0):
+            p.append(f"{prefix}.unbalance = {u!r}: must be a finite number >= 0 kg m")
+        if self.eccentricity.static + self.eccentricity.dynamic >= self.air_gap:
+            p.append(f"{prefix}.eccentricity: static + dynamic = "
+                     f"{(self.eccentricity.static + self.eccentricity.dynamic) * 1e6:.4g} um must stay below the air gap "
+                     f"{self.air_gap * 1e6:.4g} um (the rotor would touch the stator)")
         r = self.breakdown_torque_ratio
         if not (isinstance(r, (int, float)) and not isinstance(r, bool) and math.isfinite(r) and 1.0 < r <= 10.0):
             p.append(f"{prefix}.breakdown_torque_ratio = {r!r}: must lie in (1, 10] (breakdown over rated torque)")

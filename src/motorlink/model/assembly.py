@@ -192,6 +192,7 @@ def build_assembly(
     orientation: Callable[[str, Any], Any],
     *,
     motor_matrices: tuple[np.ndarray, np.ndarray] | None = None,
+    motor_dofs: list[int] | None = None,
     name: str = "assembly",
 ) -> Assembly:
     """Build the assembled M(θ2), K(θ2) as CasADi Functions.
@@ -204,7 +205,8 @@ def build_assembly(
     orientation : ``orientation(link, theta)`` → the angle of the link's element axis
         with X (CasADi SX expression of the crank angle SX ``theta``).
     motor_matrices : the motor element's m̄1, k̄1 (4 × 4, constant: the shaft axis does
-        not turn with the linkage), placed at ``dofmap.motor``.
+        not turn with the linkage), placed at ``dofmap.motor``; or a larger constant block
+        placed at ``motor_dofs`` (entries −1: held, skipped; the flexible shaft).
     """
     import casadi as ca
 
@@ -245,11 +247,12 @@ def build_assembly(
         if dofmap.motor is None:
             raise ValueError("motor_matrices given but the DOF map has no motor element")
         Mm, Km = (np.asarray(x, float) for x in motor_matrices)
-        mi = list(dofmap.motor)
+        mi = list(dofmap.motor) if motor_dofs is None else list(motor_dofs)
         for a_, ga in enumerate(mi):
             for b_, gb in enumerate(mi):
-                M[ga, gb] += Mm[a_, b_]
-                K[ga, gb] += Km[a_, b_]
+                if ga >= 0 and gb >= 0 and (Mm[a_, b_] != 0 or Km[a_, b_] != 0):
+                    M[ga, gb] += Mm[a_, b_]
+                    K[ga, gb] += Km[a_, b_]
     T = ca.DM(dofmap.T)
     MK = ca.Function(name, [theta, p], [M, K], ["theta", "p"], ["M", "K"])
     MKq = ca.Function(name + "_q", [theta, p], [T.T @ M @ T, T.T @ K @ T], ["theta", "p"], ["Mq", "Kq"])

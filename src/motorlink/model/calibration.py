@@ -198,6 +198,16 @@ class _Problem:
         Mq, Kq = self.system.assembly.MKq(th, p)
         self.n = Mq.shape[0]
         self.dMK = ca.Function("dMK", [th, p], [ca.jacobian(ca.vec(Mq), p), ca.jacobian(ca.vec(Kq), p)])
+        self.rotor = None
+        if self.system.include_motor:  # the coupled modes (model/rotor.py): m(p), J(p) and their derivatives
+            from .rotor import rotor_kinematic_vector
+
+            sysm = self.system
+            MU, _ = sysm.assembly.MK(th, p)
+            Ue = ca.DM(rotor_kinematic_vector(sysm.kinematic_coefficients(angle)[1][0], sysm.dofmap))
+            mq = ca.DM(sysm.T).T @ (MU @ Ue + ca.DM(sysm._shaft_b))
+            J = sysm.coupling.J0 + ca.dot(Ue, MU @ Ue)
+            self.rotor = ca.Function("mJ", [th, p], [mq, J, ca.jacobian(mq, p), ca.jacobian(J, p)])
         self._mat_cache: dict[tuple[int, float], tuple[float, float]] = {}
 
     # parameter vector x (continuous free parameters, natural units; stiffness as log)
@@ -281,7 +291,15 @@ class _Problem:
 
         p, dp = self.p_and_dp(x)
         Mq, Kq = self.system.assembly.evaluate(self.angle, p)
-        w, phi = generalized_modes(Mq, Kq)
+        psi = None
+        if self.rotor is not None:  # coupled rotor–linkage modes, ψ = (φ, ψ_θ) normalised in [[M, m], [mᵀ, J]]
+            from .rotor import CoupledOperator, coupled_modes
+
+            mq, J, dmq, dJ = (np.array(a) for a in self.rotor(self.angle, p))
+            mq, J = mq.ravel(), float(np.ravel(J)[0])
+            w, phi, psi = coupled_modes(CoupledOperator(Mq, Kq, mq, np.asarray(J), self.system.coupling.J0, 0.0))
+        else:
+            w, phi = generalized_modes(Mq, Kq)
         idx = np.array(self.modes) - 1
         f = w[idx] / (2 * math.pi)
         if not jac:
@@ -293,7 +311,11 @@ class _Problem:
         dKp = dK.T.reshape(-1, n, n).transpose(0, 2, 1)
         lam = w[idx] ** 2
         ph = phi[:, idx]
-        dlam_dp = np.einsum("ir,kij,jr->rk", ph, dKp, ph) - lam[:, None] * np.einsum("ir,kij,jr->rk", ph, dMp, ph)
+        dmass = np.einsum("ir,kij,jr->rk", ph, dMp, ph)
+        if psi is not None:  # dλ = ψᵀ(dK_c − λ dM_c)ψ with dM_c = [[dM, dm], [dmᵀ, dJ]]
+            ps = psi[idx]
+            dmass = dmass + 2 * ps[:, None] * (ph.T @ dmq) + (ps**2)[:, None] * np.asarray(dJ).reshape(1, -1)
+        dlam_dp = np.einsum("ir,kij,jr->rk", ph, dKp, ph) - lam[:, None] * dmass
         df_dp = dlam_dp / (4 * math.pi * np.sqrt(lam))[:, None]
         return f, df_dp @ dp
 

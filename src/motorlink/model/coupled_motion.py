@@ -78,8 +78,15 @@ def coupled_equations_of_motion(
     crank_speed: float = 0.0,
     theta0: float = 0.0,
     include_mean_force: bool = False,
+    magnetic: dict | None = None,
 ) -> Any:
     """The coupled Eq. (34) as a CasADi Function ``(t, x) -> xdot`` (module docstring).
+
+    ``magnetic`` (eccentricity or unbalance, :mod:`motorlink.model.magnetic_path`): a dict with
+    the symbolic ``force`` and ``torque`` Functions of the motor element, their ``args``,
+    ``omega0``, ``slip``, the ``motor`` spec and ``g1``; then the air-gap force and torque are
+    evaluated exactly at E = E0(θ) + (U1, U2) (any order of the series) instead of the
+    linear K01(t)U and the quadratic UᵀK_εU, and the unbalance m_u r_u θ̇² acts on U1, U2.
 
     ``damping`` is the structural C (n_q + 1 square, :func:`coupled_damping`); ``tau`` = 0
     makes the electromechanical torque instantaneous (T_d = −c_e δ̇ algebraically).
@@ -103,6 +110,22 @@ def coupled_equations_of_motion(
     Tm = coupling.J0 * (quad(coupling.K_eps[0]) + quad(coupling.K_eps[1]) * ca.cos(w0)
                         + quad(coupling.K_eps[2]) * ca.sin(w0))
     K01 = ca.DM(coupling.K1[0]) + ca.DM(coupling.K1[1]) * ca.cos(w0) + ca.DM(coupling.K1[2]) * ca.sin(w0)
+    F_air = None
+    if magnetic is not None:
+        mot = magnetic["motor"]
+        e = mot.eccentricity
+        th_r = theta0 + crank_speed * t + dl
+        i1, i2 = dofmap.motor[0], dofmap.motor[1]
+        Ex = e.static * np.cos(e.static_angle) + e.dynamic * ca.cos(th_r + e.dynamic_angle) + U[i1]
+        Ey = e.static * np.sin(e.static_angle) + e.dynamic * ca.sin(th_r + e.dynamic_angle) + U[i2]
+        extra = list(magnetic["args"]) + [magnetic["omega0"], magnetic["slip"]]
+        fxy = magnetic["force"](t, Ex, Ey, *extra)
+        unb = mot.unbalance * (crank_speed + ddl) ** 2
+        F_air = sym.zeros(n, 1)
+        F_air[i1] = fxy[0] + unb * ca.cos(th_r)
+        F_air[i2] = fxy[1] + unb * ca.sin(th_r)
+        Tm = (1.0 - magnetic["slip"]) * (magnetic["torque"](t, Ex, Ey, *extra) - magnetic["g1"])
+        K01 = ca.DM.zeros(n, n)  # the air-gap force is in F_air
     if kind == "frozen":
         if op is None or force is None or rotor_torque is None:
             raise ValueError("kind='frozen' needs op, force and rotor_torque")
@@ -133,7 +156,7 @@ def coupled_equations_of_motion(
         Mc = ca.vertcat(ca.horzcat(TD.T @ M @ TD, mq), ca.horzcat(mq.T, J))
         FU = -(M @ Uw) * rate**2
         Fth = -ca.dot(Ue, M @ Uw) * rate**2
-    rhs_q = TD.T @ (FU - K01 @ U) - Kq @ q
+    rhs_q = TD.T @ (FU - K01 @ U + (F_air if F_air is not None else 0)) - Kq @ q
     Te = Td if tau > 0 else -c_e * ddl
     rhs = ca.vertcat(rhs_q, Fth + Te + Tm) - ca.DM(damping) @ ca.vertcat(dq, ddl)
     if kind == "frozen":

@@ -298,6 +298,9 @@ class ModalSystem:
         keeps its shape; it includes the factor-4 change of the reflected inertia), entering as
         −P(t)η; ``parametric_mean`` its k = 0 part (cycle mean minus the frozen value).
     rigid_mode : the rigid rotation (coupled drive).
+    magnetic_lines, magnetic_F0D, magnetic_mean : the imposed eccentricity/unbalance forcing
+        (:mod:`motorlink.model.magnetic_path`) on the modes: Σ_l Re(magnetic_F0D_l e^{i w_l t}) +
+        magnetic_mean with w_l = a ω0 + n Ω1 for lines (a, n) (Ω0 = 2ω0); empty without it.
     """
 
     omega: np.ndarray
@@ -322,6 +325,9 @@ class ModalSystem:
     parametric: np.ndarray | None = None
     parametric_mean: np.ndarray | None = None
     rigid_mode: RigidMode | None = None
+    magnetic_lines: tuple[tuple[int, int], ...] = ()
+    magnetic_F0D: np.ndarray | None = None
+    magnetic_mean: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -483,6 +489,8 @@ def coupled_modal_reduction(
     angle: float,
     matrices: str,
     cycle: Any = None,
+    magnetic: Any = None,
+    motor_dofs: tuple[int, int] | None = None,
     design_name: str = "",
     labels: tuple[str, ...] = (),
 ) -> ModalSystem:
@@ -491,7 +499,9 @@ def coupled_modal_reduction(
 
     ``force`` is the linkage inertia load −MU_ωΩ1² (U-space Fourier series), ``rotor_torque``
     the rotor row's −U_εᵀMU_ωΩ1² (one-entry series); ``cycle`` the coupled operator at the
-    angles θ0 + 2πj/S (for :attr:`ModalSystem.parametric`), or None.
+    angles θ0 + 2πj/S (for :attr:`ModalSystem.parametric`), or None; ``magnetic`` the
+    :class:`~motorlink.model.magnetic_path.MagneticForcing` (on U1, U2 = ``motor_dofs`` and the
+    rotor angle), or None.
     """
     from .rotor import coupled_modes
 
@@ -526,6 +536,12 @@ def coupled_modal_reduction(
         c = np.fft.rfft(dK, axis=0) / S
         par_mean = np.diag(c[0].real)
         par = np.stack([np.diag(2.0 * ck) for ck in c[1: S // 2]])
+    mag_lines, mag_F, mag_mean = (), None, None
+    if magnetic is not None and not magnetic.empty:
+        iu = list(motor_dofs)
+        mag_lines = magnetic.lines
+        mag_F = magnetic.force @ phi[iu, :] + magnetic.torque[:, None] * psi[None, :]
+        mag_mean = magnetic.mean_force @ phi[iu, :] + magnetic.mean_torque * psi
     return ModalSystem(
         omega=omega,
         xi=np.diag(C0) / (2.0 * omega),
@@ -550,4 +566,7 @@ def coupled_modal_reduction(
         parametric_mean=par_mean,
         rigid_mode=RigidMode(inertia=np.atleast_1d(op.J), rotor_inertia=op.J0, electromechanical_damping=op.c_e,
                              slip=float("nan"), torque_slope=float("nan")),
+        magnetic_lines=mag_lines,
+        magnetic_F0D=mag_F,
+        magnetic_mean=mag_mean,
     )

@@ -242,10 +242,9 @@ def coupled_operator(M: np.ndarray, K: np.ndarray, T: np.ndarray, U_eps: np.ndar
     MUe = np.einsum("...ij,...j->...i", M, Ue)
     mU = MUe + b
     J = J0 + np.einsum("...i,...i->...", Ue, MUe)
-    Mq = np.einsum("ia,...ij,jb->...ab", T, M, T)
-    Kq = np.einsum("ia,...ij,jb->...ab", T, K, T)
-    return CoupledOperator(Mq, Kq, np.einsum("ia,...i->...a", T, mU), np.asarray(J, float), float(J0), float(c_e),
-                           float(tau))
+    Mq = T.T @ M @ T  # (batched matmul; a three-operand einsum is ~20x slower here)
+    Kq = T.T @ K @ T
+    return CoupledOperator(Mq, Kq, mU @ T, np.asarray(J, float), float(J0), float(c_e), float(tau))
 
 
 def coupled_modes(op: CoupledOperator, count: int | None = None, *, vectors: bool = True

@@ -23,6 +23,7 @@ from ..limits import check_angle_text, check_mesh
 from .assembly import PARAMETER_NAMES, Assembly, SectionProperties, build_assembly, link_properties, parameter_vector
 from .coupling import (
     FourierForce,
+    _motor_args,
     fourier_series,
     RotorCoupling,
     equations_of_motion,
@@ -33,6 +34,8 @@ from .coupling import (
 )
 from .coupled_motion import coupled_damping, coupled_equations_of_motion
 from .dofs import DofMap, build_dofmap
+from .flexible_shaft import flexible_dofmap, shaft_matrices
+from .magnetic_path import MagneticForcing, magnetic_forcing
 from .kinematics import FourBar
 from .modal import (
     ModalSystem,
@@ -111,10 +114,23 @@ class MotorLinkageSystem:
             rocker_root_curvature=rocker_root_curvature,
             free_roots=free_roots,
         )
+        self.shaft_model = design.motor.shaft.model if self.include_motor else "paper"
+        motor_dofs = None
+        if self.shaft_model == "flexible":
+            if free_roots:
+                raise DesignError("free_roots is a check of the paper shaft; the flexible shaft uses the O2 DOFs")
+            base = build_dofmap(
+                design.mesh, (lk.crank.length, lk.coupler.length, lk.rocker.length), include_motor=True,
+                crank_root=lk.crank_root, crank_root_stiffness=lk.crank_root_stiffness,
+                rocker_root_curvature=rocker_root_curvature, free_roots=True)
+            self.dofmap, motor_dofs = flexible_dofmap(base, design.motor.shaft)
         self.p = parameter_vector(self.properties, lk.pin_mass, lk.crank_root_stiffness)
         self.motor_matrices = self._motor_matrices() if self.include_motor else None
+        if self.shaft_model == "flexible":
+            self.motor_matrices = shaft_matrices(*self.motor_matrices, design.motor.shaft, design.motor.rotor_mass)
         self.assembly: Assembly = build_assembly(
-            self.dofmap, self.element_models, link_orientation(self.fourbar), motor_matrices=self.motor_matrices
+            self.dofmap, self.element_models, link_orientation(self.fourbar), motor_matrices=self.motor_matrices,
+            motor_dofs=motor_dofs,
         )
         self.coupling: RotorCoupling = rotor_coupling(design, self.dofmap, self.element_models,
                                                       self.properties["crank"].EI)
@@ -351,8 +367,28 @@ class MotorLinkageSystem:
             rotor_torque=self.rotor_inertia_torque(terms, theta0=angle), count=count,
             damping_kind=self.design.options.damping_kind, damping_ratio=self.design.options.damping_ratio,
             angle=angle if matrices == "frozen" else float("nan"), matrices=matrices, cycle=cycle,
+            magnetic=self.magnetic_forcing(theta0=angle), motor_dofs=self.dofmap.motor[:2],
             design_name=self.design.name, labels=self.dofmap.labels,
         )
+
+    def _air_gap(self) -> dict | None:
+        """The exact air-gap force and torque for the coupled equations (eccentricity/unbalance)."""
+        m = self.design.motor
+        if not m.eccentricity.any and m.unbalance == 0.0:
+            return None
+        em = self.element_models.motor
+        args = _motor_args(m)
+        w0 = float(self.design.magnetic_frequency) / 2.0
+        return {"force": em.magnetic_force, "torque": em.torque, "args": args, "omega0": w0, "slip": m.slip,
+                "motor": m, "g1": float(em.torque(0.0, 0.0, 0.0, *args, w0, m.slip))}
+
+    def magnetic_forcing(self, *, theta0: float = 0.0) -> MagneticForcing | None:
+        """The imposed eccentricity / unbalance forcing (:mod:`motorlink.model.magnetic_path`),
+        None without the motor or when the design has neither."""
+        m = self.design.motor
+        if not self.include_motor or (not m.eccentricity.any and m.unbalance == 0.0):
+            return None
+        return magnetic_forcing(self.design, self.element_models, theta0=theta0)
 
     def equations(self, kind: str = "frozen", *, angle: float = 0.0, matrices: str = "frozen",
                   include_mean_force: bool = False) -> Any:
@@ -390,7 +426,7 @@ class MotorLinkageSystem:
         o = self.design.options
         C = coupled_damping(op, o.damping_kind, o.damping_ratio)
         common = dict(dofmap=self.dofmap, coupling=self.coupling, damping=C, c_e=self.kloss.damping,
-                      tau=self.kloss.rotor_time_constant)
+                      tau=self.kloss.rotor_time_constant, magnetic=self._air_gap())
         if kind == "frozen":
             return coupled_equations_of_motion(
                 **common, kind="frozen", op=op, force=self.self_excitation(theta0=angle),
