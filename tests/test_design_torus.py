@@ -81,8 +81,8 @@ def test_eccentricity_polynomial_reproduces_a_rebuilt_design(torus_problem):
 def test_torus_lines_agree_with_long_time_integration(torus_problem):
     """One torus (H = 14, every F0Dk and the magnetic lines, all ε-terms, modes 1-3) against CVODES
     from rest over 7.5 s, lines from the last 2.5 s (an exact common period; the slowest mode decays
-    like e^{-4.2 t}). Tolerance: 1e-3 relative on the Ω0-family lines above 0.1 um, 2e-9 m on the
-    others (measured: see docs/validation.md)."""
+    like e^{-4.2 t}). Tolerance: 2e-3 relative on the Ω0-family lines above 0.01 um, 1e-10 m on the
+    others (measured 6e-7 .. 4e-4 relative and ~1e-13 m: docs/validation.md)."""
     pr = torus_problem.problem
     pv = pr.param_vector(None)
     hb = TorusHarmonicBalance(pr, 14)
@@ -104,12 +104,12 @@ def test_torus_lines_agree_with_long_time_integration(torus_problem):
             continue
         want = math.hypot(Y[2 * i - 1], Y[2 * i])
         got = 2 * abs(np.mean(y * np.exp(-1j * float(k @ W) * t)))
-        if want > 1e-7:
-            assert got == pytest.approx(want, rel=1e-3), tuple(k)
+        if want > 1e-8:
+            assert got == pytest.approx(want, rel=2e-3), tuple(k)
             checked += 1
         else:
-            assert abs(got - want) < 2e-9, tuple(k)
-    assert checked >= 3  # Omega0, Omega0 - Omega1, Omega0 - 2*Omega1
+            assert abs(got - want) < 1e-10, tuple(k)
+    assert checked >= 6  # Omega0, Omega0 - n*Omega1 (n = 1..4), Omega0 + Omega1
 
 
 def test_linear_branch_in_omega0_against_the_direct_solve_and_eigenvalues():
@@ -176,3 +176,22 @@ def test_bad_inputs_are_refused():
         design_torus_branch(_design(), "e_static", (0, 300))
     with pytest.raises(DesignError, match="modes"):
         design_torus_problem(_design(), modes=(0, 1))
+
+
+def test_spectrum_peaks_carry_combination_labels():
+    """label_frequency names a line at m*Omega0 + n*Omega1 by the exact combination (the reference
+    is the arithmetic of the base frequencies) and keeps k*Omega1 first; a 2 um line beside a 1 mm
+    tone is found by the Hann-windowed spectrum with its label and amplitude (2 % scalloping)."""
+    from motorlink.analysis.design_response import amplitude_spectrum, label_frequency
+
+    W0, W1, nat = 50.0, 4.8, (31.66, 38.3, 78.1)
+    for f, want in ((W0, "Omega0"), (W0 - W1, "Omega0 - Omega1"), (W0 + 2 * W1, "Omega0 + 2*Omega1"),
+                    (12 * W1 - W0, "12*Omega1 - Omega0"), (2 * W0 - 3 * W1, "2*Omega0 - 3*Omega1"),
+                    (3 * W1, "3*Omega1")):
+        assert label_frequency(f, W0, W1, nat, tolerance_hz=0.25, harmonic_tolerance_hz=0.01)[0] == want, f
+    t = np.arange(0, 10.0, 1e-3)
+    y = 1e-3 * np.cos(2 * np.pi * W1 * t) + 2e-6 * np.cos(2 * np.pi * (W0 - 2 * W1) * t + 0.3)
+    sp = amplitude_spectrum(t, y, omega0_hz=W0, omega1_hz=W1, natural_hz=nat, min_relative_height=1e-4)
+    p = sp.peak_near(W0 - 2 * W1)
+    assert p is not None and p.label == "Omega0 - 2*Omega1" and p.amplitude == pytest.approx(2e-6, rel=0.02)
+    assert sp.peak_near(W1).label == "Omega1"
