@@ -681,9 +681,21 @@ def _sec_modes(result: Any) -> str:
     if box:
         return out[0] + "\n" + box
     sw = result.data["sweeps"]
-    out.append(r"The generalised eigenproblem $\mathbf K(\theta_2)\boldsymbol\phi=\omega^2\mathbf M(\theta_2)"
-               r"\boldsymbol\phi$ is solved at every crank angle (paper note~18), with the motor element "
-               r"and for the linkage alone (crank root driven rigidly).")
+    out.append(r"The generalised eigenproblem is solved at every crank angle (paper note~18): with the motor, "
+               r"for the coupled rotor--linkage operator with the rotor angle free (mass "
+               r"$\begin{bmatrix}\mathbf M&\mathbf m\\\mathbf m^{\mathrm T}&J\end{bmatrix}$, "
+               r"stiffness $\mathrm{diag}(\mathbf K,0)$; its elastic modes lie at or above those of an ideal "
+               r"drive, paper note~19), and for the linkage alone driven at constant speed.")
+    rm = result.headline.get("rigid_mode")
+    if rm:
+        out.append(r"The rigid rotation of rotor and mechanism is a mode of zero frequency with no damping ratio "
+                   r"(zero stiffness): its speed perturbations decay at " + _fmt(rm["decay_rate_per_s"][0]) + "--"
+                   + _fmt(rm["decay_rate_per_s"][1]) + r"\,s$^{-1}$ over the cycle (electromechanical damping "
+                   r"$c_e$ = " + _fmt(rm["electromechanical_damping_N_m_s"]) + r"\,N\,m\,s/rad from the Kloss curve, "
+                   r"inertia $J$ = " + _fmt(rm["inertia_kg_m2"][0]) + "--" + _fmt(rm["inertia_kg_m2"][1])
+                   + r"\,kg\,m$^2$, reflected linkage inertia "
+                   + f"{100 * rm['reflected_inertia_fraction'][0]:.0f}--{100 * rm['reflected_inertia_fraction'][1]:.0f}"
+                   + r"\,\% of $J_0$); the mean slip is $s$ = " + _fmt(rm["slip"]) + " (no external load).")
     rows = []
     fr = result.headline["frequencies_hz"]
     for r in range(sw["with_motor"].count):
