@@ -84,7 +84,13 @@ def to_exact(x: Any) -> sp.Expr:
     xf = float(x)
     if not np.isfinite(xf):
         raise DesignError(f"value {x!r} must be finite")
-    return sp.nsimplify(repr(xf), rational=True)
+    # the decimal of 15 significant digits (SymPy's Float precision) when it names the same double
+    # to a few ulps (0.7**2 = 0.48999999999999994 -> 49/100), else the shortest round-trip decimal;
+    # read as an exact rational (sp.Rational of the text: nsimplify was 3000x slower)
+    s15 = f"{xf:.15g}"
+    if abs(float(s15) - xf) <= 4 * np.spacing(abs(xf)):
+        return sp.Rational(s15)
+    return sp.Rational(repr(xf))
 
 
 def exact_numbers(expr: Any) -> sp.Expr:
