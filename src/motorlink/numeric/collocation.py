@@ -392,21 +392,23 @@ class CollocationDiscretization(Discretization):
         Cs = self.C[1:, 1:].T  # A0 = kron(Cs, I): stage j of state a meets stage k of state a
         h = T / N
         D, Lo, Up, rhs = [], [], [], []
+        jj = np.arange(d)
+
+        def stage_diagonal(S, S2):  # (N, d m, d m2): -h J[S, S2] at equal stages
+            sub = J[:, :, S][:, :, :, S2]  # (N, d, m, m2)
+            B = np.zeros((N, d, S.size, d, S2.size))
+            B[:, jj, :, jj, :] = -h * sub.transpose(1, 0, 2, 3)
+            return B
+
         for li, S in enumerate(groups):
             m = S.size
-            Dl = np.zeros((N, d, m, d, m))
-            for j in range(d):
-                Dl[:, j, :, j, :] -= h * J[:, j][:, S][:, :, S]
-            for a in range(m):
-                Dl[:, :, a, :, a] += Cs
+            Dl = stage_diagonal(S, S)
+            aa = np.arange(m)
+            Dl[:, :, aa, :, aa] += Cs[None, :, :]
             D.append(Dl.reshape(N, d * m, d * m))
             for nb, out in ((li - 1, Lo), (li + 1, Up)):
                 if 0 <= nb < len(groups):
-                    S2 = groups[nb]
-                    B = np.zeros((N, d, m, d, S2.size))
-                    for j in range(d):
-                        B[:, j, :, j, :] = -h * J[:, j][:, S][:, :, S2]
-                    out.append(B.reshape(N, d * m, d * S2.size))
+                    out.append(stage_diagonal(S, groups[nb]).reshape(N, d * m, d * groups[nb].size))
                 else:
                     out.append(np.zeros((N, d * m, 0)))
             r = np.zeros((d, m, nx))

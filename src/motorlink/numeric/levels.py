@@ -315,18 +315,19 @@ def batched_block_tridiagonal_solve(D: list, Lo: list, Up: list, rhs: list) -> l
     """Solve many block-tridiagonal systems at once (leading batch axis): ``D[l]`` (B, m_l, m_l),
     ``Lo[l]`` (B, m_l, m_{l-1}) (``Lo[0]`` unused), ``Up[l]`` (B, m_l, m_{l+1}) (last unused) and
     ``rhs[l]`` (B, m_l, k); returns the solution blocks ``x[l]`` (B, m_l, k).  Block Thomas
-    elimination, partial pivoting inside the diagonal blocks (batched LAPACK ``gesv``)."""
+    elimination; the small diagonal pivots are inverted explicitly (batched LAPACK ``getri``, then
+    one batched product: far cheaper than a batched ``gesv`` per level for blocks of a few states)."""
     L = len(D)
     Zs = []
     S, g = D[0], rhs[0]
     for i in range(L - 1):
         m1 = Up[i].shape[2]
-        Z = np.linalg.solve(S, np.concatenate([Up[i], g], axis=2))
+        Z = np.linalg.inv(S) @ np.concatenate([Up[i], g], axis=2)
         Zs.append(Z)
         S = D[i + 1] - Lo[i + 1] @ Z[:, :, :m1]
         g = rhs[i + 1] - Lo[i + 1] @ Z[:, :, m1:]
     xs = [None] * L
-    xs[L - 1] = np.linalg.solve(S, g)
+    xs[L - 1] = np.linalg.inv(S) @ g
     for i in range(L - 2, -1, -1):
         m1 = Up[i].shape[2]
         xs[i] = Zs[i][:, :, m1:] - Zs[i][:, :, :m1] @ xs[i + 1]
