@@ -164,3 +164,19 @@ def test_eccentricity_input_is_validated():
         _design(shaft="rigid")
     with pytest.raises(DesignError, match="unbalance"):
         _design(unbalance=-1.0)
+
+
+def test_check_ranks_omega0_factors_by_the_magnetic_lines():
+    """The risk ranking's modal force S of an Ω0 factor includes the eccentricity lines that carry it
+    (perturbation/resonance.py ModalForcing), and is the line's |F| where the line dominates."""
+    from motorlink.perturbation.resonance import ModalForcing
+
+    ms = MotorLinkageSystem(_design()).modal(3)
+    mf = ModalForcing.from_modal(ms)
+    line = {ln: f for ln, f in zip(ms.magnetic_lines, ms.magnetic_F0D)}
+    S, term = mf.strength([1, -1, 0, 0, 0], 0)  # the factor Omega0 - Omega1 on mode 1
+    assert term.startswith("eccentricity") and S >= abs(line[(2, -1)][0])
+    assert S == pytest.approx(abs(line[(2, -1)][0]), rel=0.05)
+    S0, _ = ModalForcing.from_modal(MotorLinkageSystem(_design(ecc=EccentricitySpec())).modal(3)).strength(
+        [1, -1, 0, 0, 0], 0)
+    assert S0 < 5e-2 * S  # without eccentricity the quadratic rotor term is left: measured 2.2 % of S

@@ -302,6 +302,11 @@ class ModalForcing:
         ``K0eps1..3`` (Eq. 36).
     b : ndarray, shape (n,)
         ``phi^T M U_eps`` (the factor of the quadratic rotor terms).
+    lines : tuple of (a, n)
+        Imposed forcing lines at ``a*omega0 + n*Omega1`` (``Omega0 = 2 omega0``; the eccentricity and
+        unbalance of the magnetic path), empty without them.
+    line_amplitudes : ndarray, shape (L, n), or None
+        Their modal amplitudes ``|F|``.
     """
 
     F0D_amplitude: np.ndarray
@@ -311,13 +316,24 @@ class ModalForcing:
     K01: np.ndarray
     K0eps: np.ndarray
     b: np.ndarray
+    lines: tuple = ()
+    line_amplitudes: np.ndarray | None = None
 
     @classmethod
     def from_modal(cls, modal: Any) -> "ModalForcing":
         """From a :class:`motorlink.model.modal.ModalSystem` (read by attribute names only)."""
+        lines = tuple(tuple(x) for x in (getattr(modal, "magnetic_lines", ()) or ()))
+        amps = getattr(modal, "magnetic_F0D", None)
         return cls(np.abs(np.asarray(modal.F0D)), np.asarray(modal.omega, float), np.asarray(modal.xi, float),
                    float(modal.crank_speed), np.asarray(modal.K01, float), np.asarray(modal.K0eps, float),
-                   np.asarray(modal.phiT_M_Ueps, float))
+                   np.asarray(modal.phiT_M_Ueps, float), lines, None if amps is None else np.abs(np.asarray(amps)))
+
+    def line_strength(self, c0: int, c1: int, j: int) -> float:
+        """``|F|`` on mode ``j`` of the imposed line at ``c0 Omega0 + c1 Omega1`` (0 if none)."""
+        if self.line_amplitudes is None:
+            return 0.0
+        want = {(2 * c0, c1), (-2 * c0, -c1)}
+        return float(sum(self.line_amplitudes[i, j] for i, ln in enumerate(self.lines) if tuple(ln) in want))
 
     @property
     def n_modes(self) -> int:
@@ -342,6 +358,13 @@ class ModalForcing:
         for a free oscillation at ``omega_r``, the largest forced amplitude of mode r.
         """
         c = [int(x) for x in factor_coefficients]
+        mag = self.line_strength(c[0], c[1], j) if not any(c[2:]) else 0.0
+        if mag > 0.0:  # a forcing line of the magnetic path at this factor (eccentricity, unbalance)
+            S, term = self._strength(c, j)
+            return (S + mag, "eccentricity/unbalance line (magnetic path)" if mag >= S else term)
+        return self._strength(c, j)
+
+    def _strength(self, c: list[int], j: int) -> tuple[float, str]:
         c0, m, bw = abs(c[0]), abs(c[1]), c[2:]
         n = self.n_modes
         if len(bw) > n or j >= n:
