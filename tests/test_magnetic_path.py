@@ -180,3 +180,23 @@ def test_check_ranks_omega0_factors_by_the_magnetic_lines():
     S0, _ = ModalForcing.from_modal(MotorLinkageSystem(_design(ecc=EccentricitySpec())).modal(3)).strength(
         [1, -1, 0, 0, 0], 0)
     assert S0 < 5e-2 * S  # without eccentricity the quadratic rotor term is left: measured 2.2 % of S
+
+
+@pytest.mark.slow
+def test_which_magnetic_terms_survive_for_p_1_and_p_2():
+    """Eq. (4) as printed (P = 1, a 2-pole field) against the design's 4-pole field (P = 2, cold
+    derivation ~50 s): with P = 2 the pull no longer pulsates (K12 = K13 = K0eps2 = K0eps3 = 0), so
+    no Omega0 line is left; the mean pull K11 and the quadratic torque Q0 are the same.
+    Reference: the Maxwell-stress pull of a p-pole-pair field on an eccentric rotor has a 2*omega0
+    component only for p = 1 (Früchtenicht et al. 1982)."""
+    out = {}
+    for P in (1, 2):
+        d = _design(mmf_pole_pairs=P)
+        s = MotorLinkageSystem(d)
+        out[P] = (s.coupling, magnetic_forcing(d, s.element_models))
+    c1, m1 = out[1]
+    c2, m2 = out[2]
+    assert c2.K1[0][0, 0] == pytest.approx(c1.K1[0][0, 0], rel=1e-12)
+    assert np.abs(c2.K1[1:]).max() == 0 and np.abs(c2.K_eps[1:]).max() == 0
+    assert np.abs(c1.K1[1:]).max() > 0
+    assert m2.labels() == ["Omega1"] and "Omega0" in m1.labels()
