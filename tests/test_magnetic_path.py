@@ -200,3 +200,31 @@ def test_which_magnetic_terms_survive_for_p_1_and_p_2():
     assert np.abs(c2.K1[1:]).max() == 0 and np.abs(c2.K_eps[1:]).max() == 0
     assert np.abs(c1.K1[1:]).max() > 0
     assert m2.labels() == ["Omega1"] and "Omega0" in m1.labels()
+
+
+def test_report_section_on_the_magnetic_path(tmp_path):
+    """The report's magnetic-path section (only when the design has one): every line with its
+    amplitude and tuned value; it converts to HTML with no unknown command and compiles with
+    pdflatex (longtable) when TeX is present."""
+    import shutil
+    from types import SimpleNamespace
+
+    from motorlink.reports import latex as L
+    from motorlink.reports.html import latex_to_html
+
+    d = _design()
+    mag = {"off": magnetic_line_response(d)}
+    for line in ("Omega0", "Omega0 - Omega1"):
+        mag[line] = magnetic_line_response(d, tuned_to=(line, 1))
+    text = L._sec_magnetic(SimpleNamespace(design=d, data={"magnetic": mag}))
+    assert r"\section{The magnetic path}" in text and r"\Omega_{0}-\Omega_{1}" in text
+    assert L._sec_magnetic(SimpleNamespace(design=paper_design("1-links"), data={})) == ""
+    doc = L.latex_document(text, "magnetic path").replace(r"\usepackage{graphicx}",
+                                                          r"\usepackage{graphicx,longtable,booktabs}")
+    html = latex_to_html(doc, tmp_path)
+    assert not html.unknown
+    if shutil.which("pdflatex"):
+        src = tmp_path / "m.tex"
+        src.write_text(doc)
+        pdf, log, why = L.compile_pdf(src)
+        assert pdf is not None, why

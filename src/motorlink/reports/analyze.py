@@ -25,7 +25,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import sys
 import time
 import traceback
 from dataclasses import dataclass, field, replace
@@ -34,6 +33,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from ..cli_progress import Progress
 from ..errors import DesignError
 
 __all__ = [
@@ -343,21 +343,8 @@ def default_output_dir(design: Any) -> Path:
     return Path.cwd() / "reports" / safe
 
 
-class _Progress:
-    def __init__(self, enabled: bool, total: int) -> None:
-        self.enabled = enabled
-        self.total = total
-        self.i = 0
-
-    def start(self, title: str) -> None:
-        self.i += 1
-        if self.enabled:
-            print(f"[{self.i}/{self.total}] {title} ...", end="", file=sys.stderr, flush=True)
-
-    def done(self, rec: StageRecord) -> None:
-        if self.enabled:
-            msg = "ok" if rec.ok else f"not computed: {rec.reason}"
-            print(f" {rec.seconds:.2f} s {msg}", file=sys.stderr, flush=True)
+def _stage_done(bar: Progress, rec: StageRecord) -> None:
+    bar.done("ok" if rec.ok else f"not computed: {rec.reason}", rec.seconds)
 
 
 def _short_reason(exc: BaseException) -> str:
@@ -590,6 +577,16 @@ def _stage_modal(result: AnalysisResult, st: _Settings) -> str:
     result.headline["modal"] = {"frequencies_hz": [float(x) for x in modal.frequencies_hz],
                                 "damping_ratios": [float(x) for x in modal.xi],
                                 "largest_F0D_harmonic": [int(x) for x in amp.argmax(axis=0) + 1]}
+    if modal.magnetic_lines:  # the magnetic path (eccentricity / unbalance): its lines at the coupler midpoint
+        from ..analysis.magnetic_response import magnetic_line_response
+
+        mag = {"off": magnetic_line_response(result.design)}
+        for line in ("Omega0", "Omega0 - Omega1"):
+            mag[line] = magnetic_line_response(result.design, tuned_to=(line, 1))
+        result.data["magnetic"] = mag
+        _write_csv(result, "magnetic_lines", mag["off"].to_frame())
+        result.headline["magnetic_lines_um"] = {lb: float(x * 1e6) for lb, x in
+                                                zip(mag["off"].labels, mag["off"].amplitudes_m)}
     return f"{modal.count} modes"
 
 
@@ -1142,8 +1139,7 @@ def _run_analysis_in(design: Any, folder: Any, *, quick: bool, pdf: bool | None,
     if key:
         result.headline["paper_frequencies_hz"] = list(PAPER_FREQUENCIES_HZ[key])
         result.headline["paper_cases"] = list(PAPER_CASES[key])
-    show = sys.stderr.isatty() if progress is None else bool(progress)
-    bar = _Progress(show, len(STAGES) + 1)
+    bar = Progress(len(STAGES) + 1, enabled=progress)  # every stage on a terminal, with its elapsed time
     t_all = time.perf_counter()
     for name, title in STAGES:
         rec = StageRecord(name, title)
@@ -1161,7 +1157,7 @@ def _run_analysis_in(design: Any, folder: Any, *, quick: bool, pdf: bool | None,
                 rec.reason = _short_reason(exc)
                 rec.details = traceback.format_exc(limit=6)
         rec.seconds = time.perf_counter() - t0
-        bar.done(rec)
+        _stage_done(bar, rec)
     # the report
     from . import latex as _latex
 
@@ -1187,7 +1183,8 @@ def _run_analysis_in(design: Any, folder: Any, *, quick: bool, pdf: bool | None,
     result.seconds = time.perf_counter() - t_all
     rep_rec = StageRecord("report", "derivation report", "ok", time.perf_counter() - t0,
                           "" if result.report_pdf or not want_pdf else result.pdf_reason)
-    bar.done(rep_rec)
+    _stage_done(bar, rep_rec)
+    bar.close()
     result.headline["report_seconds"] = round(rep_rec.seconds, 3)
     folder.rebase(result)  # paths as they will be once the staging folder is renamed into place
     with open(out / "summary.json", "w", encoding="utf-8") as fh:
