@@ -127,21 +127,33 @@ def frc_command(source: str, parameter: str, range_, *, harmonics: int | None = 
     return out
 
 
-def backbone_command(source: str, *, amplitude: float = 1.0, mode: int = 0, collocation=None,
+def backbone_command(source: str, *, amplitude: float = 1.0, mode: int = 1, collocation=None,
                      as_json: bool = False, plot: str | None = None, zero: tuple[str, ...] = ()) -> str:
     """``motorlink backbone SOURCE [--amplitude A] [--mode K]``: the nonlinear normal mode ``mode``.
 
-    Parameters named in ``zero`` (e.g. damping and forcing amplitude) are set to zero first; for the
-    built-in Duffing example ``c`` and ``F`` are zeroed automatically.
+    ``mode`` counts from 1 (1 = the lowest linear mode), as every command does; the Python API
+    :func:`motorlink.numeric.continuation.backbone` keeps its 0-based ``mode`` (0 = the lowest),
+    so this passes ``mode - 1``. Parameters named in ``zero`` (e.g. damping and forcing
+    amplitude) are set to zero first; for the built-in Duffing example ``c`` and ``F`` are
+    zeroed automatically.
     """
     from motorlink.numeric.continuation import backbone
 
+    if isinstance(mode, bool) or not isinstance(mode, int) or mode < 1:
+        raise DesignError(f"--mode = {mode!r}: modes count from 1 (1 = the lowest linear mode); must be an "
+                          "integer >= 1")
     problem = load_problem(source)
     if source == "duffing" and not zero:
         zero = ("c", "F")
     params = {z: 0.0 for z in zero}
-    bb = backbone(problem, mode=int(mode), amplitude_max=float(amplitude), params=params,
-                  collocation=parse_collocation(collocation))
+    try:
+        bb = backbone(problem, mode=mode - 1, amplitude_max=float(amplitude), params=params,
+                      collocation=parse_collocation(collocation))
+    except DesignError as exc:  # the API's 0-based mode named in its message: say it 1-based
+        text = str(exc)
+        if not text.startswith("backbone: mode = "):
+            raise
+        raise DesignError(f"--mode = {mode}: {text.split(': ', 2)[-1]} (modes count from 1)") from None
     if plot:
         bb.plot(plot)
     if as_json:

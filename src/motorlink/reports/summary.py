@@ -15,7 +15,7 @@ import numpy as np
 
 from ..design.specs import Design
 
-__all__ = ["element_summary", "check_design_command", "design_frequency_bands", "design_resonance_report",
+__all__ = ["element_data", "element_summary", "check_design_command", "design_frequency_bands", "design_resonance_report",
            "CHECK_ANGLE_STEP_DEG", "CHECK_MODES", "off_resonance_cases", "design_mms_analysis"]
 
 #: Crank-angle step of the resonance check over the cycle, the same in `check`, `analyze`
@@ -29,43 +29,64 @@ def _fmt_matrix(a: np.ndarray, scale: float = 1.0) -> list[str]:
     return ["    [" + " ".join(f"{x / scale:10.4g}" for x in row) + "]" for row in np.asarray(a)]
 
 
-def element_summary(design: Design) -> str:
-    """The element models of ``design``: motor element (Eq. 7) and the beam element of
-    each link (Eq. 16) evaluated with the design's numbers, with the symbolic
-    derivation they come from."""
+def element_data(design: Design) -> dict:
+    """The element models of ``design`` as JSON-ready numbers (``motorlink elements --json``):
+    the motor element (Eq. 7: mass ``m1``, stiffness ``k1``, magnetic stiffness parts
+    ``K11, K12, K13`` of the rotor block) and, per link, its beam elements (Eq. 16)."""
     from ..materials import effective_material
     from ..symbolic import element_models
 
     em = element_models(eccentricity_order=design.options.eccentricity_order,
                         mmf_pole_pairs=design.motor.mmf_pole_pairs)
     m, sh = design.motor, design.motor.shaft
-    lines = [f"Element models (eccentricity series order {em.order}, MMF space harmonic {em.mmf_pole_pairs})"]
     mass = np.array(em.motor.mass(sh.l11, sh.l12, sh.l13, sh.density * sh.area, sh.density * sh.polar_moment,
-                                  m.rotor_mass, m.rotor_inertia))
+                                  m.rotor_mass, m.rotor_inertia), dtype=float)
     stiff = np.array(em.motor.stiffness(sh.l11, sh.l12, sh.l13, sh.youngs_modulus * sh.second_moment,
-                                        sh.shear_modulus * sh.polar_moment))
-    k11, k12, k13 = (np.array(x) for x in em.motor.magnetic_stiffness_parts(
-        m.stator_inner_radius, m.core_length, m.permeance, m.sigma, m.stator_mmf, m.rotor_mmf, m.current_phase))
-    lines.append("  motor element, DOFs (u1, u2 rotor transverse; u3, u4 shaft torsion)")
-    lines.append("   mass m1 [kg, kg m^2]:")
-    lines += _fmt_matrix(mass)
-    lines.append("   stiffness k1 [N/m, N m/rad]:")
-    lines += _fmt_matrix(stiff)
-    lines.append("   magnetic stiffness K01 = K11 + K12 cos(Omega0 t) + K13 sin(Omega0 t) [N/m], rotor block:")
-    for name, k in (("K11", k11), ("K12", k12), ("K13", k13)):
-        lines.append(f"    {name}: " + "  ".join(f"{x:11.4g}" for x in k[:2, :2].ravel()))
+                                        sh.shear_modulus * sh.polar_moment), dtype=float)
+    parts = [np.array(x, dtype=float) for x in em.motor.magnetic_stiffness_parts(
+        m.stator_inner_radius, m.core_length, m.permeance, m.sigma, m.stator_mmf, m.rotor_mmf, m.current_phase)]
+    links = {}
     for link_name, link in design.links.items():
         eff = effective_material(link.material)
-        ea = eff.axial_modulus * link.area
-        ei = eff.axial_modulus * link.second_moment
         n_el = getattr(design.mesh, link_name)
         le = link.length / n_el
-        mb = np.array(em.beam.mass(le, eff.density * link.area))
-        kb = np.array(em.beam.stiffness(le, ea, ei))
+        mb = np.array(em.beam.mass(le, eff.density * link.area), dtype=float)
+        kb = np.array(em.beam.stiffness(le, eff.axial_modulus * link.area, eff.axial_modulus * link.second_moment),
+                      dtype=float)
+        links[link_name] = {"elements": int(n_el), "element_length_m": le, "EA_n": eff.axial_modulus * link.area,
+                            "EI_n_m2": eff.axial_modulus * link.second_moment,
+                            "rho_a_kg_m": eff.density * link.area,
+                            "element_mass_kg": float(mb[np.ix_([0, 4], [0, 4])].sum()),
+                            "trace_k2": float(np.trace(kb))}
+    return {"design": design.name, "eccentricity_order": em.order, "mmf_pole_pairs": em.mmf_pole_pairs,
+            "motor": {"dofs": ["u1", "u2", "u3", "u4"], "mass_m1": mass.tolist(), "stiffness_k1": stiff.tolist(),
+                      "magnetic_stiffness_rotor_block": {n: k[:2, :2].tolist()
+                                                         for n, k in zip(("K11", "K12", "K13"), parts)}},
+            "links": links}
+
+
+def element_summary(design: Design, data: dict | None = None) -> str:
+    """The element models of ``design`` (:func:`element_data`, or ``data`` when given): motor
+    element (Eq. 7) and the beam element of each link (Eq. 16) evaluated with the design's
+    numbers, with the symbolic derivation they come from."""
+    d = element_data(design) if data is None else data
+    mo = d["motor"]
+    head = f"Element models (eccentricity series order {d['eccentricity_order']}, MMF space harmonic "
+    lines = [head + f"{d['mmf_pole_pairs']})"]
+    lines.append("  motor element, DOFs (u1, u2 rotor transverse; u3, u4 shaft torsion)")
+    lines.append("   mass m1 [kg, kg m^2]:")
+    lines += _fmt_matrix(mo["mass_m1"])
+    lines.append("   stiffness k1 [N/m, N m/rad]:")
+    lines += _fmt_matrix(mo["stiffness_k1"])
+    lines.append("   magnetic stiffness K01 = K11 + K12 cos(Omega0 t) + K13 sin(Omega0 t) [N/m], rotor block:")
+    for name, k in mo["magnetic_stiffness_rotor_block"].items():
+        lines.append(f"    {name}: " + "  ".join(f"{x:11.4g}" for x in np.ravel(k)))
+    for link_name, li in d["links"].items():
         lines.append(
-            f"  {link_name}: {n_el} beam element(s) of {le * 1e3:.1f} mm, EA = {ea:.4g} N, EI = {ei:.4g} N m^2, "
-            f"rho A = {eff.density * link.area:.4g} kg/m; element mass {mb[np.ix_([0, 4], [0, 4])].sum():.4g} kg, "
-            f"trace(k2) = {np.trace(kb):.4g}"
+            f"  {link_name}: {li['elements']} beam element(s) of {li['element_length_m'] * 1e3:.1f} mm, "
+            f"EA = {li['EA_n']:.4g} N, EI = {li['EI_n_m2']:.4g} N m^2, "
+            f"rho A = {li['rho_a_kg_m']:.4g} kg/m; element mass {li['element_mass_kg']:.4g} kg, "
+            f"trace(k2) = {li['trace_k2']:.4g}"
         )
     return "\n".join(lines)
 

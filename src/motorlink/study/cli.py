@@ -16,11 +16,13 @@ def add_arguments(sp: argparse.ArgumentParser) -> None:
     g.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: the CPU count; "
                                                "0: no Dask, one point after the other)")
     g.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler, e.g. tcp://host:8786 "
-                                                          "(dask-jobqueue, Kubernetes, ...)")
+                                                          "(dask-jobqueue, Kubernetes, ...; default: a local "
+                                                          "cluster)")
     sp.add_argument("--out", metavar="DIR", help="output folder; results in DIR/results.zarr (default: study-<name>)")
     sp.add_argument("--resume", action="store_true", help="continue an interrupted study in --out (pending points only)")
-    sp.add_argument("--plot", metavar="DIR", help="write the figures to DIR")
-    sp.add_argument("--netcdf", metavar="FILE", help="also write the results as NetCDF (must not exist)")
+    sp.add_argument("--plot", metavar="DIR", help="write the figures to DIR (default: no figures)")
+    sp.add_argument("--netcdf", metavar="FILE", help="also write the results as NetCDF (must not "
+                    "exist; default: not written)")
     sp.add_argument("--batch-size", type=int, help="points per Dask task (default: automatic)")
     sp.add_argument("--no-progress", action="store_true", help="no progress line")
     sp.add_argument("--check", action="store_true", help="validate the study file and print what it would run")
