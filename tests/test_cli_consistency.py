@@ -54,10 +54,16 @@ def test_backbone_mode_counts_from_one(capsys):
     # mode has the angular frequency sqrt(k) = 1 (closed form); --mode 1 is that mode.
     assert cli.main(["backbone", "duffing", "--mode", "1", "--amplitude", "0.2", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
+    assert data["mode"] == 1
     assert data["linear_frequency"] == pytest.approx(1.0, rel=1e-9)
     # the backbone of a hardening Duffing oscillator rises with amplitude: omega ~ 1 + 3 alpha a^2 / 8
     # (Nayfeh & Mook 1979, Eq. 4.1.26), alpha = 0.1, a = 0.2 -> 1.0015
     assert data["parameter"][-1] == pytest.approx(1 + 3 * 0.1 * 0.2**2 / 8, rel=2e-4)
+
+
+def test_backbone_summary_names_the_mode_from_one(capsys):
+    assert cli.main(["backbone", "duffing", "--amplitude", "0.1"]) == 0
+    assert capsys.readouterr().out.startswith("Backbone of mode 1 (counted from 1; index mode=0)")
 
 
 @pytest.mark.parametrize("mode, expected", [("0", "--mode = 0: modes count from 1"),
@@ -185,13 +191,17 @@ def test_presets_csv(tmp_path, capsys):
 
 def test_every_table_command_has_csv():
     subs = _subparsers()
-    for name in ("presets", "material", "elements", "modes", "check", "calibrate"):
+    for name in ("presets", "material", "elements", "modes", "check", "calibrate", "simulate"):
         opts = {o for a in subs[name]._actions for o in a.option_strings}
         assert {"--csv", "--force"} <= opts, name
 
 
 def test_csv_rows_of_modes_and_calibrate_count_modes_from_one():
-    from motorlink.cli_tables import calibrate_rows, modes_rows
+    from motorlink.cli_tables import calibrate_rows, modes_rows, simulate_rows
+
+    peaks = {"peaks": [{"frequency_hz": 24.0, "amplitude_m": 1e-4, "label": "5*Omega1", "family": "k*Omega1",
+                        "alternatives": ["Omega0 - 5*Omega1"]}]}
+    assert simulate_rows(peaks) == [{**peaks["peaks"][0]}]
 
     rows = modes_rows({"crank_angle_deg": [0.0, 90.0], "frequency_hz": [[31.7, 38.3], [29.5, 40.4]]})
     assert list(rows[0]) == ["crank_angle_deg", "mode_1_hz", "mode_2_hz"] and rows[1]["mode_2_hz"] == 40.4
@@ -242,7 +252,7 @@ def _as_terminal(monkeypatch) -> None:
 
 def test_mms_design_shows_progress(monkeypatch, capsys):
     _as_terminal(monkeypatch)
-    import motorlink.reports.summary as summary
+    from motorlink.reports import summary
 
     monkeypatch.setattr(summary, "design_mms_analysis", lambda design, case: _Stand())
     assert cli.main(["mms", "paper-1links", "--case", "6*Omega1 - omega1"]) == 0

@@ -150,8 +150,15 @@ def _cmd_analyze(args: argparse.Namespace) -> str:
 def _cmd_simulate(args: argparse.Namespace) -> str:
     from .analysis.design_response import simulate_command
 
-    return simulate_command(args.design, duration=args.duration, no_motor=args.no_motor, plot=args.plot,
-                            as_json=args.json)
+    _check_csv(args)
+    out = simulate_command(args.design, duration=args.duration, no_motor=args.no_motor, plot=args.plot,
+                           as_json=args.json or bool(args.csv))
+    if args.csv:  # the labelled spectrum peaks
+        from .cli_tables import simulate_rows
+
+        written = _write_csv(args, simulate_rows(json.loads(out)))
+        return out if args.json else written
+    return out
 
 
 def _cmd_modes(args: argparse.Namespace) -> str:
@@ -427,6 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--plot", metavar="FILE", help="write the time response and spectrum figure (format from the "
                     "suffix; default: no figure)")
     sp.add_argument("--json", action="store_true", help="print JSON")
+    add_csv(sp)
 
     sp = add("presets", _cmd_presets, "list the built-in designs", "motorlink presets --json")
     sp.add_argument("--json", action="store_true", help="print JSON")

@@ -15,12 +15,12 @@ from typing import Any, Sequence
 from .errors import OutputError
 
 __all__ = ["write_csv", "presets_rows", "material_rows", "modes_rows", "check_rows", "calibrate_rows",
-           "elements_rows"]
+           "elements_rows", "simulate_rows"]
 
 
 def _cell(v: Any) -> Any:
     if isinstance(v, (list, tuple)):
-        return " ".join(str(x) for x in v)
+        return "; ".join(str(x) for x in v)  # one cell; items may contain spaces ("6*Omega1 - omega2")
     return "" if v is None else v
 
 
@@ -75,3 +75,9 @@ def calibrate_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
 def elements_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
     """One row per link: its beam elements (the table of ``elements``)."""
     return [{"link": name, **d} for name, d in data["links"].items()]
+
+
+def simulate_rows(response: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per labelled peak of the coupler-midpoint spectrum (the table of ``simulate``)."""
+    return [{"frequency_hz": p["frequency_hz"], "amplitude_m": p["amplitude_m"], "label": p["label"],
+             "family": p["family"], "alternatives": p["alternatives"]} for p in response["peaks"]]

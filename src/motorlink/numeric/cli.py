@@ -159,5 +159,6 @@ def backbone_command(source: str, *, amplitude: float = 1.0, mode: int = 1, coll
     if as_json:
         d = bb.to_dict()
         d["linear_frequency"] = bb.linear_frequency
+        d["mode"] = mode  # counted from 1, as --mode (the result's index bb.mode is mode - 1)
         return json.dumps(d)
     return bb.summary()

@@ -419,7 +419,7 @@ class Backbone(FrequencyResponse):
         return {"linear_frequency": self.linear_frequency, "mode": self.mode}
 
     def summary(self) -> str:
-        return (f"Backbone of mode {self.mode} (linear frequency {self.linear_frequency:.8g}): {len(self)} points, "
+        return (f"Backbone of mode {self.mode + 1} (counted from 1; index mode={self.mode}) (linear frequency {self.linear_frequency:.8g}): {len(self)} points, "
                 f"frequency {self.parameter.min():.6g} .. {self.parameter.max():.6g}, max amplitude "
                 f"{self.first_harmonic[:, 0].max():.6g}; status {self.status}")
 
