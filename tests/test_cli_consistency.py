@@ -56,9 +56,11 @@ def test_backbone_mode_counts_from_one(capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["mode"] == 1
     assert data["linear_frequency"] == pytest.approx(1.0, rel=1e-9)
-    # the backbone of a hardening Duffing oscillator rises with amplitude: omega ~ 1 + 3 alpha a^2 / 8
-    # (Nayfeh & Mook 1979, Eq. 4.1.26), alpha = 0.1, a = 0.2 -> 1.0015
-    assert data["parameter"][-1] == pytest.approx(1 + 3 * 0.1 * 0.2**2 / 8, rel=2e-4)
+    # backbone of the Duffing oscillator by Lindstedt-Poincare to second order (Nayfeh, Introduction to
+    # Perturbation Techniques, 1981, Sec. 4.2): omega = 1 + 3 e/8 - 15 e^2/256 with e = alpha a^2 = 0.004;
+    # the dropped O(e^3) term is ~1e-8 relative (measured: 1e-9).
+    e = 0.1 * 0.2**2
+    assert data["parameter"][-1] == pytest.approx(1 + 3 * e / 8 - 15 * e**2 / 256, rel=1e-7)
 
 
 def test_backbone_summary_names_the_mode_from_one(capsys):
