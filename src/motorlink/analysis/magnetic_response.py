@@ -113,7 +113,7 @@ def magnetic_line_response(design: Any, *, angle: float = 0.0, tuned_to: tuple[s
         W0 = w - n_of[label] * d.operating.crank_speed
         if W0 <= 0:
             raise DesignError(f"tuned_to = {tuned_to!r}: needs Omega0 = {W0 / (2 * math.pi):.4g} Hz <= 0")
-        d = d.with_(operating=replace(d.operating, magnetic_frequency=W0))  # Ω0 as an input (NOTES 14)
+        d = d.with_(operating=replace(d.operating, magnetic_frequency=W0))  # Ω0 as an input (paper note 14)
         system = build_system(d)
     ms = system.modal(system.dofmap.n_independent, angle=angle)
     if not ms.magnetic_lines:
