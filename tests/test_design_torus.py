@@ -110,6 +110,12 @@ def test_torus_lines_agree_with_long_time_integration(torus_problem):
         else:
             assert abs(got - want) < 1e-10, tuple(k)
     assert checked >= 6  # Omega0, Omega0 - n*Omega1 (n = 1..4), Omega0 + Omega1
+    # simulate's JSON lists the um-level Omega0 family beside the mm-level k*Omega1 peaks, labelled
+    peaks = r.to_dict()["peaks"]
+    labels = {p["label"] for p in peaks}
+    assert {"Omega0", "Omega0 - Omega1", "Omega1"} <= labels
+    p0 = next(p for p in peaks if p["label"] == "Omega0")
+    assert abs(p0["frequency_hz"] - 50.0) < 0.1
 
 
 def test_linear_branch_in_omega0_against_the_direct_solve_and_eigenvalues():

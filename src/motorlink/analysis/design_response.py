@@ -185,12 +185,15 @@ def amplitude_spectrum(t: np.ndarray, y: np.ndarray, *, omega0_hz: float, omega1
                        natural_hz: Sequence[float], effective_hz: Sequence[float] = (), kmax: int = 12,
                        omega0_factors: bool = True, max_peaks: int = 12,
                        min_relative_height: float = 1e-3, max_hz: float | None = None,
-                       name: str = "signal") -> DesignSpectrum:
+                       name: str = "signal", omega0_floor: float | None = None) -> DesignSpectrum:
     """Hann-windowed FFT of uniformly sampled ``y(t)``; peaks labelled by :func:`label_frequency`.
 
     Peaks: local maxima above ``min_relative_height`` times the largest, refined by a
     parabola through the log amplitudes of the three bins, at most ``max_peaks``; label
     tolerance max(bin, 0.5 % of the frequency), harmonics kΩ1 within 0.1 bin + 0.1 %.
+    ``omega0_floor``: also keep, after those, up to ``max_peaks`` peaks labelled as lines
+    mΩ0 + nΩ1 (m ≠ 0) down to ``omega0_floor`` times the largest (the eccentricity lines are µm
+    beside the mm of the kΩ1 response).
     """
     from scipy.signal import find_peaks
 
@@ -212,27 +215,49 @@ def amplitude_spectrum(t: np.ndarray, y: np.ndarray, *, omega0_hz: float, omega1
     top = amp.max() if amp.size else 0.0
     cands = _candidates(omega0_hz, omega1_hz, natural_hz, kmax, effective_hz, omega0_factors=omega0_factors)
     peaks: list[SpectrumPeak] = []
+
+    def refined(i: int) -> tuple[float, float]:
+        fi, ai = f[i], amp[i]
+        if 0 < i < n // 2:
+            la, lb, lc = np.log(amp[i - 1] + 1e-300), np.log(amp[i] + 1e-300), np.log(amp[i + 1] + 1e-300)
+            den = la - 2 * lb + lc
+            if den < 0:
+                d = 0.5 * (la - lc) / den
+                fi = f[i] + d * df
+                ai = math.exp(lb - 0.25 * (la - lc) * d)
+        return fi, ai
+
+    def peak_at(i: int) -> SpectrumPeak:
+        fi, ai = refined(i)
+        lab, fam, alt = label_frequency(fi, omega0_hz, omega1_hz, natural_hz, kmax=kmax,
+                                        tolerance_hz=max(df, 0.005 * fi),
+                                        harmonic_tolerance_hz=0.1 * df + 0.001 * fi, candidates=cands,
+                                        omega0_lines=omega0_factors)
+        return SpectrumPeak(float(fi), float(ai), lab, fam, alt)
+
     if top > 0:
         idx, _ = find_peaks(amp, height=min_relative_height * top)
         idx = idx[np.argsort(-amp[idx])]
-        for i in idx:
-            if max_hz is not None and f[i] > max_hz:
-                continue
-            if len(peaks) >= max_peaks:
-                break
-            fi, ai = f[i], amp[i]
-            if 0 < i < n // 2:
-                la, lb, lc = np.log(amp[i - 1] + 1e-300), np.log(amp[i] + 1e-300), np.log(amp[i + 1] + 1e-300)
-                den = la - 2 * lb + lc
-                if den < 0:
-                    d = 0.5 * (la - lc) / den
-                    fi = f[i] + d * df
-                    ai = math.exp(lb - 0.25 * (la - lc) * d)
-            lab, fam, alt = label_frequency(fi, omega0_hz, omega1_hz, natural_hz, kmax=kmax,
-                                            tolerance_hz=max(df, 0.005 * fi),
-                                            harmonic_tolerance_hz=0.1 * df + 0.001 * fi, candidates=cands,
-                                            omega0_lines=omega0_factors)
-            peaks.append(SpectrumPeak(float(fi), float(ai), lab, fam, alt))
+        idx = [i for i in idx if max_hz is None or f[i] <= max_hz]
+        peaks = [peak_at(i) for i in idx[:max_peaks]]
+        if omega0_floor is not None and omega0_factors:
+            deep, _ = find_peaks(amp, height=omega0_floor * top)
+            taken = set(idx[:max_peaks])
+            extra: list[SpectrumPeak] = []
+            for i in deep[np.argsort(-amp[deep])]:
+                if len(extra) >= max_peaks:
+                    break
+                if i in taken or (max_hz is not None and f[i] > max_hz):
+                    continue
+                fi = refined(i)[0]
+                line = label_line(fi, {"Omega0": omega0_hz, "Omega1": omega1_hz}, max_order=max(int(kmax), 1) + 2,
+                                  rtol=0.0, atol=0.1 * df + 0.001 * fi) if omega0_hz > 0 and omega1_hz > 0 else None
+                if line is None or not 1 <= abs(line.coefficients[0]) <= 2:
+                    continue  # cheap test first: the full labelling scans every Eq. (37) factor
+                p = peak_at(i)
+                if "Omega0" in p.label and "omega" not in p.label:  # a line m*Omega0 + n*Omega1
+                    extra.append(p)
+            peaks += extra
     return DesignSpectrum(f, amp, tuple(peaks), name, float(omega0_hz), float(omega1_hz),
                           tuple(float(x) for x in natural_hz), float(df), tuple(float(x) for x in effective_hz))
 
@@ -256,6 +281,8 @@ class DesignTimeResponse:
         model's is the elastic part Σ ψ_θr η_r only.
     omega0_active : whether an Ω0 term (K012, K013, or φᵀMU_ε with K0ε2, K0ε3) reaches a mode
         the self-excitation forces; if not, Ω0 factors are not used as peak labels.
+    omega0_lines : whether the design has eccentricity / unbalance lines containing Ω0 (then the
+        spectrum also lists the lines mΩ0 + nΩ1 down to 1e-6 of the largest peak).
     omega0_hz, omega1_hz : Ω0, Ω1 [Hz].   labels : DOF labels.
     stats : integrator statistics.
     """
@@ -278,6 +305,7 @@ class DesignTimeResponse:
     effective_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
     omega0_active: bool = True
     rotor_angle: np.ndarray | None = None
+    omega0_lines: bool = False
 
     def spectrum(self, *, settle: float = 0.0, max_peaks: int = 12, max_hz: float | None = 100.0) -> DesignSpectrum:
         """Spectrum of the node response from ``settle`` seconds on."""
@@ -287,7 +315,7 @@ class DesignTimeResponse:
         return amplitude_spectrum(self.t[m], self.response[m], omega0_hz=self.omega0_hz, omega1_hz=self.omega1_hz,
                                   natural_hz=self.natural_hz, effective_hz=self.effective_hz, kmax=self.kmax,
                                   omega0_factors=self.omega0_active,
-                                  max_peaks=max_peaks, max_hz=max_hz,
+                                  max_peaks=max_peaks, max_hz=max_hz, omega0_floor=1e-6 if self.omega0_lines else None,
                                   name=f"{self.node} of {self.design.name}")
 
     @property
@@ -545,7 +573,8 @@ def simulate_design(
     return DesignTimeResponse(d, system.include_motor, model, matrices, method, node, tgrid, U, w,
                               np.asarray(natural, float), W0 / (2 * math.pi), W1 / (2 * math.pi),
                               system.dofmap.labels, d.options.fourier_terms, stats, np.asarray(effective, float),
-                              omega0_active, rotor_angle)
+                              omega0_active, rotor_angle,
+                              bool(call.has_omega0_forcing and np.any(call.magnetic_F0D != 0)))
 
 
 def simulate_command(design: Any, *, duration: float | None = None, no_motor: bool = False, plot: Any = None,
@@ -757,7 +786,7 @@ def _plot_spectrum(spec: DesignSpectrum, path: Any = None, *, ax: Any = None, ma
     shown = [p for p in spec.peaks if max_hz is None or p.frequency_hz <= max_hz]
     for i, p in enumerate(shown):
         ax.plot([p.frequency_hz], [p.amplitude], **MARKERS["peak"])
-        if p.label and i < 8:
+        if p.label and (i < 8 or "Omega0" in p.label):
             lab = p.label.replace("Omega", "Ω").replace("omega", "ω").replace("*", "")
             ax.annotate(lab, (p.frequency_hz, p.amplitude), textcoords="offset points", xytext=(2, 3 + 7 * (i % 2)),
                         fontsize=6.5)
