@@ -315,20 +315,24 @@ class DesignTorusBranch:
         b = self.branch
         err = float(np.max(b.error_estimate)) if len(b) else float("nan")
         lo, hi = (float(self.values.min()), float(self.values.max())) if len(self) else (math.nan, math.nan)
+        if b.exponents is None:
+            hill = "Hill stability not computed"
+        else:
+            td = float(np.max(b.trace_defect)) if b.trace_defect is not None else float("nan")
+            hill = (f"Hill stability: {int(np.sum(~b.stable))} unstable points, largest Re(exponent) "
+                    f"{float(np.max(b.max_real_exponent())):.4g} 1/s (trace defect {td:.1e})")
         rows = [f"Quasi-periodic torus (Omega0, Omega1) of {self.design_name!r}: {self.parameter} "
                 f"{lo:.6g}..{hi:.6g} {self.unit}, {len(self)} points, status {b.status} ({b.message})",
-                f"  modal model: coupled modes {list(self.modes)} frozen at crank angle {math.degrees(self.angle):.4g} deg; "
-                f"2-D harmonic balance H = {b.harmonics}, error estimate {err:.2e}; "
-                + ("Hill stability: " + (f"{int(np.sum(~b.stable))} unstable points" if b.exponents is not None
-                                         else "not computed")),
+                f"  modal model: coupled modes {list(self.modes)} frozen at crank angle "
+                f"{math.degrees(self.angle):.4g} deg; 2-D harmonic balance H = {b.harmonics}, error estimate {err:.2e}",
+                f"  {hill}",
                 "  largest Omega0-family lines at the coupler midpoint (last point):"]
         rows += [f"    {lb:<22} {f:9.3f} Hz  {a * 1e6:10.4g} um" for lb, f, a in self.omega0_lines()]
-        ptp = self.midpoint_m
         j1 = [k for k, lb in enumerate(self.labels) if "Omega0" not in lb and lb != "0"]
         if j1:
-            k = max(j1, key=lambda kk: ptp[-1, kk])
-            rows.append(f"  largest Omega1 line: {self.labels[k]} {ptp[-1, k] * 1e3:.4g} mm")
-        rows += ["  " + str(s) for s in b.special_points]
+            k = max(j1, key=lambda kk: self.midpoint_m[-1, kk])
+            rows.append(f"  largest Omega1 line: {self.labels[k]} {self.midpoint_m[-1, k] * 1e3:.4g} mm")
+        rows += ["  " + str(sp_) for sp_ in b.special_points]
         return "\n".join(rows)
 
     __str__ = summary
@@ -380,8 +384,8 @@ class DesignTorusBranch:
         for s in self.branch.special_points:
             ax.axvline(self.values[s.index], color="0.6", linewidth=0.8, linestyle=":")
         ax.set_yscale("log")
-        ax.set_xlabel({"Omega1": "crank speed Ω1", "Omega0": "magnetic frequency Ω0"}.get(self.parameter, self.parameter)
-                      + f" [{self.unit}]")
+        names = {"Omega1": "crank speed Ω1", "Omega0": "magnetic frequency Ω0"}
+        ax.set_xlabel(f"{names.get(self.parameter, self.parameter)} [{self.unit}]")
         ax.set_ylabel("line amplitude at the coupler midpoint [µm]")
         ax.set_title(f"{self.design_name}: quasi-periodic torus (unstable dashed)", fontsize=10)
         ax.legend(fontsize=8)
