@@ -122,25 +122,38 @@ def test_flexible_shaft_brings_the_magnetic_terms_to_the_linkage_modes():
 
 
 def test_simulated_lines_agree_with_the_frequency_domain_solution():
-    """Modal model, all coupled modes, frozen at crank angle 0; the Ω0 and Ω0 − Ω1 lines of the
-    global Y displacement of the coupler midpoint, after the transient, against the direct solve."""
+    """Modal model, the 10 lowest coupled modes, frozen at crank angle 0; the Ω0 and Ω0 − Ω1 lines
+    of the global Y displacement of the coupler midpoint after the transient (Hann-weighted
+    projection of the difference to the same run without eccentricity), against the direct solve
+    of the same 10 modes, both linear (damping as the only ε-term). With every ε-term the quadratic
+    torque terms b ηᵀK0ε2,3(t)η couple the eccentricity's Ω1 line with the self-excited 2Ω1 line (the
+    modal form of 2E0ᵀQ(t)U) and raise the Ω0 − Ω1 line from 1.37 to 2.17 µm (measured): physics the
+    direct solve of the lines alone does not have."""
     d = _design()
     s = MotorLinkageSystem(d)
-    n = s.dofmap.n_independent
-    r = simulate_design(d, duration=3.0, model="modal", modes=tuple(range(1, n + 1)), sample_rate=1000.0)
-    ms = s.modal(n)
+    modes = tuple(range(1, 11))
+    lin = ("damping",)  # the linear modal model the direct solve is (the other ε-terms: see below)
+    r = simulate_design(d, duration=3.0, model="modal", modes=modes, sample_rate=1000.0, epsilon_terms=lin)
+    # the same run without eccentricity: the difference is the magnetic response alone (superposition;
+    # it removes the mm-sized kΩ1 lines, e.g. 9Ω1 = 43.2 Hz beside Ω0 − Ω1 = 45.2 Hz)
+    r0 = simulate_design(_design(ecc=EccentricitySpec()), duration=3.0, model="modal", modes=modes,
+                         sample_rate=1000.0, epsilon_terms=lin)
+    ms = s.modal(s.dofmap.n_independent)
+    i = np.array(modes) - 1
+    om, C, phi = ms.omega[i], ms.C0[np.ix_(i, i)], ms.phi[:, i]
     els = [e for e in s.dofmap.elements if e.link == "coupler"]
     iy = min(els, key=lambda e: abs(e.s0 - 0.5)).dofs[1]
     keep = r.t >= 1.0 + 1e-12
-    t, y = r.t[keep], r.U[keep, iy]
+    t, y = r.t[keep], r.U[keep, iy] - r0.U[keep, iy]
+    win = np.hanning(t.size)
     w0, W1 = d.magnetic_frequency / 2, d.operating.crank_speed
     for (a, nn), F in zip(ms.magnetic_lines, ms.magnetic_F0D):
         if (a, nn) not in ((2, 0), (2, -1)):
             continue
         w = a * w0 + nn * W1
-        eta = np.linalg.solve(np.diag(ms.omega**2) - w * w * np.eye(ms.count) + 1j * w * ms.C0, F)
-        want = abs(ms.phi[iy] @ eta)
-        got = 2 * abs(np.mean(y * np.exp(-1j * w * t)))  # 2 s = 100 / 90.4 periods of the lines
+        eta = np.linalg.solve(np.diag(om**2) - w * w * np.eye(len(i)) + 1j * w * C, F[i])
+        want = abs(phi[iy] @ eta)
+        got = 2 * abs(np.sum(win * y * np.exp(-1j * w * t))) / win.sum()
         assert got == pytest.approx(want, rel=0.03), (a, nn)
 
 
