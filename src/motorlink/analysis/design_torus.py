@@ -372,7 +372,11 @@ class DesignTorusBranch:
 
         from ..reports.plotting.style import COLORS
 
-        sel = list(lines) if lines else [lb for lb, _, _ in self.omega0_lines(count=4)]
+        if lines:
+            sel = list(lines)
+        else:  # the four largest Omega0 lines, not the round-off ones
+            top = self.omega0_lines(count=4)
+            sel = [lb for lb, _, a in top if a > 1e-6 * max(top[0][2], 1e-300)] if top else []
         fig, ax = plt.subplots(figsize=(7, 4.2))
         st = self.branch.stable
         for c_, lb in zip(itertools.cycle(COLORS), sel):
