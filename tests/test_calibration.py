@@ -120,3 +120,15 @@ def test_calibrate_command_writes_design(design, tmp_path):
     np.testing.assert_allclose(res["fitted_hz"], f, rtol=2e-3)
     again = MotorLinkageSystem(load_design(out)).natural_frequencies(0.0, 3)
     np.testing.assert_allclose(again, res["fitted_hz"], rtol=1e-8)
+
+
+def test_a_target_out_of_reach_is_not_called_converged(design):
+    """The paper's 47/153/269 Hz with only the fibre volume fraction free: the fit ends on the
+    upper bound of V_f with large residuals; that is reported as unreachable, naming the bound
+    (issue 14), not as converged."""
+    from motorlink.model.calibration import calibrate
+
+    res = calibrate(design, [47.0, 153.0, 269.0], ["fibre_volume_fraction"])
+    assert not res.success
+    assert "unreachable" in res.message and "fibre_volume_fraction at its upper bound" in res.message
+    assert np.abs(res.residuals).max() > 0.1

@@ -436,6 +436,19 @@ def calibrate(
     if "bending_side" in free_t:
         values["bending_side"] = prob.side
         initial["bending_side"] = design.linkage.crank.bending_side
+    if n_cont and np.abs(f / target - 1).max() > 1e-3:
+        # converged on a bound with residuals left: the targets are out of reach within the bounds
+        lo, hi = prob.bounds()
+        span = np.maximum(hi - lo, 1e-300)
+        at = [(c, "lower" if abs(v - a) <= 1e-6 * s_ else "upper", a if abs(v - a) <= 1e-6 * s_ else b)
+              for c, v, a, b, s_ in zip(prob.continuous, x, lo, hi, span)
+              if abs(v - a) <= 1e-6 * s_ or abs(v - b) <= 1e-6 * s_]
+        if at:
+            named = ", ".join(f"{c} at its {side} bound {math.exp(b) if c == 'crank_root_stiffness' else b:.6g}"
+                              for c, side, b in at)
+            ok = False
+            msg = (f"the target is unreachable within the bounds: {named}; largest residual "
+                   f"{100 * np.abs(f / target - 1).max():.3g} %")
     if not ok and raise_on_failure:
         raise ConvergenceError(f"calibration did not converge: {msg}", reason=msg, residual=math.sqrt(2 * cost),
                                hint="fix fewer parameters, give more target frequencies, or check the mode numbers")
