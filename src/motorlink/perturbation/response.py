@@ -1094,6 +1094,15 @@ def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
     return out
 
 
+def standalone_latex(body: str, title: str) -> str:
+    """``body`` (a derivation fragment) as a complete document that compiles with pdflatex and the
+    standard packages (``mms FILE --latex``)."""
+    t = title.replace("\\", "/").replace("_", r"\_").replace("&", r"\&").replace("%", r"\%").replace("#", r"\#")
+    return ("\\documentclass[10pt,a4paper]{article}\n\\usepackage[T1]{fontenc}\n\\usepackage[utf8]{inputenc}\n"
+            "\\usepackage{lmodern}\n\\usepackage[margin=2cm]{geometry}\n\\usepackage{amsmath,amssymb}\n"
+            "\\allowdisplaybreaks\n\\begin{document}\n\\section*{" + t + "}\n" + body + "\n\\end{document}\n")
+
+
 def mms_command(path: str | Path, *, order: int | None = None, case: str | None = None,
                 as_json: bool = False, latex_path: str | Path | None = None,
                 hard_excitation: str | None = None) -> str:
@@ -1123,7 +1132,8 @@ def mms_command(path: str | Path, *, order: int | None = None, case: str | None 
             # e.g. a frequency response asked of a case without one (another --case): say so
             evals.append(f"evaluate[{i}] ({req.get('what')}): not available for this case: {exc}")
     if latex_path is not None:
-        Path(latex_path).write_text(res.latex() + "\n", encoding="utf-8")
+        Path(latex_path).write_text(standalone_latex(res.latex(), f"Multiple scales: {Path(path).name}"),
+                                    encoding="utf-8")
     if as_json:
         return json.dumps({"file": str(path), "derivation": res.to_dict(),
                            "evaluate": [e.to_jsonable() if isinstance(e, MMSResponse) else {"error": e}
