@@ -80,3 +80,20 @@ def test_readme_cites_the_paper_notes_and_tex():
         for n in range(int(a), int(b or a) + 1):
             assert n in numbers, f"docs/assumptions.md cites paper note {n}, which docs/paper_notes.md lacks"
     assert "NOTES" not in cited
+
+
+def test_readme_material_and_modes_outputs_are_true():
+    """The shown `material` and `modes` lines equal what the commands print now."""
+    from motorlink.cli import main as cli_main
+    import contextlib
+    import io
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    for argv, marker in ((["material", "paper-1links"], "  crank    E_x ="),
+                         (["modes", "paper-1links", "--angles", "0:360:45", "--count", "5"], "        0.0 ")):
+        shown = next(line for line in text.splitlines() if line.startswith(marker))
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            cli_main(argv)
+        printed = next(line for line in buf.getvalue().splitlines() if line.startswith(marker))
+        assert printed == shown, (argv, printed, shown)
