@@ -210,6 +210,11 @@ def test_agrees_with_sympy_on_random_legal_expressions(text):
     from sympy.parsing.sympy_parser import parse_expr
 
     ref = parse_expr(text, local_dict={"x": x, "y": y, "t": TIME, "pi": sp.pi})
+    if ref.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+        # e.g. x/((x)-(x)): SymPy builds zoo, the restricted parser refuses the division by zero
+        with pytest.raises(ExpressionError, match="division by zero"):
+            parse(text)
+        return
     got = parse(text)
     diff = sp.simplify(got - ref) if (got.has(sp.Float) or ref.has(sp.Float)) else sp.expand(got - ref)
     if diff != 0:

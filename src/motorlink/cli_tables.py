@@ -41,10 +41,12 @@ def write_csv(path: str | Path, rows: Sequence[dict[str, Any]], *, force: bool =
 
 
 def presets_rows(presets: Sequence[tuple[str, str]]) -> list[dict[str, Any]]:
+    """One row per built-in design: name and description (the table of ``presets``)."""
     return [{"name": n, "description": d} for n, d in presets]
 
 
 def material_rows(report: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per link: effective moduli [Pa], density [kg/m^3] and the rules used (``material``)."""
     return [{"link": link, "axial_modulus_pa": d["axial_modulus_pa"], "shear_modulus_pa": d["shear_modulus_pa"],
              "density_kg_m3": d["density_kg_m3"], "micromechanics": d["micromechanics"],
              "axial_modulus_rule": d["axial_modulus_rule"]} for link, d in report["links"].items()]
