@@ -51,15 +51,6 @@ def coupled_damping(op: CoupledOperator, kind: str, ratio: float) -> np.ndarray:
     raise DesignError(f"options.damping_kind = {kind!r}: must be 'modal' or 'stiffness'")
 
 
-def _series(force: FourierForce, t: Any) -> Any:
-    import casadi as ca
-
-    k = np.arange(1, force.terms + 1)
-    arg = ca.DM(k) * force.crank_speed * t
-    return ca.mtimes(ca.DM((force.amplitude * np.cos(force.phase)).T), ca.cos(arg)) - ca.mtimes(
-        ca.DM((force.amplitude * np.sin(force.phase)).T), ca.sin(arg))
-
-
 def coupled_equations_of_motion(
     *,
     dofmap: Any,
@@ -131,8 +122,8 @@ def coupled_equations_of_motion(
             raise ValueError("kind='frozen' needs op, force and rotor_torque")
         Mc = ca.DM(op.full_mass())
         Kq = ca.DM(op.Kq)
-        FU = _series(force, t)
-        Fth = _series(rotor_torque, t)[0]
+        FU = force.casadi(t)
+        Fth = rotor_torque.casadi(t)[0]
         if include_mean_force:
             FU = FU + ca.DM(force.mean)
             Fth = Fth + float(rotor_torque.mean[0])

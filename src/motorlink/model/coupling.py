@@ -293,6 +293,14 @@ class FourierForce:
             out = out + self.mean[None, :]
         return out.reshape(t.shape + (self.mean.size,))
 
+    def casadi(self, t: Any) -> Any:
+        """The series (without the mean) as a CasADi expression of the symbolic time ``t``."""
+        import casadi as ca
+
+        arg = ca.DM(np.arange(1, self.terms + 1)) * self.crank_speed * t
+        return ca.mtimes(ca.DM((self.amplitude * np.cos(self.phase)).T), ca.cos(arg)) - ca.mtimes(
+            ca.DM((self.amplitude * np.sin(self.phase)).T), ca.sin(arg))
+
     def to_frame(self) -> Any:
         """Long table: k, DOF, amplitude [N or N m], phase [rad]."""
         import pandas as pd
@@ -400,11 +408,7 @@ def equations_of_motion(
         if M is None or K is None or force is None:
             raise ValueError("kind='frozen' needs M, K (U-space) and force")
         Mx, Kx = ca.DM(M), ca.DM(K)
-        k = np.arange(1, force.terms + 1)
-        arg = ca.DM(k) * force.crank_speed * t
-        Fd = ca.mtimes(ca.DM((force.amplitude * np.cos(force.phase)).T), ca.cos(arg)) - ca.mtimes(
-            ca.DM((force.amplitude * np.sin(force.phase)).T), ca.sin(arg)
-        )
+        Fd = force.casadi(t)
         if include_mean_force:
             Fd = Fd + ca.DM(force.mean)
         rhs = Fd

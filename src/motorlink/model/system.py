@@ -281,7 +281,7 @@ class MotorLinkageSystem:
         """
         N = self.design.options.fourier_terms if terms is None else terms
         if mass == "configuration":
-            mass_at = lambda th: self.matrices_over(th, independent=False)[0]  # noqa: E731
+            mass_at = self._mass_over  # noqa: E731
         elif mass == "frozen":
             M0 = self.matrices(theta0, independent=False)[0]
             mass_at = lambda th: np.broadcast_to(M0, (np.size(th),) + M0.shape)  # noqa: E731
@@ -309,6 +309,14 @@ class MotorLinkageSystem:
             raise DesignError(f"matrices = {matrices!r}: must be 'frozen' or 'averaged'")
         return M, K, Ue
 
+    def _mass_over(self, th: np.ndarray) -> np.ndarray:
+        """U-space M at the sample angles ``th``; the last call is kept, so that the linkage load and
+        the rotor-row torque of one modal reduction share one assembly sweep."""
+        key = (th.size, float(th[0]), float(th[-1]))
+        if getattr(self, "_mass_cache", (None,))[0] != key:
+            self._mass_cache = (key, self.matrices_over(th, independent=False)[0])
+        return self._mass_cache[1]
+
     def rotor_inertia_torque(self, terms: int | None = None, *, samples: int = 256, theta0: float = 0.0
                              ) -> FourierForce:
         """The rotor row's share of the inertia load, −U_εᵀ M(θ2) U_ω(θ2) Ω1² (the torque the
@@ -317,7 +325,7 @@ class MotorLinkageSystem:
         N = self.design.options.fourier_terms if terms is None else terms
         samples = max(samples, 4 * N + 4)
         th = theta0 + 2 * np.pi * np.arange(samples) / samples
-        M = self.matrices_over(th, independent=False)[0]
+        M = self._mass_over(th)
         Uw, Ue = self.kinematic_coefficients(th)
         Ue = rotor_kinematic_vector(Ue, self.dofmap)
         W = self.design.operating.crank_speed
