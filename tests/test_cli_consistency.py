@@ -15,7 +15,7 @@ import sys
 import pytest
 
 from motorlink import cli
-from motorlink.cli_progress import Progress, progress_enabled
+from motorlink.progress import Progress, progress_enabled
 
 BAD_FREQUENCIES = ["check", "--frequencies", "47,abc", "--omega0", "50", "--omega1", "4.8"]
 GOOD_CHECK = ["check", "--frequencies", "47,153,269", "--omega0", "50", "--omega1", "4.8"]

@@ -310,4 +310,4 @@ def test_bad_arguments_raise_clear_errors(tmp_path):
     with pytest.raises(DesignError, match="pdf"):
         A.run_analysis("paper-1links", tmp_path, pdf="yes")
     with pytest.raises(DesignError):
-        A.analyze_command("no-such-design-preset", out=str(tmp_path), pdf=False, quick=True, progress=False)
+        A.run_analysis("no-such-design-preset", tmp_path, pdf=False, quick=True, progress=False)

@@ -114,7 +114,7 @@ def _cmd_material(args: argparse.Namespace) -> str:
 
 
 def _cmd_elements(args: argparse.Namespace) -> str:
-    from .cli_progress import Progress
+    from .progress import Progress
     from .reports.summary import element_data, element_summary
 
     _check_csv(args)
@@ -252,7 +252,7 @@ def _cmd_mms(args: argparse.Namespace) -> str:
             from .errors import DesignError
 
             raise DesignError("--verify and --hard-excitation apply to oscillator files, not to a design")
-        from .cli_progress import Progress
+        from .progress import Progress
 
         with Progress(3 if args.latex else 2) as bar:
             with bar.stage(f"loading {args.file}"):
@@ -304,7 +304,7 @@ def _cmd_frc(args: argparse.Namespace) -> str:
 
             raise DesignError("frc DESIGN needs --case 'k*Omega1 - omega<j>' (a super-harmonic case of the design)",
                               hint="find the cases with `motorlink check DESIGN`, e.g. --case '6*Omega1 - omega1'")
-        from .cli_progress import Progress
+        from .progress import Progress
 
         with Progress(3 if args.plot else 2) as bar:
             with bar.stage(f"loading {args.source}"):

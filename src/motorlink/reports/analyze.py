@@ -33,7 +33,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..cli_progress import Progress
+from ..progress import Progress
 from ..errors import DesignError
 
 __all__ = [
@@ -43,7 +43,6 @@ __all__ = [
     "ResonanceCaseResult",
     "AnalysisResult",
     "run_analysis",
-    "analyze_command",
     "default_output_dir",
 ]
 
@@ -1207,14 +1206,3 @@ def _jsonable(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         return _jsonable(obj.tolist())
     return obj
-
-
-def analyze_command(design: str, *, out: str | None = None, pdf: bool | None = None, quick: bool = False,
-                    progress: bool | None = None, force: bool = False) -> str:
-    """``motorlink analyze DESIGN [--out DIR] [--pdf/--no-pdf] [--quick]``.
-
-    Runs :func:`run_analysis` and returns the short terminal summary (stages, headline
-    numbers and where the outputs are).
-    """
-    result = run_analysis(design, out, quick=quick, pdf=pdf, progress=progress, force=force)
-    return result.summary()

@@ -1,11 +1,13 @@
-"""Progress of long commands on a terminal (issue 14: ``mms DESIGN``, ``frc DESIGN --case``,
-``elements`` cold, ``analyze``).
+"""Progress of long stages on a terminal (``analyze``, ``mms DESIGN``, ``frc DESIGN --case``,
+``elements`` cold; issue 14).
 
-One small helper for every command: :class:`Progress` writes to ``stderr`` only when ``stderr``
-is a terminal (or when asked), so that pipes, files and the test suite see nothing. Each stage
-shows ``[i/n] title ... 12 s`` with the elapsed time refreshed about once a second by a
-background thread while the stage runs, then ``[i/n] title ... 24.1 s ok`` (or the reason it was
-not computed) when it ends; a run of several stages ends with the total.
+A neutral low-level module: the library (e.g. :func:`motorlink.reports.analyze.run_analysis`) and
+the command line (:mod:`motorlink.cli`) both use it, and it imports neither.
+:class:`Progress` writes to ``stderr`` only when ``stderr`` is a terminal (or when asked), so that
+pipes, files and the test suite see nothing. Each stage shows ``[i/n] title ... 12 s`` with the
+elapsed time refreshed about once a second by a background thread while the stage runs, then
+``[i/n] title ... 24.1 s ok`` (or the reason it was not computed) when it ends; a run of several
+stages ends with the total.
 """
 from __future__ import annotations
 
