@@ -1,0 +1,1 @@
+"""The sections of the derivation report, one module each, in report order."""
