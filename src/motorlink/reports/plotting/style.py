@@ -95,10 +95,52 @@ def save_figure(fig: Any, path: str | Path, *, formats: tuple[str, ...] | None =
         if formats is None:
             formats = ("pdf", "png")
     stem.parent.mkdir(parents=True, exist_ok=True)
+    frozen, engine = _freeze_layout(fig) if len(formats) > 1 else ({}, None)
     out = []
-    for fmt in formats:
-        p = path if fmt == suffix else stem.with_name(f"{stem.name}.{fmt}")
-        fig.savefig(p, **({"metadata": {"Date": None}} if fmt == "svg" else {}))
-        out.append(p)
+    try:
+        for fmt in formats:
+            p = path if fmt == suffix else stem.with_name(f"{stem.name}.{fmt}")
+            fig.savefig(p, **frozen, **({"metadata": {"Date": None}} if fmt == "svg" else {}))
+            out.append(p)
+    finally:
+        if engine is not None:
+            fig.set_layout_engine(engine)
     plt.close(fig)
     return out
+
+
+def _freeze_layout(fig: Any) -> tuple[dict[str, Any], Any]:
+    """Lay ``fig`` out once for several files.
+
+    Returns the ``savefig`` keywords that reuse the layout and the layout engine to restore
+    afterwards (None: nothing to restore).
+
+    ``savefig`` with a layout engine and ``bbox_inches="tight"`` runs a dry draw (the constrained
+    layout and every text extent) before each file. For the report's three formats of one figure
+    that is done once here, at the PNG resolution (``savefig.dpi``): the constrained layout
+    positions the axes, the layout engine is then switched off for the saves (restored after) and
+    the tight bounding box, padded by ``savefig.pad_inches``, is passed to each ``savefig``. Text
+    sizes are in points and the layout in inches, so every format gets the same layout it got
+    before (to the sub-point differences of the renderers' text metrics).
+    """
+    import matplotlib as mpl
+
+    out: dict[str, Any] = {}
+    engine = fig.get_layout_engine()
+    tight = mpl.rcParams["savefig.bbox"] == "tight"
+    if engine is None and not tight:
+        return out, None
+    dpi = mpl.rcParams["savefig.dpi"]
+    original = fig.dpi
+    if dpi != "figure":
+        fig.dpi = float(dpi)
+    try:
+        fig.draw_without_rendering()  # the constrained layout, once
+        pad = mpl.rcParams["savefig.pad_inches"]
+        if tight and isinstance(pad, (int, float)):  # ("layout": savefig finds the box itself)
+            out["bbox_inches"] = fig.get_tightbbox().padded(pad)
+    finally:
+        fig.dpi = original
+    if engine is not None:
+        fig.set_layout_engine(None)  # positions stay as laid out
+    return out, engine
