@@ -35,10 +35,10 @@ Hands :class:`DesignTorusBranch` (and :class:`DesignTorusProblem`) to the CLI
 """
 from __future__ import annotations
 
-import itertools
 import json
 import math
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any, Sequence
 
 import casadi as ca
@@ -366,38 +366,12 @@ class DesignTorusBranch:
     def to_json(self, **kw) -> str:
         return json.dumps(self.to_dict(), default=float, **kw)
 
-    def plot(self, path: Any = None, *, lines: Sequence[str] | None = None) -> Any:
-        """Midpoint line amplitudes [um] along the parameter (stable solid, unstable dashed)."""
-        import matplotlib.pyplot as plt
+    def plot(self, path: str | Path | None = None, *, ax: Any = None, lines: Sequence[str] | None = None) -> Any:
+        """Midpoint line amplitudes [um] along the parameter (stable solid, unstable dashed),
+        drawn by :func:`motorlink.reports.plotting.torus.plot_design_torus`; returns the figure."""
+        from ..reports.plotting.torus import plot_design_torus
 
-        from ..reports.plotting.style import COLORS
-
-        if lines:
-            sel = list(lines)
-        else:  # the four largest Omega0 lines, not the round-off ones
-            top = self.omega0_lines(count=4)
-            sel = [lb for lb, _, a in top if a > 1e-6 * max(top[0][2], 1e-300)] if top else []
-        fig, ax = plt.subplots(figsize=(7, 4.2))
-        st = self.branch.stable
-        for c_, lb in zip(itertools.cycle(COLORS), sel):
-            y = self.line(lb) * 1e6
-            for mask, ls in ((st, "-"), (~st, "--")):
-                yy = np.where(mask, y, np.nan)
-                ax.plot(self.values, yy, color=c_, linestyle=ls,
-                        label=lb.replace("Omega", "Ω") if ls == "-" else None)
-        for s in self.branch.special_points:
-            ax.axvline(self.values[s.index], color="0.6", linewidth=0.8, linestyle=":")
-        ax.set_yscale("log")
-        names = {"Omega1": "crank speed Ω1", "Omega0": "magnetic frequency Ω0"}
-        ax.set_xlabel(f"{names.get(self.parameter, self.parameter)} [{self.unit}]")
-        ax.set_ylabel("line amplitude at the coupler midpoint [µm]")
-        ax.set_title(f"{self.design_name}: quasi-periodic torus (unstable dashed)", fontsize=10)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        if path is not None:
-            fig.savefig(path, dpi=130)
-            plt.close(fig)
-        return fig
+        return plot_design_torus(self, path, ax=ax, lines=lines)
 
 
 def _to_internal(parameter: str, value: float) -> float:

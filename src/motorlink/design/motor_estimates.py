@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import NamedTuple
+from pathlib import Path
+from typing import Any, NamedTuple
 
 from ..errors import DesignError
 from .specs import MotorSpec
@@ -84,36 +85,14 @@ class MMFDetails:
 
     __str__ = summary
 
-    def plot(self, path=None):
+    def plot(self, path: str | Path | None = None, *, ax: Any = None) -> tuple[Any, Any]:
         """Draw the MMF phasor triangle F1 + F2 = F_m (with ``path``: save it, PDF and PNG).
 
-        Returns ``(fig, ax)``; uses :mod:`motorlink.reports.plotting.style`.
+        Drawn by :func:`motorlink.reports.plotting.motor.plot_mmf_triangle`; returns ``(fig, ax)``.
         """
-        import cmath
+        from ..reports.plotting.motor import plot_mmf_triangle
 
-        from ..reports.plotting.style import COLORS, new_figure, save_figure
-
-        fig, ax = new_figure(width=4.5, height=4.0)
-        f1 = complex(self.stator_mmf, 0.0)
-        f2 = self.rotor_mmf * cmath.exp(1j * self.current_phase)
-        fm = f1 + f2
-        for start, vec, color, label in (
-            (0j, f1, COLORS[0], f"F1 = {self.stator_mmf:.0f} A"),
-            (f1, f2, COLORS[1], f"F2 = {self.rotor_mmf:.0f} A"),
-            (0j, fm, COLORS[2], f"F_m = {self.magnetising_mmf:.0f} A"),
-        ):
-            end = start + vec
-            ax.annotate("", xy=(end.real, end.imag), xytext=(start.real, start.imag),
-                        arrowprops={"arrowstyle": "->", "color": color, "lw": 1.6})
-            ax.plot([start.real, end.real], [start.imag, end.imag], color=color, label=label)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel("MMF, real part [A-turns]")
-        ax.set_ylabel("MMF, imaginary part [A-turns]")
-        ax.set_title(f"phi = {math.degrees(self.current_phase):.2f} deg, pf = {self.power_factor:.3f}")
-        ax.legend(loc="best")
-        if path is not None:
-            save_figure(fig, path)
-        return fig, ax
+        return plot_mmf_triangle(self, path, ax=ax)
 
     def to_frame(self):
         """The numbers as a one-column pandas DataFrame (quantity -> value)."""

@@ -33,6 +33,8 @@ from .micromechanics import MICROMECHANICS, LaminaProperties, lamina_properties
 from .rotation import rotate_stiffness, yarn_frame
 
 if TYPE_CHECKING:  # pragma: no cover
+    from pathlib import Path
+
     from ..design.specs import Design
 
 __all__ = ["EffectiveMaterial", "effective_material", "average_stiffness", "material_report"]
@@ -114,34 +116,15 @@ class EffectiveMaterial:
     def __str__(self) -> str:
         return self.summary()
 
-    def plot(self, ax: Any = None, *, n: int = 91):
+    def plot(self, path: str | Path | None = None, *, ax: Any = None, n: int = 91) -> tuple[Any, Any]:
         """E_x and G_xz against the braid angle α (β, V_f, rule fixed), this α marked.
 
-        Returns ``(fig, ax)``; drawn in the style of :mod:`motorlink.reports.plotting.style`.
+        Drawn by :func:`motorlink.reports.plotting.materials.plot_braid_angle_sweep`; with
+        ``path``: saved. Returns ``(fig, ax)``.
         """
-        from ..reports.plotting.style import COLORS, MARKERS, STABLE, new_figure
+        from ..reports.plotting.materials import plot_braid_angle_sweep
 
-        if ax is None:
-            fig, ax = new_figure()
-        else:
-            fig = ax.figure
-        alphas = np.linspace(0.0, math.pi / 2, n)
-        ex, gxz = [], []
-        for a in alphas:
-            em = effective_material(replace(self.composite, braid_angle=float(a)))
-            ex.append(em.axial_modulus / 1e9)
-            gxz.append(em.shear_modulus / 1e9)
-        deg = np.degrees(alphas)
-        ax.plot(deg, ex, color=COLORS[0], label=r"$E_x$", **STABLE)
-        ax.plot(deg, gxz, color=COLORS[1], label=r"$G_{xz}$", **STABLE)
-        a0 = math.degrees(self.composite.braid_angle)
-        ax.plot([a0, a0], [self.axial_modulus / 1e9, self.shear_modulus / 1e9], **MARKERS["peak"])
-        ax.set_xlabel(r"braid angle $\alpha$ [deg]")
-        ax.set_ylabel("modulus [GPa]")
-        ax.set_title(rf"$\beta$ = {math.degrees(self.composite.braid_angle_beta):.3g} deg, "
-                     f"{self.composite.micromechanics}")
-        ax.legend()
-        return fig, ax
+        return plot_braid_angle_sweep(self, path, ax=ax, n=n)
 
 
 def _composite_problems(c: BraidedComposite) -> list[str]:

@@ -21,6 +21,7 @@ DataFrame, and draws itself with
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -252,11 +253,11 @@ class InterferenceDiagram:
     def __str__(self) -> str:
         return self.summary()
 
-    def plot(self, ax=None, path=None, **kw: Any):
+    def plot(self, path: str | Path | None = None, *, ax: Any = None, **kw: Any) -> Any:
         """Campbell-type figure, see :func:`motorlink.reports.plotting.resonance.plot_interference`."""
         from motorlink.reports.plotting.resonance import plot_interference
 
-        return plot_interference(self, ax=ax, path=path, **kw)
+        return plot_interference(self, path, ax=ax, **kw)
 
 
 def _bands(natural_hz) -> np.ndarray:

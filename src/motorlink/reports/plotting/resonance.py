@@ -25,9 +25,9 @@ _LINE_COLORS = {"super-harmonic": COLORS[0], "primary": COLORS[1], "combination"
 
 def plot_interference(
     diagram,
-    ax=None,
     path: str | Path | None = None,
     *,
+    ax=None,
     fmax_hz: float | None = None,
     label_lines: bool | str = True,
 ) -> Any:
@@ -36,10 +36,10 @@ def plot_interference(
     Parameters
     ----------
     diagram : InterferenceDiagram
-    ax : matplotlib Axes, optional
-        Draw into it; otherwise a new figure is made.
     path : str or Path, optional
         Write PDF and PNG there (:func:`save_figure`); the figure is closed.
+    ax : matplotlib Axes, optional
+        Draw into it; otherwise a new figure is made.
     fmax_hz : float, optional
         Upper frequency limit (default: 1.25 x the top of the highest band).
     label_lines : bool or "all"
@@ -119,7 +119,7 @@ def _line_tex(name: str) -> str:
     return f"${relation_latex(name)}$"
 
 
-def plot_resonance_report(report, ax=None, path: str | Path | None = None, *, top: int = 15) -> Any:
+def plot_resonance_report(report, path: str | Path | None = None, *, ax=None, top: int = 15) -> Any:
     """The ``top`` highest-risk conditions of a ResonanceReport as horizontal bars.
 
     With forcing (:meth:`ResonanceReport.ranked`): the risk relative to the highest, one
