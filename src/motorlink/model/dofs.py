@@ -75,14 +75,6 @@ class BeamElementDofs:
     length: float
     dofs: tuple[int, ...]
 
-    def compatibility(self, n: int) -> np.ndarray:
-        """B_i of Eq. (17)-(18): the 8 × n Boolean matrix with u_e = B_i U (global axes)."""
-        B = np.zeros((8, n))
-        for j, k in enumerate(self.dofs):
-            if k >= 0:
-                B[j, k] = 1.0
-        return B
-
 
 @dataclass(frozen=True)
 class DofMap:
