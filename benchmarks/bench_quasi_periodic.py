@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _timing import median_time_and_result  # noqa: E402
 
 import motorlink.numeric as mn  # noqa: E402
-from motorlink.numeric.qp_cli import torus_problem_from_oscillator_file  # noqa: E402
+from motorlink.numeric.torus_problem import torus_problem_from_oscillator_file  # noqa: E402
 from motorlink.numeric.qp_continuation import TorusContinuationOptions, continue_torus  # noqa: E402
 
 QUICK = "--quick" in sys.argv

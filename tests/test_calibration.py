@@ -16,7 +16,8 @@ import pytest
 from motorlink.design import load_design, paper_design
 from motorlink.errors import DesignError
 from motorlink.materials import effective_material
-from motorlink.model import MotorLinkageSystem, calibrate, calibrate_command
+from motorlink.cli.commands.calibrate import calibrate_command
+from motorlink.model import MotorLinkageSystem, calibrate
 from motorlink.model.calibration import _Problem, scale_moduli
 
 

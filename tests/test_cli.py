@@ -54,13 +54,142 @@ def test_init_writes_an_editable_design_that_loads(tmp_path, capsys):
     assert main(["init", str(path), "--from", "paper-2links"]) == 1
 
 
-def test_material_json_shape(capsys):
-    assert main(["material", "paper-1links", "--json"]) == 0
+@pytest.mark.parametrize("design, e_x_gpa, g_xz_gpa", [("paper-1links", 53.04, 10.10), ("paper-2links", 12.18, 19.70)])
+def test_material_json_values(design, e_x_gpa, g_xz_gpa, capsys):
+    # E_x and G_xz of the Chamis model with the compliance rule, to the four digits of
+    # docs/validation.md (Section 2.2 of the paper, Eq. 9-14); the density is the rule of
+    # mixtures of the T300 fibre and the epoxy: 0.6 * 1760 + 0.4 * 1360 = 1600 kg/m^3.
+    assert main(["material", design, "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
+    assert data["design"] == design and list(data["links"]) == ["crank", "coupler", "rocker"]
     for link in ("crank", "coupler", "rocker"):
         d = data["links"][link]
         assert len(d["stiffness_pa"]) == 6 and len(d["stiffness_pa"][0]) == 6
-        assert d["axial_modulus_pa"] > 1e9 and 1000 < d["density_kg_m3"] < 2000
+        assert d["axial_modulus_pa"] / 1e9 == pytest.approx(e_x_gpa, abs=0.006)
+        assert d["shear_modulus_pa"] / 1e9 == pytest.approx(g_xz_gpa, abs=0.006)
+        assert d["density_kg_m3"] == pytest.approx(0.6 * 1760 + 0.4 * 1360, rel=1e-12)
+        assert (d["micromechanics"], d["axial_modulus_rule"]) == ("chamis", "compliance")
+
+
+def test_material_text_shows_the_json_numbers(capsys):
+    assert main(["material", "paper-1links"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "Effective braided-composite properties of design 'paper-1links'"
+    assert lines[1].startswith("  crank    E_x =   53.044 GPa   G_xz =  10.099 GPa   rho =  1600.0 kg/m^3")
+
+
+def test_elements_pins_the_closed_form_entries(capsys):
+    # The design's own numbers: a link of width b and thickness h (bending in the thickness) has
+    # EA = E_x b h and EI = E_x b h^3 / 12; its elements are l / n long. The motor element's torsion
+    # DOFs u3, u4 are joined by the shaft segment l13: GJ/l13 [[., -1], [-1, 1]] with J = pi d^4 / 32
+    # (a uniform shaft in torsion; Przemieniecki, Theory of Matrix Structural Analysis, Sec. 5.4).
+    import math
+
+    from motorlink.design import load_design
+    from motorlink.materials import effective_material
+
+    assert main(["elements", "paper-1links", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    design = load_design("paper-1links")
+    for name, link in design.links.items():
+        li = data["links"][name]
+        e_x = effective_material(link.material).axial_modulus
+        assert e_x / 1e9 == pytest.approx(53.04, abs=0.006)
+        b, h = link.width, link.thickness
+        assert li["elements"] == getattr(design.mesh, name)
+        assert li["element_length_m"] == pytest.approx(link.length / li["elements"], rel=1e-14)
+        assert li["EA_n"] == pytest.approx(e_x * b * h, rel=1e-12)
+        assert li["EI_n_m2"] == pytest.approx(e_x * b * h**3 / 12, rel=1e-12)
+        assert li["rho_a_kg_m"] == pytest.approx(1600.0 * b * h, rel=1e-12)
+    sh = design.motor.shaft
+    gj_l13 = sh.shear_modulus * math.pi * sh.diameter**4 / 32 / sh.l13
+    k1 = data["motor"]["stiffness_k1"]
+    assert k1[3][3] == pytest.approx(gj_l13, rel=1e-12)
+    assert k1[2][3] == k1[3][2] == pytest.approx(-gj_l13, rel=1e-12)
+    assert data["motor"]["mass_m1"][0][0] == data["motor"]["mass_m1"][1][1]
+
+
+def test_elements_text(capsys):
+    assert main(["elements", "paper-1links"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("Element models (eccentricity series order 2, MMF space harmonic 1)\n")
+    assert ("  crank: 1 beam element(s) of 210.0 mm, EA = 5.304e+06 N, EI = 11.05 N m^2, rho A = 0.16 kg/m; "
+            "element mass 0.0336 kg") in out
+
+
+def test_check_design_over_the_crank_cycle(capsys):
+    # paper-1links over its crank cycle (every 5 deg, 3 modes; README "A short tour" and
+    # docs/validation.md): 114 conditions, 7 of them excited by a term of Eq. (36), the top one
+    # 6*Omega1 - omega1 at 6 * 4.8 = 28.8 Hz; the paper's two cases are not near resonance, their
+    # detuning at crank angle 0 the hand arithmetic of the crank speed and `modes` at 0 deg.
+    assert main(["check", "paper-1links", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    conds = data["conditions"]
+    assert len(conds) == 114
+    assert sum(1 for c in conds if c["forcing"]) == 7
+    assert sorted(data["ranking"]) == list(range(114))
+    top = conds[data["ranking"][0]]
+    assert (top["expression"], top["type"], top["modes"]) == ("6*Omega1 - omega1", "super-harmonic", [1])
+    assert top["excitation_hz"] == pytest.approx(6 * 4.8, rel=1e-12)
+    assert data["risk_definition"].startswith("risk = a_peak * dwell")
+    assert main(["modes", "paper-1links", "--angles", "0", "--count", "1", "--json"]) == 0
+    f1 = json.loads(capsys.readouterr().out)["frequency_hz"][0][0]
+    off = {c["expression"]: c for c in data["not_near_resonance"]}
+    assert set(off) == {"10*Omega1 - omega1", "Omega0 - Omega1 - omega1"}
+    assert off["10*Omega1 - omega1"]["detuning_hz"] == pytest.approx(10 * 4.8 - f1, abs=1e-6)
+    assert off["Omega0 - Omega1 - omega1"]["detuning_hz"] == pytest.approx(50 - 4.8 - f1, abs=1e-6)
+    assert off["10*Omega1 - omega1"]["relative_detuning"] == pytest.approx((48 - f1) / f1, rel=1e-6)
+    assert main(["check", "paper-1links", "--top", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "114 conditions (super-harmonic 13, primary 1, combination 97, internal 3), ranked by risk" in text
+    assert "   1   6  super-harmonic   6*Omega1 - omega1 " in text
+    assert "... 4 more (super-harmonic 4), risk ≤ 3.2 % of the top; 107 not excited" in text
+    assert "paper case 10*Omega1 - omega1: not near resonance at the operating speed (σ = +16.33 Hz" in text
+
+
+def test_check_of_given_frequencies_json_shape(capsys):
+    # moved from tests/test_resonance.py (the library's second check command is gone)
+    from motorlink.perturbation.resonance import RESONANCE_TYPES
+
+    assert main(["check", "--frequencies", "47,153,269", "--omega0", "50", "--omega1", "4.8", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"conditions", "multiple", "ranking", "risk_definition"}
+    assert sorted(out["ranking"]) == list(range(len(out["conditions"])))
+    assert out["risk_definition"] is None  # frequencies only: no forcing, no risk
+    required = {"type", "expression", "modes", "excitation_hz", "natural_hz", "detuning_hz", "relative_detuning",
+                "dwell_fraction", "smallest_detuning", "forcing", "risk"}
+    for c in out["conditions"]:
+        assert required <= set(c)
+        assert c["type"] in RESONANCE_TYPES
+        assert isinstance(c["modes"], list) and all(isinstance(m, int) and m >= 1 for m in c["modes"])
+        for k in ("excitation_hz", "natural_hz", "detuning_hz", "relative_detuning"):
+            assert isinstance(c[k], float)
+    assert isinstance(out["multiple"], list)
+    assert all(isinstance(g, list) and all(isinstance(i, int) for i in g) for g in out["multiple"])
+    by = {c["expression"]: c for c in out["conditions"]}
+    # hand arithmetic: 10 * 4.8 - 47 = 1 Hz, 50 - 4.8 - 47 = -1.8 Hz
+    assert by["10*Omega1 - omega1"]["detuning_hz"] == pytest.approx(1.0, abs=1e-12)
+    assert by["Omega0 - Omega1 - omega1"]["detuning_hz"] == pytest.approx(-1.8, abs=1e-12)
+
+
+def test_check_of_given_frequencies_text(capsys):
+    assert main(["check", "--frequencies", "47,153,269", "--omega0", "50", "--omega1", "4.8", "--all"]) == 0
+    txt = capsys.readouterr().out
+    assert txt.startswith("Resonance check (Eq. 37, conditions (1)-(7)): Omega0 = 50 Hz, Omega1 = 4.8 Hz, "
+                          "natural frequencies [47, 153, 269] Hz, kmax = 12, tolerance = 5 %\n")
+    assert "10*Omega1 - omega1" in txt and "multiple" in txt
+
+
+def test_check_one_function_for_designs_and_frequencies():
+    from motorlink.cli.commands.check import check_report
+    from motorlink.errors import DesignError
+
+    with pytest.raises(DesignError, match="give a DESIGN or --frequencies"):
+        check_report(None)
+    with pytest.raises(DesignError, match="--omega0 is required"):
+        check_report(None, frequencies=[47.0])
+    report, off = check_report(None, frequencies=[47.0, 153.0, 269.0], omega0_hz=50.0, omega1_hz=4.8)
+    assert off == [] and report.kmax == 12 and not report.has_forcing
 
 
 def test_check_with_given_frequencies_reproduces_paper_statement(capsys):
@@ -92,7 +221,7 @@ def test_frc_of_the_builtin_duffing_finds_both_folds(capsys):
 
 
 def test_design_and_oscillator_sources_are_told_apart(tmp_path):
-    from motorlink.cli import _is_design
+    from motorlink.cli.common import is_design as _is_design
     from motorlink.design import write_preset
 
     assert _is_design("paper-1links")

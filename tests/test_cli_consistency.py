@@ -77,8 +77,7 @@ def test_backbone_mode_out_of_range_is_named_one_based(mode, expected, capsys):
 
 def test_backbone_python_api_stays_zero_based():
     from motorlink.errors import DesignError
-    from motorlink.numeric import backbone_command
-    from motorlink.numeric.cli import load_problem
+    from motorlink.cli.commands.numeric import backbone_command, load_problem
     from motorlink.numeric.continuation import backbone
 
     assert "0-based" in backbone_command.__doc__ and "mode - 1" in backbone_command.__doc__
@@ -199,7 +198,7 @@ def test_every_table_command_has_csv():
 
 
 def test_csv_rows_of_modes_and_calibrate_count_modes_from_one():
-    from motorlink.cli_tables import calibrate_rows, modes_rows, simulate_rows
+    from motorlink.cli.tables import calibrate_rows, modes_rows, simulate_rows
 
     peaks = {"peaks": [{"frequency_hz": 24.0, "amplitude_m": 1e-4, "label": "5*Omega1", "family": "k*Omega1",
                         "alternatives": ["Omega0 - 5*Omega1"]}]}
@@ -254,9 +253,9 @@ def _as_terminal(monkeypatch) -> None:
 
 def test_mms_design_shows_progress(monkeypatch, capsys):
     _as_terminal(monkeypatch)
-    from motorlink.reports import summary
+    from motorlink.cli.commands import mms
 
-    monkeypatch.setattr(summary, "design_mms_analysis", lambda design, case: _Stand())
+    monkeypatch.setattr(mms, "design_mms_analysis", lambda design, case: _Stand())
     assert cli.main(["mms", "paper-1links", "--case", "6*Omega1 - omega1"]) == 0
     err = capsys.readouterr().err
     assert "[1/2] loading paper-1links" in err and "[2/2] multiple-scales analysis of Eq. (36), case 6*Omega1" in err
@@ -264,9 +263,9 @@ def test_mms_design_shows_progress(monkeypatch, capsys):
 
 def test_frc_design_shows_progress(monkeypatch, capsys):
     _as_terminal(monkeypatch)
-    import motorlink.analysis.design_response as dr
+    from motorlink.cli.commands import numeric
 
-    monkeypatch.setattr(dr, "paper_frequency_response", lambda design, case, harmonics=None: _Stand())
+    monkeypatch.setattr(numeric, "paper_frequency_response", lambda design, case, harmonics=None: _Stand())
     assert cli.main(["frc", "paper-1links", "--case", "6*Omega1 - omega1"]) == 0
     assert "[2/2] frequency response of 6*Omega1 - omega1 by continuation" in capsys.readouterr().err
 

@@ -11,11 +11,11 @@ import json
 import numpy as np
 import pytest
 
+from motorlink.cli.commands.numeric import simulate_command
 from motorlink.errors import DesignError
 from motorlink.analysis.design_response import (
     amplitude_spectrum,
     label_frequency,
-    simulate_command,
     simulate_design,
 )
 

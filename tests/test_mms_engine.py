@@ -10,6 +10,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from motorlink.cli.commands.mms import mms_command
 from motorlink.equations import TIME, parse_oscillator_text
 from motorlink.errors import DerivationError, DesignError, UnsupportedTermError
 from motorlink.perturbation import (
@@ -18,7 +19,6 @@ from motorlink.perturbation import (
     ResonanceCase,
     WeaklyNonlinearSystem,
     evaluate_request,
-    mms_command,
     near_resonances,
     solvability_conditions,
     steady_states,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from motorlink.perturbation import mms_command
+from motorlink.cli.commands.mms import mms_command
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "oscillators"
 

@@ -18,7 +18,8 @@ import scipy.linalg as sl
 
 from motorlink.design import paper_design
 from motorlink.errors import DesignError
-from motorlink.model import MotorLinkageSystem, modes_command
+from motorlink.cli.commands.model import modes_command
+from motorlink.model import MotorLinkageSystem
 from motorlink.model.modal import damping_matrix, generalized_modes
 
 

@@ -16,7 +16,7 @@ import pytest
 import motorlink.numeric as mn
 from motorlink.cli import main
 from motorlink.errors import ConvergenceError, DesignError, NonFiniteError
-from motorlink.numeric.cli import frc_command
+from motorlink.cli.commands.numeric import frc_command
 from motorlink.numeric.continuation import AccuracyWarning
 
 PRIMARY = """[system]

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import motorlink.numeric as mn
+from motorlink.cli.commands.numeric import backbone_command, frc_command
 from motorlink.errors import ConvergenceError, DesignError
 
 
@@ -117,23 +118,23 @@ Omega = 0.5
 def test_cli_frc_from_oscillator_file(tmp_path, frc):
     path = tmp_path / "duffing.toml"
     path.write_text(DUFFING_TOML)
-    out = mn.frc_command(str(path), "Omega", "0.5:1.6", as_json=True, plot=str(tmp_path / "cli"))
+    out = frc_command(str(path), "Omega", "0.5:1.6", as_json=True, plot=str(tmp_path / "cli"))
     d = json.loads(out)
     folds = sorted(s["parameter"] for s in d["special_points"] if s["kind"] == "fold")
     np.testing.assert_allclose(folds, sorted(s.parameter for s in frc.folds), atol=1e-9)
     assert (tmp_path / "cli.png").exists()
-    txt = mn.frc_command(str(path), "Omega", "0.5:1.6", harmonics=7)
+    txt = frc_command(str(path), "Omega", "0.5:1.6", harmonics=7)
     assert "harmonic_balance" in txt and "fold" in txt
     with pytest.raises(DesignError, match="range"):
-        mn.frc_command(str(path), "Omega", "0.5-1.6")
+        frc_command(str(path), "Omega", "0.5-1.6")
     with pytest.raises(DesignError, match="collocation"):
-        mn.frc_command(str(path), "Omega", "0.5:1.6", collocation="20")
+        frc_command(str(path), "Omega", "0.5:1.6", collocation="20")
     with pytest.raises(DesignError, match="not a parameter"):
-        mn.frc_command(str(path), "omega", "0.5:1.6")
+        frc_command(str(path), "omega", "0.5:1.6")
 
 
 def test_cli_backbone():
-    d = json.loads(mn.backbone_command("duffing", amplitude=2.0, as_json=True))
+    d = json.loads(backbone_command("duffing", amplitude=2.0, as_json=True))
     assert d["linear_frequency"] == pytest.approx(1.0)
     assert max(a[0] for a in d["first_harmonic"]) == pytest.approx(2.0, abs=1e-8)
 

@@ -18,7 +18,7 @@ from scipy.optimize import minimize_scalar
 import motorlink.numeric as mn
 import motorlink.numeric.quasi_periodic as qpm
 from motorlink.errors import DesignError
-from motorlink.numeric.qp_cli import torus_problem_from_oscillator_file
+from motorlink.numeric.torus_problem import torus_problem_from_oscillator_file
 from motorlink.numeric.qp_stability import lyapunov_exponents, torus_exponents
 from motorlink.numeric.quasi_periodic import TorusHarmonicBalance
 from motorlink.numeric.spectral_lines import label_spectrum_peaks

@@ -15,7 +15,7 @@ from numpy.testing import assert_allclose
 import motorlink.numeric as mn
 from motorlink.cli import main
 from motorlink.errors import DesignError
-from motorlink.numeric.qp_cli import torus_problem_from_oscillator_file
+from motorlink.numeric.torus_problem import torus_problem_from_oscillator_file
 from motorlink.numeric.qp_continuation import TorusContinuationOptions, continue_torus
 from motorlink.numeric.qp_results import QuasiPeriodicBranch
 

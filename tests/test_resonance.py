@@ -9,7 +9,6 @@ the closed-form speed intervals of straight excitation lines.
 """
 from __future__ import annotations
 
-import json
 
 import numpy as np
 import pytest
@@ -17,8 +16,6 @@ import pytest
 from motorlink.errors import DesignError
 from motorlink.perturbation.interference import excitation_lines, interference_diagram
 from motorlink.perturbation.resonance import (
-    RESONANCE_TYPES,
-    check_command,
     check_resonances,
     format_relation,
     parse_combination,
@@ -189,28 +186,9 @@ def test_multiple_over_the_cycle_needs_a_common_angle():
 
 # --- output formats --------------------------------------------------------
 
-def test_json_shape_exact():
-    out = json.loads(check_command("47,153,269", 50.0, 4.8, 12, 0.05, True))
-    assert set(out) == {"conditions", "multiple", "ranking", "risk_definition"}
-    assert sorted(out["ranking"]) == list(range(len(out["conditions"])))
-    assert out["risk_definition"] is None  # frequencies only: no forcing, no risk
-    required = {"type", "expression", "modes", "excitation_hz", "natural_hz", "detuning_hz", "relative_detuning",
-                "dwell_fraction", "smallest_detuning", "forcing", "risk"}
-    for c in out["conditions"]:
-        assert required <= set(c)
-        assert c["type"] in RESONANCE_TYPES
-        assert isinstance(c["modes"], list) and all(isinstance(m, int) and m >= 1 for m in c["modes"])
-        for k in ("excitation_hz", "natural_hz", "detuning_hz", "relative_detuning"):
-            assert isinstance(c[k], float)
-    assert isinstance(out["multiple"], list)
-    assert all(isinstance(g, list) and all(isinstance(i, int) for i in g) for g in out["multiple"])
-    exprs = [c["expression"] for c in out["conditions"]]
-    assert "10*Omega1 - omega1" in exprs and "Omega0 - Omega1 - omega1" in exprs
-
-
-def test_table_summary_frame_and_text_command():
+def test_table_summary_and_frame():
     r = check_resonances([47.0, 153.0, 269.0], 50.0, 4.8)
-    txt = check_command([47.0, 153.0, 269.0], 50.0, 4.8, 12, 0.05, False)
+    txt = r.summary(top=None)
     assert "10*Omega1 - omega1" in txt and "multiple" in txt
     assert "super-harmonic" in str(r)
     df = r.to_frame()
@@ -242,11 +220,6 @@ def test_bad_input_names_field(kwargs, field):
     with pytest.raises(ValueError, match=field) as e:
         check_resonances(nat, w0, w1, **args)
     assert isinstance(e.value, DesignError)
-
-
-def test_bad_cli_frequencies():
-    with pytest.raises(DesignError, match="frequencies"):
-        check_command("47,abc", 50.0, 4.8, 12, 0.05, False)
 
 
 # --- interference diagram --------------------------------------------------

@@ -29,7 +29,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from motorlink.design import paper_design
-from motorlink.model import MotorLinkageSystem, modes_command
+from motorlink.cli.commands.model import modes_command
+from motorlink.model import MotorLinkageSystem
 from motorlink.model.rotor import kloss_characteristic
 
 ANGLES = np.radians(np.arange(0, 360, 30))

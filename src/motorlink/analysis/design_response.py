@@ -10,7 +10,6 @@ of the paper's system (Section 4).
 * :class:`DesignSpectrum`: a Hann-windowed FFT amplitude spectrum whose peaks are labelled
   by the frequency factor of Eq. (37) (kΩ1, Ω0 ± …, ω_r ± …) or the natural frequency
   that explains them.
-* :func:`simulate_command` is ``motorlink simulate DESIGN``.
 * :func:`paper_frequency_response` compares the multiple-scales frequency-response relation
   of a resonance case (:mod:`motorlink.analysis.design_modal`) with the numerical
   continuation (harmonic balance) of the same modal equations.
@@ -20,7 +19,6 @@ Hands :class:`DesignTimeResponse`, :class:`DesignSpectrum` and
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from typing import Any, Sequence
@@ -38,7 +36,6 @@ __all__ = [
     "amplitude_spectrum",
     "label_frequency",
     "simulate_design",
-    "simulate_command",
     "PaperFrequencyResponse",
     "paper_frequency_response",
 ]
@@ -575,35 +572,6 @@ def simulate_design(
                               system.dofmap.labels, d.options.fourier_terms, stats, np.asarray(effective, float),
                               omega0_active, rotor_angle,
                               bool(call.has_omega0_forcing and np.any(call.magnetic_F0D != 0)))
-
-
-def simulate_command(design: Any, *, duration: float | None = None, no_motor: bool = False, plot: Any = None,
-                     as_json: bool = False, model: str = "modal", modes: Sequence[int] | None = None) -> str:
-    """``motorlink simulate DESIGN [--duration S] [--no-motor] [--plot FILE] [--json]``.
-
-    Integrates the design from rest (CVODES, frozen matrices): by default the modal
-    equations Eq. (36) with the 10 lowest modes (``model="full"``: the 24-DOF Eq. (34),
-    about 20 s of CPU per simulated second because CVODES follows the kHz modes the start
-    from rest excites; the two agree to 1e-10 with all modes); writes the time history and
-    labelled spectrum to ``plot`` when given and returns the summary (or JSON with the peaks
-    and the decimated coupler-midpoint response).
-    """
-    if duration is not None:
-        from ..design import load_design
-
-        d = design if hasattr(design, "operating") else load_design(str(design))
-        check_simulation(float(duration), 2000.0, float(d.operating.crank_speed), 0)  # >= 1 revolution
-    if model == "modal" and modes is None:
-        from ..model import build_system
-
-        n = build_system(design, include_motor=not no_motor).dofmap.n_independent
-        modes = tuple(range(1, min(10, n) + 1))
-    resp = simulate_design(design, duration=duration, include_motor=not no_motor, model=model, modes=modes)
-    if plot:
-        resp.plot(plot)
-    if as_json:
-        return json.dumps(resp.to_dict())
-    return resp.summary()
 
 
 # ----------------------------------------------------------------- frequency response

@@ -31,7 +31,7 @@ continued. The states are η/:data:`STATE_SCALE` (modal coordinates in mm·√kg
 Newton and arclength norms see O(1) numbers.
 
 Hands :class:`DesignTorusBranch` (and :class:`DesignTorusProblem`) to the CLI
-(:mod:`motorlink.analysis.cli_torus`) and the report.
+(:mod:`motorlink.cli.commands.torus`) and the report.
 """
 from __future__ import annotations
 

@@ -6,12 +6,12 @@ Hands :class:`ModalSystem` to :mod:`motorlink.perturbation` and the Eq. (34) Cas
 Function to :mod:`motorlink.numeric`.
 """
 from .assembly import PARAMETER_NAMES, Assembly, SectionProperties, build_assembly, link_properties
-from .calibration import CALIBRATION_PARAMETERS, CalibrationResult, calibrate, calibrate_command
+from .calibration import CALIBRATION_PARAMETERS, CalibrationResult, calibrate
 from .coupling import FourierForce, RotorCoupling, fourier_series, kinematic_coefficients
 from .dofs import DofMap, build_dofmap
 from .kinematics import FourBar, FourBarState
 from .modal import ModalSystem, ModeSweep, damping_matrix, generalized_modes
-from .system import MotorLinkageSystem, build_system, modes_command
+from .system import MotorLinkageSystem, build_system
 
 __all__ = [
     "FourBar",
@@ -33,9 +33,7 @@ __all__ = [
     "ModalSystem",
     "MotorLinkageSystem",
     "build_system",
-    "modes_command",
     "calibrate",
-    "calibrate_command",
     "CalibrationResult",
     "CALIBRATION_PARAMETERS",
 ]

@@ -19,7 +19,6 @@ Hands a calibrated :class:`~motorlink.design.specs.Design` back to the user (and
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
@@ -29,7 +28,7 @@ import numpy as np
 from ..errors import ConvergenceError, DesignError
 from .assembly import PARAMETER_NAMES
 
-__all__ = ["CALIBRATION_PARAMETERS", "CalibrationResult", "calibrate", "calibrate_command", "scale_moduli"]
+__all__ = ["CALIBRATION_PARAMETERS", "CalibrationResult", "calibrate", "scale_moduli"]
 
 #: Parameters :func:`calibrate` can fit.
 CALIBRATION_PARAMETERS = ("fibre_volume_fraction", "modulus_factor", "bending_side", "pin_mass",
@@ -458,28 +457,3 @@ def calibrate(
         jacobian=Js, singular_values=sv, rank=rank, condition=cond, correlation=corr, side_costs=side_costs,
         success=ok, message=msg, nfev=nfev,
     )
-
-
-def calibrate_command(design: Any, target_hz: Any, free: Any, out: Any = None, as_json: bool = False,
-                      force: bool = False) -> str:
-    """``motorlink calibrate DESIGN --target-hz 47,153,269 --free PARAM ... [--out FILE [--force]]``.
-
-    ``free``: a list of names or a comma-separated string. Writes the calibrated design
-    to ``out`` (TOML, via :func:`motorlink.design.save_design`) when given; an existing
-    ``out`` only with ``force`` (checked before the fit).
-    """
-    from ..design import save_design
-    from ..reports.output_folder import check_new_file
-
-    if out is not None:
-        check_new_file(out, force=force, what="--out file")
-    names = [s for s in (free.split(",") if isinstance(free, str) else free) if s]
-    res = calibrate(design, target_hz, names)
-    written = None
-    if out is not None:
-        written = str(save_design(res.design, out, overwrite=force))
-    if as_json:
-        d = res.to_dict()
-        d["written"] = written
-        return json.dumps(d)
-    return res.summary() + (f"\n  calibrated design written to {written}" if written else "")

@@ -233,6 +233,10 @@ class ModeSweep:
             rows.append(f"{math.degrees(a):11.1f}" + "".join(f"{x:12.3f}" for x in f))
         return "\n".join(rows)
 
+    def summary(self) -> str:
+        """The one-line description (``str``) and the :meth:`table` below it (``motorlink modes``)."""
+        return str(self) + "\n" + self.table()
+
     def __str__(self) -> str:
         lo, hi = self.frequencies_hz.min(axis=0), self.frequencies_hz.max(axis=0)
         rng = ", ".join(f"f{r + 1} {lo[r]:.2f}-{hi[r]:.2f}" for r in range(self.count))

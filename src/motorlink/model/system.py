@@ -11,7 +11,6 @@ the numeric solvers.
 """
 from __future__ import annotations
 
-import json
 import math
 from functools import lru_cache
 from typing import Any
@@ -56,7 +55,7 @@ from .rotor import (
     shaft_twist_coupling,
 )
 
-__all__ = ["MotorLinkageSystem", "build_system", "modes_command", "parse_angles", "load_any_design"]
+__all__ = ["MotorLinkageSystem", "build_system", "parse_angles", "load_any_design"]
 
 
 @lru_cache(maxsize=8)
@@ -500,30 +499,3 @@ def parse_angles(text: str) -> np.ndarray:
         raise DesignError(f"angles = {text!r}: must be START:STOP:STEP in degrees with STEP > 0 and STOP > START, "
                           "or a comma-separated list") from None
     return np.radians(deg)
-
-
-def modes_command(
-    design_name_or_path: Any,
-    *,
-    angles: str = "0:360:30",
-    count: int = 5,
-    no_motor: bool = False,
-    as_json: bool = False,
-    plot: Any = None,
-) -> str:
-    """``motorlink modes DESIGN``: natural frequencies over the crank cycle.
-
-    Returns JSON ``{"crank_angle_deg": [...], "frequency_hz": [[...], ...]}`` (one row
-    per angle, ``count`` modes ascending) with ``as_json``, a table otherwise; writes the
-    figure to ``plot`` when given.
-    """
-    design = load_any_design(design_name_or_path)
-    system = MotorLinkageSystem(design, include_motor=False if no_motor else None)
-    if not (isinstance(count, int) and 1 <= count <= system.dofmap.n_independent):
-        raise DesignError(f"count = {count!r}: must be an integer in [1, {system.dofmap.n_independent}]")
-    sweep = system.sweep(parse_angles(angles), count)
-    if plot:
-        sweep.plot(plot)
-    if as_json:
-        return json.dumps(sweep.to_dict())
-    return str(sweep) + "\n" + sweep.table()

@@ -8,7 +8,6 @@ and bifurcation detection (:mod:`.continuation`, :mod:`.floquet`) -> results
 ``M q'' + C q' + K(t) q + f_nl = F(t)`` (paper Eqs. (36)-(37)) to
 :meth:`PeriodicProblem.from_second_order`.
 """
-from motorlink.numeric.cli import backbone_command, frc_command
 from motorlink.numeric.collocation import CollocationDiscretization
 from motorlink.numeric.continuation import backbone, continue_branch, frequency_response, switch_branch
 from motorlink.numeric.floquet import hill_multipliers, stability_label
@@ -27,7 +26,6 @@ from motorlink.numeric.problem import (
     parametric_duffing_example,
     problem_from_oscillator_file,
 )
-from motorlink.numeric.qp_cli import torus_problem_from_oscillator_file
 from motorlink.numeric.qp_continuation import TorusContinuationOptions, continue_torus
 from motorlink.numeric.qp_results import QuasiPeriodicBranch
 from motorlink.numeric.qp_stability import lyapunov_exponents, torus_exponents
@@ -38,6 +36,7 @@ from motorlink.numeric.simulate import TimeResponse, simulate, steady_state
 from motorlink.numeric.solvers import SOLVERS, list_solvers, make_discretization, solve_orbit
 from motorlink.numeric.spectral_lines import label_line, label_spectrum_peaks
 from motorlink.numeric.spectrum import Spectrum, amplitude_spectrum, find_peaks, label_peaks
+from motorlink.numeric.torus_problem import torus_problem_from_oscillator_file
 
 __all__ = [
     "PeriodicProblem", "duffing_example", "mathieu_example", "parametric_duffing_example", "chain_example",
@@ -50,7 +49,6 @@ __all__ = [
     "PeriodicOrbit", "FrequencyResponse", "Backbone", "SpecialPoint",
     "simulate", "steady_state", "TimeResponse",
     "Spectrum", "amplitude_spectrum", "find_peaks", "label_peaks",
-    "frc_command", "backbone_command",
     "solve_quasi_periodic", "QuasiPeriodicResponse",
     "continue_torus", "TorusContinuationOptions", "QuasiPeriodicBranch", "torus_exponents", "lyapunov_exponents",
     "label_line", "label_spectrum_peaks", "torus_problem_from_oscillator_file",

@@ -12,7 +12,7 @@ It is shared by the single solve (:func:`solve_quasi_periodic`), the continuatio
 (:mod:`.qp_continuation`) and Hill's method on the 2-D basis (:mod:`.qp_stability`).
 
 The problem needs the hypertime form ``torus_rhs`` (:meth:`PeriodicProblem.from_second_order` with
-``torus=``, or :func:`motorlink.numeric.qp_cli.torus_problem_from_oscillator_file`).  For
+``torus=``, or :func:`motorlink.numeric.torus_problem.torus_problem_from_oscillator_file`).  For
 commensurate frequencies use the common period with collocation or 1D harmonic balance instead.
 """
 from __future__ import annotations

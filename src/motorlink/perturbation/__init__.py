@@ -15,7 +15,6 @@ from .response import (
     MMSResponse,
     SteadyState,
     evaluate_request,
-    mms_command,
     slow_flow_eigenvalues,
     stability_boundaries,
     steady_states,
@@ -42,5 +41,4 @@ __all__ = [
     "stability_boundaries",
     "slow_flow_eigenvalues",
     "evaluate_request",
-    "mms_command",
 ]

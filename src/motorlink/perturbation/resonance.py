@@ -47,7 +47,6 @@ __all__ = [
     "ResonanceCondition",
     "ResonanceReport",
     "check_resonances",
-    "check_command",
     "classify",
     "format_relation",
     "parse_combination",
@@ -894,31 +893,3 @@ def _count_types(conds: Sequence[ResonanceCondition]) -> str:
     from collections import Counter
 
     return ", ".join(f"{t} {k}" for t, k in Counter(c.type for c in conds).most_common())
-
-
-def check_command(
-    natural_hz,
-    omega0_hz: float,
-    omega1_hz: float,
-    kmax: int = 12,
-    tolerance: float = 0.05,
-    as_json: bool = False,
-) -> str:
-    """Text the CLI ``motorlink check`` prints.
-
-    Parameters
-    ----------
-    natural_hz : array_like or str
-        Natural frequencies (Hz), 1D or 2D; a string ``"47,153,269"`` is parsed.
-    omega0_hz, omega1_hz, kmax, tolerance
-        As :func:`check_resonances`.
-    as_json : bool
-        JSON of :meth:`ResonanceReport.to_dict` instead of the summary table.
-    """
-    if isinstance(natural_hz, str):
-        try:
-            natural_hz = [float(x) for x in natural_hz.replace(" ", "").split(",") if x]
-        except ValueError:
-            raise DesignError(f"frequencies: {natural_hz!r}, must be comma-separated numbers in Hz") from None
-    report = check_resonances(natural_hz, omega0_hz, omega1_hz, kmax=kmax, tolerance=tolerance)
-    return report.to_json() if as_json else report.summary(top=None)

@@ -13,7 +13,8 @@ multiple-scales solvability conditions of Eq. (36) for one resonance case) and g
 * :func:`stability_boundaries` - detunings where the trivial solution changes stability
   (e.g. the Mathieu transition curves);
 * :class:`MMSResponse` - an evaluated result with ``.plot()`` and ``.to_frame()``;
-* :func:`mms_command` - the ``motorlink mms`` CLI command.
+* :func:`evaluate_request` - one ``[[evaluate]]`` request of an oscillator file (``motorlink mms FILE``
+  prints them: :func:`motorlink.cli.commands.mms.mms_command`).
 
 ``[[evaluate]]`` vocabulary of oscillator files (key ``what``)
 ----------------------------------------------------------------
@@ -51,7 +52,6 @@ Every numeric result also gives the excitation value of the resonance relation (
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -71,7 +71,6 @@ __all__ = [
     "stability_boundaries",
     "slow_flow_eigenvalues",
     "evaluate_request",
-    "mms_command",
 ]
 
 
@@ -562,7 +561,7 @@ def steady_states(res: SolvabilityResult, detuning_values: Sequence[float], *, d
         for z0 in [np.zeros(n)] + prev + list(rand):
             try:
                 sol = root(fun, z0, jac=jac, method="hybr", options={"xtol": 1e-12})
-            except Exception:  # pragma: no cover - singular start
+            except (ValueError, ArithmeticError, np.linalg.LinAlgError):  # pragma: no cover - singular start
                 continue
             if not sol.success or np.linalg.norm(fun(sol.x)) > 1e-9 * (1 + np.linalg.norm(sol.x)):
                 continue
@@ -1038,7 +1037,7 @@ def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
         try:
             data["backbone_a"] = np.linspace(0, max(float(np.max(data["a"])) if data["a"].size else 1.0, 1e-12), 100)
             data["backbone_sigma"] = rel.backbone_sigma(data["backbone_a"], params)
-        except Exception:  # backbone not available: not plotted
+        except (DerivationError, ValueError, ArithmeticError, TypeError):  # backbone not available: not plotted
             pass
         if len(rel.branches) == 2:
             try:
@@ -1101,46 +1100,3 @@ def standalone_latex(body: str, title: str) -> str:
     return ("\\documentclass[10pt,a4paper]{article}\n\\usepackage[T1]{fontenc}\n\\usepackage[utf8]{inputenc}\n"
             "\\usepackage{lmodern}\n\\usepackage[margin=2cm]{geometry}\n\\usepackage{amsmath,amssymb}\n"
             "\\allowdisplaybreaks\n\\begin{document}\n\\section*{" + t + "}\n" + body + "\n\\end{document}\n")
-
-
-def mms_command(path: str | Path, *, order: int | None = None, case: str | None = None,
-                as_json: bool = False, latex_path: str | Path | None = None,
-                hard_excitation: str | None = None) -> str:
-    """The ``motorlink mms FILE [--order 1|2] [--case ...] [--json] [--latex FILE]`` command.
-
-    Derives the solvability conditions of the file's resonance case (or ``case``, relations
-    separated by ``;``), carries out its ``[[evaluate]]`` requests and returns the text
-    (or JSON) to print; ``latex_path`` also writes the derivation as LaTeX. ``hard_excitation``
-    (see :func:`~motorlink.perturbation.mms.solvability_conditions`) defaults to the file's
-    ``[resonance] hard_excitation``, else ``"resonance"``.
-    """
-    from ..equations import load_oscillator_file
-    from .oscillators import WeaklyNonlinearSystem
-
-    f = load_oscillator_file(path)
-    system = WeaklyNonlinearSystem.from_file(f)
-    if hard_excitation is None:
-        hard_excitation = str(f.resonance.get("hard_excitation", "resonance"))
-    res = solvability_conditions(system, case, order=order, hard_excitation=hard_excitation)
-    evals: list[Any] = []
-    for i, req in enumerate(f.evaluate):
-        try:
-            evals.append(evaluate_request(res, req))
-        except DesignError as exc:
-            raise DesignError(f"{path}: evaluate[{i}]: {exc}") from exc
-        except DerivationError as exc:
-            # e.g. a frequency response asked of a case without one (another --case): say so
-            evals.append(f"evaluate[{i}] ({req.get('what')}): not available for this case: {exc}")
-    if latex_path is not None:
-        Path(latex_path).write_text(standalone_latex(res.latex(), f"Multiple scales: {Path(path).name}"),
-                                    encoding="utf-8")
-    if as_json:
-        return json.dumps({"file": str(path), "derivation": res.to_dict(),
-                           "evaluate": [e.to_jsonable() if isinstance(e, MMSResponse) else {"error": e}
-                                        for e in evals]}, indent=2)
-    parts = [res.summary()]
-    for e in evals:
-        parts.append(e.summary() if isinstance(e, MMSResponse) else e)
-    if latex_path is not None:
-        parts.append(f"wrote {latex_path}")
-    return "\n".join(parts)

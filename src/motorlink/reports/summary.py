@@ -1,13 +1,13 @@
-"""Text summaries that tie the pipeline together for the command line.
+"""What the command line and the report share about a design.
 
-``element_summary`` is ``motorlink elements`` (the element models of Section 2.1-2.2 and
-the Appendix evaluated for a design); ``check_design_command`` is ``motorlink check``
-(the resonance conditions of Eq. 37 over the crank cycle, from the model's ω_r(φ1)).
-It only reads results; nothing upstream imports it.
+``element_data`` are the element models of Section 2.1-2.2 and the Appendix evaluated for a
+design (``motorlink elements``); ``design_resonance_report`` is the resonance check of Eq. (37)
+over the crank cycle from the model's ω_r(φ1) (``motorlink check``, ``analyze``, ``mms``).
+It only reads results; nothing upstream imports it. The text of these commands is printed by
+:mod:`motorlink.cli.commands`.
 """
 from __future__ import annotations
 
-import json
 import math
 from typing import Sequence
 
@@ -15,7 +15,7 @@ import numpy as np
 
 from ..design.specs import Design
 
-__all__ = ["element_data", "element_summary", "check_design_command", "design_frequency_bands", "design_resonance_report",
+__all__ = ["element_data", "design_frequency_bands", "design_resonance_report",
            "CHECK_ANGLE_STEP_DEG", "CHECK_MODES", "off_resonance_cases", "design_mms_analysis"]
 
 #: Crank-angle step of the resonance check over the cycle, the same in `check`, `analyze`
@@ -23,10 +23,6 @@ __all__ = ["element_data", "element_summary", "check_design_command", "design_fr
 CHECK_ANGLE_STEP_DEG = 5.0
 #: Modes compared with the frequency factors (the modes of the modal equations, Eq. 36).
 CHECK_MODES = 3
-
-
-def _fmt_matrix(a: np.ndarray, scale: float = 1.0) -> list[str]:
-    return ["    [" + " ".join(f"{x / scale:10.4g}" for x in row) + "]" for row in np.asarray(a)]
 
 
 def element_data(design: Design) -> dict:
@@ -63,32 +59,6 @@ def element_data(design: Design) -> dict:
                       "magnetic_stiffness_rotor_block": {n: k[:2, :2].tolist()
                                                          for n, k in zip(("K11", "K12", "K13"), parts)}},
             "links": links}
-
-
-def element_summary(design: Design, data: dict | None = None) -> str:
-    """The element models of ``design`` (:func:`element_data`, or ``data`` when given): motor
-    element (Eq. 7) and the beam element of each link (Eq. 16) evaluated with the design's
-    numbers, with the symbolic derivation they come from."""
-    d = element_data(design) if data is None else data
-    mo = d["motor"]
-    head = f"Element models (eccentricity series order {d['eccentricity_order']}, MMF space harmonic "
-    lines = [head + f"{d['mmf_pole_pairs']})"]
-    lines.append("  motor element, DOFs (u1, u2 rotor transverse; u3, u4 shaft torsion)")
-    lines.append("   mass m1 [kg, kg m^2]:")
-    lines += _fmt_matrix(mo["mass_m1"])
-    lines.append("   stiffness k1 [N/m, N m/rad]:")
-    lines += _fmt_matrix(mo["stiffness_k1"])
-    lines.append("   magnetic stiffness K01 = K11 + K12 cos(Omega0 t) + K13 sin(Omega0 t) [N/m], rotor block:")
-    for name, k in mo["magnetic_stiffness_rotor_block"].items():
-        lines.append(f"    {name}: " + "  ".join(f"{x:11.4g}" for x in np.ravel(k)))
-    for link_name, li in d["links"].items():
-        lines.append(
-            f"  {link_name}: {li['elements']} beam element(s) of {li['element_length_m'] * 1e3:.1f} mm, "
-            f"EA = {li['EA_n']:.4g} N, EI = {li['EI_n_m2']:.4g} N m^2, "
-            f"rho A = {li['rho_a_kg_m']:.4g} kg/m; element mass {li['element_mass_kg']:.4g} kg, "
-            f"trace(k2) = {li['trace_k2']:.4g}"
-        )
-    return "\n".join(lines)
 
 
 def design_frequency_bands(design: Design, *, angles_deg: Sequence[float], count: int = 3,
@@ -148,71 +118,6 @@ def off_resonance_cases(report, cases: Sequence[str], natural_hz_at_0: Sequence[
         sigma = float(v @ base[: len(v)])
         out.append({"expression": e, "detuning_hz": sigma, "relative_detuning": sigma / float(base[2 + j])})
     return out
-
-
-def check_design_command(
-    design: str | None,
-    *,
-    frequencies: list[float] | None = None,
-    omega0_hz: float | None = None,
-    omega1_hz: float | None = None,
-    kmax: int | None = None,
-    tolerance: float = 0.05,
-    as_json: bool = False,
-    angles_deg: Sequence[float] | None = None,
-    count: int = CHECK_MODES,
-    top: int | None = 10,
-) -> str:
-    """``motorlink check``: resonance conditions (Eq. 37) of a design over its crank cycle,
-    ranked by risk (:func:`design_resonance_report`), or of given frequencies (ranked by
-    whether they hold: no forcing is known). ``top`` conditions are shown (None: all);
-    ``kmax`` defaults to the design's N (12 with frequencies only)."""
-    from ..errors import DesignError
-    from ..perturbation.resonance import check_resonances
-
-    if design is None and frequencies is None:
-        raise DesignError("check: give a DESIGN or --frequencies F1,F2,...", hint="e.g. motorlink check paper-1links")
-    d = None
-    if design is not None:
-        from ..design import load_design
-
-        d = load_design(design)
-    if omega0_hz is None:
-        if d is None:
-            raise DesignError("--omega0 is required with --frequencies and no design (magnetic pulsation, Hz)")
-        omega0_hz = d.magnetic_frequency / (2 * math.pi)
-    if omega1_hz is None:
-        if d is None:
-            raise DesignError("--omega1 is required with --frequencies and no design (crank speed, Hz)")
-        omega1_hz = d.operating.crank_speed / (2 * math.pi)
-    off: list[dict] = []
-    if frequencies is not None:
-        report = check_resonances(np.asarray(frequencies, dtype=float), omega0_hz, omega1_hz,
-                                  kmax=12 if kmax is None else kmax, tolerance=tolerance)
-    else:
-        step = CHECK_ANGLE_STEP_DEG
-        if angles_deg is not None:
-            a = np.asarray(angles_deg, dtype=float)
-            step = float(np.median(np.diff(a))) if a.size > 1 else step
-        report = design_resonance_report(d, kmax=kmax, tolerance=tolerance, angle_step_deg=step, count=count,
-                                         omega0_hz=omega0_hz, omega1_hz=omega1_hz)
-        from .analyze import PAPER_CASES, _paper_key
-
-        key = _paper_key(d)
-        if key:
-            w = np.asarray(report.natural_hz)[0]
-            off = off_resonance_cases(report, PAPER_CASES[key], w)
-    if as_json:
-        out = report.to_dict()
-        if off:
-            out["not_near_resonance"] = off
-        return json.dumps(out, indent=2)
-    text = report.summary(top)
-    for c in off:
-        text += (f"\npaper case {c['expression']}: not near resonance at the operating speed "
-                 f"(σ = {c['detuning_hz']:+.2f} Hz = {100 * c['relative_detuning']:+.0f} % at crank angle 0, "
-                 f"outside ±{100 * tolerance:g} % over the whole cycle)")
-    return text
 
 
 def design_mms_analysis(design: Design, case: str | None = None):

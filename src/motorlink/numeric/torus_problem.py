@@ -1,4 +1,4 @@
-"""``motorlink frc FILE --quasi-periodic [W0,W1]``: tori of oscillator files with two incommensurate tones.
+"""Torus problems of oscillator files with two incommensurate tones (``motorlink frc FILE --quasi-periodic``).
 
 :func:`torus_problem_from_oscillator_file` reads an oscillator TOML file (:mod:`motorlink.equations`)
 whose excitation has two frequency PARAMETERS (``cos(Omega0*t)``, ``cos(Omega1*t)``, also
@@ -6,8 +6,9 @@ combinations such as ``cos((Omega0 - 2*Omega1)*t + phi)``) and builds the
 :class:`~motorlink.numeric.problem.PeriodicProblem` with both forms of the right-hand side: ``rhs(t, x, p)``
 for time integration and the hypertime form ``torus_rhs(theta, x, p)`` with every trigonometric
 argument ``(k0 Omega0 + k1 Omega1) t + phi`` written ``k0 theta0 + k1 theta1 + phi``.
-:func:`qp_frc_command` continues the torus (:func:`~motorlink.numeric.qp_continuation.continue_torus`)
-and returns the summary or the JSON of the :class:`~motorlink.numeric.qp_results.QuasiPeriodicBranch`.
+The command line (:func:`motorlink.cli.commands.numeric.qp_frc_command`) continues it
+(:func:`~motorlink.numeric.qp_continuation.continue_torus`) and prints the
+:class:`~motorlink.numeric.qp_results.QuasiPeriodicBranch`.
 """
 from __future__ import annotations
 
@@ -16,11 +17,14 @@ from typing import Mapping, Sequence
 import casadi as ca
 import sympy as sp
 
+from motorlink.equations import load_oscillator_file
 from motorlink.errors import DesignError
+from motorlink.numeric.problem import PeriodicProblem
+from motorlink.symbolic.to_casadi import sympy_to_casadi
 
-__all__ = ["torus_problem_from_oscillator_file", "qp_frc_command", "DEFAULT_HARMONICS"]
+__all__ = ["torus_problem_from_oscillator_file", "DEFAULT_HARMONICS"]
 
-#: Default truncation |k0| + |k1| <= H of the CLI.
+#: Default truncation |k0| + |k1| <= H of ``frc FILE --quasi-periodic``.
 DEFAULT_HARMONICS = 7
 
 
@@ -67,10 +71,6 @@ def torus_problem_from_oscillator_file(path, *, frequencies: Sequence[str] | str
         t outside cos/sin, an argument not of the form ``(k0 W0 + k1 W1) t + phi`` with integers
         k0, k1, a parameter without a value, or not exactly two frequency parameters.
     """
-    from motorlink.equations import load_oscillator_file
-    from motorlink.numeric.problem import PeriodicProblem
-    from motorlink.symbolic.to_casadi import sympy_to_casadi
-
     osc = load_oscillator_file(path)
     t, states, rhs, psyms = osc.first_order()
     names = [str(s) for s in psyms]
@@ -127,48 +127,3 @@ def torus_problem_from_oscillator_file(path, *, frequencies: Sequence[str] | str
     unf = ca.Function("unfolding", [x], [ca.vertcat(ca.SX.zeros(n), x[n:])], ["x"], ["g"])
     return PeriodicProblem(f, len(states), tuple(names), vals, W[0], 1, tuple(str(s) for s in states), unf, n,
                            str(path), ft, tuple(W))
-
-
-def qp_frc_command(source: str, parameter: str | None, range_, *, frequencies: str | None = None,
-                   harmonics: int | None = None, collocation=None, as_json: bool = False, plot: str | None = None,
-                   coordinate: Sequence[str | int] | None = None) -> str:
-    """``motorlink frc FILE --quasi-periodic [W0,W1] --parameter NAME --range A:B [--harmonics H]``.
-
-    Continues the quasi-periodic torus of an oscillator file in NAME (default: the first torus
-    frequency) with 2-D harmonic balance (H harmonics, default :data:`DEFAULT_HARMONICS`) and
-    Hill stability; returns the summary text or the JSON; writes the figure to ``plot`` (peak-to-peak
-    of the first state of ``coordinate``, a name or an index; default the first state).  A DESIGN
-    (``frc DESIGN --quasi-periodic``) is dispatched by :mod:`motorlink.cli` to
-    :mod:`motorlink.analysis.cli_torus` (the numeric engine does not import the design glue).
-    """
-    from motorlink.numeric.cli import parse_range
-    from motorlink.numeric.qp_continuation import TorusContinuationOptions, continue_torus
-
-    if collocation is not None:
-        raise DesignError("--quasi-periodic uses 2-D harmonic balance: give --harmonics H, not --collocation")
-    if range_ is None:
-        raise DesignError("frc FILE --quasi-periodic needs --range A:B", hint="e.g. --parameter Omega0 --range 0.6:2")
-    auto = frequencies in (None, "", "auto")
-    problem = torus_problem_from_oscillator_file(source, frequencies=None if auto else frequencies)
-    parameter = parameter or problem.torus_frequencies[0]
-    problem.index(parameter)
-    state = _state_index(problem, coordinate[0]) if coordinate else 0
-    a, b = parse_range(range_)
-    H = DEFAULT_HARMONICS if harmonics is None else harmonics
-    branch = continue_torus(problem, parameter, (a, b), options=TorusContinuationOptions(harmonics=int(H)))
-    if plot:
-        branch.plot(plot, coordinate=state)
-    return branch.to_json() if as_json else branch.summary()
-
-
-def _state_index(problem, state) -> int:
-    names = list(problem.state_names)
-    if str(state) in names:
-        return names.index(str(state))
-    try:
-        i = int(state)
-    except (TypeError, ValueError):
-        i = -1
-    if not 0 <= i < len(names):
-        raise DesignError(f"--coordinate {state!r}: not a state; states are {names} (or indices 0..{len(names) - 1})")
-    return i

@@ -12,7 +12,8 @@ import io
 from pathlib import Path
 from typing import Any, Sequence
 
-from .errors import OutputError
+from ..errors import OutputError
+from ..reports.output_folder import write_new_file
 
 __all__ = ["write_csv", "presets_rows", "material_rows", "modes_rows", "check_rows", "calibrate_rows",
            "elements_rows", "simulate_rows"]
@@ -27,8 +28,6 @@ def _cell(v: Any) -> Any:
 def write_csv(path: str | Path, rows: Sequence[dict[str, Any]], *, force: bool = False) -> str:
     """Write ``rows`` (dicts, the first one's keys are the header) as CSV to ``path``;
     returns the line to print. An existing ``path`` is replaced only with ``force``."""
-    from .reports.output_folder import write_new_file
-
     if not rows:
         raise OutputError(f"--csv file {path}: the command produced no table rows; nothing written")
     buf = io.StringIO()

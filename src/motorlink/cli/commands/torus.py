@@ -1,6 +1,7 @@
 """``motorlink frc DESIGN --quasi-periodic --parameter P --range A:B``: the design torus on the CLI.
 
-Dispatched from :mod:`motorlink.cli` (the numeric engine does not import the design glue).
+Dispatched from :func:`motorlink.cli.commands.numeric.frc` (the numeric engine does not import
+the design glue).
 ``P`` is ``Omega1`` (crank speed, default) or ``Omega0`` (magnetic frequency) in Hz, or
 ``e_static`` / ``e_dynamic`` (eccentricity) in µm; the branch is
 :func:`motorlink.analysis.design_torus.design_torus_branch`. Output: the summary, or the JSON of
@@ -8,10 +9,11 @@ Dispatched from :mod:`motorlink.cli` (the numeric engine does not import the des
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Sequence
 
-from ..errors import DesignError
-from .design_torus import TORUS_PARAMETERS, design_torus_branch
+from ...analysis.design_torus import TORUS_PARAMETERS, design_torus_branch
+from ...design.specs import Design
+from ...errors import DesignError
 
 __all__ = ["design_torus_command"]
 
@@ -29,8 +31,9 @@ def _parse_range(text: str | None, parameter: str) -> tuple[float, float]:
     return a, b
 
 
-def design_torus_command(design: Any, parameter: str | None, range_: str | None, *, frequencies: str | None = None,
-                         harmonics: int | None = None, collocation: Any = None, as_json: bool = False,
+def design_torus_command(design: Design, parameter: str | None, range_: str | None, *,
+                         frequencies: str | None = None, harmonics: int | None = None,
+                         collocation: str | Sequence[int] | None = None, as_json: bool = False,
                          plot: str | None = None, lines: Sequence[str] | None = None) -> str:
     """The CLI of the design torus (module docstring). ``lines``: the line labels plotted
     (``--coordinate 'Omega0 - Omega1'``; default the four largest Ω0-family lines)."""
