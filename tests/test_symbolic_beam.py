@@ -20,10 +20,9 @@ BLEVINS_CANTILEVER = np.array([1.87510407, 4.69409113, 7.85475744, 10.99554073, 
 
 
 @pytest.fixture(scope="module")
-def em(tmp_path_factory):
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("MOTORLINK_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "symbolic-cache"))
-        yield element_models()
+def em():
+    """The paper's element models from the session's cache (tests/conftest.py: derived once)."""
+    return element_models()
 
 
 def assemble(em, n, L=1.0, EA=1.0, EI=1.0, m=1.0):

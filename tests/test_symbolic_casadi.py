@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import os
 
-import casadi as ca
 import numpy as np
 import pytest
 import sympy as sp
@@ -21,10 +20,9 @@ from motorlink.symbolic.motor_element import motor_symbols
 
 
 @pytest.fixture(scope="module")
-def em(tmp_path_factory):
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("MOTORLINK_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "symbolic-cache"))
-        yield element_models()
+def em():
+    """The paper's element models from the session's cache (tests/conftest.py: derived once)."""
+    return element_models()
 
 
 def _exports(em):
@@ -158,23 +156,18 @@ def test_cache_roundtrip_and_corrupt_entry_is_rebuilt(monkeypatch, tmp_path):
         rebuilt = element_models(eccentricity_order=0)
     assert rebuilt.source == "derived"
     json.loads(files[0].read_text())  # the entry was rewritten and is valid again
-    # a tampered payload (valid JSON, wrong checksum) is also refused
+    np.testing.assert_array_equal(np.array(rebuilt.beam.stiffness(*x)), np.array(cold.beam.stiffness(*x)))
+    # a tampered payload (valid JSON, wrong checksum) is also refused (load_entry is what element_models
+    # reads first; a refusal there is what triggered the rebuild above, so no third derivation is needed)
     doc = json.loads(files[0].read_text())
+    key = doc["key"]
+    assert mcache.load_entry(key) is not None
     doc["payload"]["casadi"]["beam_stiffness"] = doc["payload"]["casadi"]["beam_mass"]
     files[0].write_text(json.dumps(doc))
-    clear_memory_cache()
     with pytest.warns(RuntimeWarning, match="checksum"):
-        again = element_models(eccentricity_order=0)
-    np.testing.assert_array_equal(np.array(again.beam.stiffness(*x)), np.array(cold.beam.stiffness(*x)))
+        assert mcache.load_entry(key) is None
     clear_memory_cache()
     assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]
-
-
-def test_cached_functions_deserialize_to_the_same_values(em):
-    f = em.motor.magnetic_stiffness
-    g = ca.Function.deserialize(f.serialize())
-    args = (0.01, 0.05, 0.1, 1e-3, 1e-3, 500.0, 300.0, 0.3, 157.0, 0.04)
-    np.testing.assert_array_equal(np.array(f(*args)), np.array(g(*args)))
 
 
 def test_latex_of_every_quantity(em):

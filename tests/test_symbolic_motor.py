@@ -24,10 +24,9 @@ S = motor_symbols()
 
 
 @pytest.fixture(scope="module")
-def em(tmp_path_factory):
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("MOTORLINK_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "symbolic-cache"))
-        yield element_models()
+def em():
+    """The paper's element models from the session's cache (tests/conftest.py: derived once)."""
+    return element_models()
 
 
 def appendix_g():

@@ -84,8 +84,7 @@ def test_motor_shape_functions_boundary_values_and_continuity():
     assert sp.simplify(s3.functions[2] + s3.functions[3] - 1) == 0
 
 
-def test_casadi_shape_rows_match_sympy(tmp_path, monkeypatch):
-    monkeypatch.setenv("MOTORLINK_CACHE_DIR", str(tmp_path.parent / "symbolic-cache"))
+def test_casadi_shape_rows_match_sympy():
     em = element_models()
     n_u, n_w = beam_shape_functions(x, L)
     rng = np.random.default_rng(3)
