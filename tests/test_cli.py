@@ -242,3 +242,29 @@ def test_frc_of_a_design_needs_a_case():
 def test_backbone_bad_input_is_refused(args):
     rc, out, err = run_cli(*args)
     assert rc == 1 and "backbone:" in err and "Traceback" not in err
+
+
+def test_python_dash_m_motorlink_and_light_commands():
+    # `python -m motorlink` is the command; `presets` imports none of the engines (the command
+    # modules are imported when their command runs, motorlink.cli.entry._handler)
+    proc = subprocess.run([sys.executable, "-m", "motorlink", "--version"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == __import__("motorlink").__version__
+    code = ("import sys; from motorlink.cli import main; rc = main(['presets']); "
+            "print(rc, sorted(m for m in ('casadi', 'sympy', 'dask', 'xarray') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.splitlines()[-1] == "0 []", proc.stdout + proc.stderr
+
+
+def test_a_bug_is_an_internal_error_with_exit_status_2(monkeypatch, capsys):
+    from motorlink.cli.commands import design
+
+    def broken(args):
+        raise TypeError("unsupported operand")
+
+    monkeypatch.setattr(design, "presets", broken)
+    assert main(["presets"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "motorlink presets: internal error: unsupported operand"
+    assert err[1].startswith("hint: this is a bug in motorlink; run with --debug")
+    assert main(["--debug", "presets"]) == 2
+    assert "Traceback" in capsys.readouterr().err

@@ -12,3 +12,5 @@ Each handler takes the parsed ``argparse.Namespace`` and returns the text to pri
 A module is imported only when one of its commands runs (:func:`motorlink.cli.entry.main`), so its
 library imports sit at its top without slowing down the other commands.
 """
+
+__all__: list[str] = []
