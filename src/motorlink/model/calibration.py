@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -150,22 +151,12 @@ class CalibrationResult:
 
     __str__ = summary
 
-    def plot(self, path: Any = None) -> Any:
-        """Target, initial and fitted frequencies per mode (bar chart)."""
-        from ..reports.plotting.style import COLORS, new_figure, save_figure
+    def plot(self, path: str | Path | None = None, *, ax: Any = None) -> Any:
+        """Target, initial and fitted frequencies per mode (bar chart), drawn by
+        :func:`motorlink.reports.plotting.calibration.plot_calibration`; returns the figure."""
+        from ..reports.plotting.calibration import plot_calibration
 
-        fig, ax = new_figure()
-        x = np.arange(len(self.modes))
-        for j, (lab, y) in enumerate((("target", self.target_hz), ("initial", self.initial_hz),
-                                      ("fitted", self.fitted_hz))):
-            ax.bar(x + (j - 1) * 0.27, y, 0.27, label=lab, color=COLORS[j])
-        ax.set_xticks(x, [f"mode {m}" for m in self.modes])
-        ax.set_ylabel("natural frequency [Hz]")
-        ax.set_title(f"calibration of {self.initial_design.name}: " + ", ".join(self.free))
-        ax.legend()
-        if path is not None:
-            save_figure(fig, path)
-        return fig
+        return plot_calibration(self, path, ax=ax)
 
 
 class _Problem:
@@ -217,7 +208,7 @@ class _Problem:
 
     def initial_x(self) -> np.ndarray:
         """Starting point x0 (natural units; ln k for the crank-root stiffness)."""
-        d, lk = self.start_design, self.start_design.linkage
+        lk = self.start_design.linkage
         vals = {"fibre_volume_fraction": lk.crank.material.fibre_volume_fraction, "modulus_factor": 1.0,
                 "pin_mass": lk.pin_mass, "crank_root_stiffness": math.log(lk.crank_root_stiffness)}
         return np.array([vals[f] for f in self.continuous], float)

@@ -27,7 +27,8 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -866,12 +867,12 @@ class ResonanceReport:
             cols.append("crank_angles_deg")
         return pd.DataFrame(rows, columns=cols)
 
-    def plot(self, ax=None, path=None):
+    def plot(self, path: str | Path | None = None, *, ax: Any = None, top: int = 15) -> Any:
         """Bar chart of the relative detunings with the tolerance band
         (drawn by :func:`motorlink.reports.plotting.resonance.plot_resonance_report`)."""
         from motorlink.reports.plotting.resonance import plot_resonance_report
 
-        return plot_resonance_report(self, ax=ax, path=path)
+        return plot_resonance_report(self, path, ax=ax, top=top)
 
 
 def _angle_ranges(angles: Sequence[float]) -> str:
