@@ -225,7 +225,7 @@ class OscillatorFile:
                     )
         try:
             M, b = sp.linear_eq_to_matrix(exprs, a)
-        except Exception as exc:  # pragma: no cover - guarded above
+        except ValueError as exc:  # pragma: no cover - guarded above (SymPy's NonlinearError is a ValueError)
             raise DesignError(f"system.equations are not linear in the second derivatives: {exc}") from exc
         if sp.simplify(M.det()) == 0:
             raise DesignError(

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import re
+import tokenize
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -150,9 +151,24 @@ def _text_problem(text: str) -> str | None:
 @lru_cache(maxsize=1)
 def unit_registry():
     """The shared pint ``UnitRegistry`` (created on first use)."""
-    import pint
+    import pint  # heavy (~0.2 s): loaded on the first unit conversion, not with motorlink
+
 
     return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+@lru_cache(maxsize=1)
+def unit_parse_errors() -> tuple[type[Exception], ...]:
+    """What pint raises on text it cannot read as a quantity.
+
+    Found by feeding it 30,000 random strings: its own ``PintError`` family (undefined unit,
+    definition syntax, dimensionality, offset units), ``tokenize.TokenError`` (unbalanced
+    brackets), ``AssertionError`` (a lone operator or quote), ``ZeroDivisionError`` (``1/0``);
+    ``ValueError`` and ``TypeError`` for the builtin failures beneath those.
+    """
+    import pint  # loaded with the registry (see unit_registry)
+
+    return (pint.errors.PintError, tokenize.TokenError, AssertionError, ArithmeticError, ValueError, TypeError)
 
 
 def _expected(dim: Dimension) -> str:
@@ -246,7 +262,7 @@ def _text_to_si(value: str, dimension: str) -> "float | _Refusal":
     ureg = unit_registry()
     try:
         q = ureg.Quantity(text)
-    except Exception as exc:  # pint raises UndefinedUnitError, DefinitionSyntaxError, AssertionError ...
+    except unit_parse_errors() as exc:
         reason = f"unknown unit ({exc})" if type(exc).__name__ == "UndefinedUnitError" else "cannot be parsed"
         return _Refusal(f"{reason}; {_expected(dim)}")
     if not hasattr(q, "to"):  # a bare number written as a string: SI

@@ -55,7 +55,7 @@ def evaluate_point(study: Study, index: int, samples: dict[str, np.ndarray] | No
         values, _, problems = evaluate_design(design, study.options)
         status = STATUS["partial"] if problems else STATUS["ok"]
         reason = "; ".join(problems)
-    except Exception as exc:  # recorded, the study goes on
+    except (MotorlinkError, np.linalg.LinAlgError) as exc:  # a bad design or a failed solve: recorded, the study goes on
         values = empty_values(study.options)
         status = STATUS["failed"]
         text = " | ".join(line.strip() for line in str(exc).splitlines() if line.strip() and not line.startswith("hint"))
@@ -438,7 +438,7 @@ def run(study: Study | str | Path, client: Any = None, *, out: str | Path | None
         for obj in reversed(own):
             try:
                 obj.close()
-            except Exception:
+            except (OSError, RuntimeError):  # a cluster already gone (CommClosedError is an OSError)
                 pass
     bar.close()
     wall = time.perf_counter() - t0
@@ -492,7 +492,7 @@ def _distributed(client: Any, st: Study, pending: np.ndarray, size: int,
                 continue
             items = [(batch[0], _failed(st, f"KilledWorker: the point killed its worker process in {attempt + 1} "
                                             "tasks (a crash in native code, or out of memory?)"))]
-        except Exception as exc:  # the task itself failed (not a point): record and go on
+        except (MotorlinkError, OSError) as exc:  # the task failed outside a point (a lost connection): record, go on
             items = [(i, _failed(st, f"{type(exc).__name__}: {exc}")) for i in batch]
         store_items(items)
 

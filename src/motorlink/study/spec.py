@@ -47,7 +47,7 @@ import numpy as np
 
 from ..design import Design, design_from_dict, design_to_dict, load_design, to_si
 from ..design.io import SCHEMA
-from ..design.units import DIMENSIONS, unit_registry
+from ..design.units import DIMENSIONS, unit_parse_errors, unit_registry
 from ..errors import DesignError
 from .quantities import QUANTITIES, QuantityOptions
 
@@ -93,7 +93,7 @@ def _unit_of(value: Any) -> str | None:
     if isinstance(value, str):
         try:
             q = unit_registry().Quantity(value.strip())
-        except Exception:
+        except unit_parse_errors():
             return None
         if hasattr(q, "units") and dict(q.unit_items()):
             return f"{q.units:~}"

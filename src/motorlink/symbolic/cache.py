@@ -90,7 +90,7 @@ def load_entry(key: str, directory: Path | None = None) -> dict[str, Any] | None
         if document.get("checksum") != _checksum(payload):
             raise ValueError("checksum mismatch")
         return payload
-    except Exception as exc:  # noqa: BLE001 - any failure means: rebuild
+    except (OSError, ValueError, KeyError, TypeError) as exc:  # unreadable, not JSON, wrong shape: rebuild
         warnings.warn(f"motorlink cache entry {path} is unreadable ({exc}); rebuilding it", RuntimeWarning,
                       stacklevel=2)
         return None

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Iterator
@@ -301,9 +302,9 @@ def element_models(eccentricity_order: int = 2, mmf_pole_pairs: int = 1, *, cach
                 em = _assemble(order, P, functions, sym, "cache", time.perf_counter() - start, str(path))
                 _MEMO[memo_key] = em
                 return em
-            except Exception as exc:  # noqa: BLE001 - corrupt entry: rebuild, never trust
-                import warnings
-
+            except (RuntimeError, KeyError, TypeError, AttributeError, ValueError) as exc:
+                # a corrupt entry (CasADi's deserialize raises RuntimeError; a missing or
+                # mistyped part KeyError/TypeError/AttributeError): rebuild, never trust
                 warnings.warn(f"motorlink cache entry {path} could not be loaded ({exc}); rebuilding it",
                               RuntimeWarning, stacklevel=2)
     results, functions = derive_element_models(order, P)
