@@ -20,6 +20,8 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import DesignError
+from ..files import write_new_file
+from .io import design_from_dict
 from .specs import Design
 
 __all__ = ["Preset", "PRESETS", "list_presets", "paper_design", "load_preset", "preset_text", "write_preset"]
@@ -67,8 +69,6 @@ def preset_text(name: str) -> str:
 @lru_cache(maxsize=None)
 def load_preset(name: str) -> Design:
     """The preset ``name`` (``"paper-1links"``, ``"paper-2links"``; also ``"1-links"``, ``"2-links"``)."""
-    from .io import design_from_dict
-
     p = _preset(name)
     return design_from_dict(tomllib.loads(preset_text(p.name)), name=None)
 
@@ -94,8 +94,6 @@ def write_preset(name: str, path: str | Path, *, overwrite: bool = False) -> Pat
     DesignError
         Unknown preset name.
     """
-    from ..reports.output_folder import write_new_file
-
     text = preset_text(name)
     path = Path(path)
     if path.exists() and not overwrite:

@@ -21,14 +21,13 @@ manifest: tool, version, time, and the SHA-256 of every file written), or, for f
 written before the marker existed, by a ``summary.json`` that names a
 ``motorlink_version``.
 
-:func:`write_new_file` is the same rule for single output files (``calibrate --out``,
+:func:`write_new_file` (from :mod:`motorlink.files`, re-exported here) is the same rule for single output files (``calibrate --out``,
 ``mms --latex``, ``init``): an existing file is replaced only with ``force``, and the
 new content is written to a temporary file that is renamed into place.
 """
 from __future__ import annotations
 
 import dataclasses
-import errno
 import hashlib
 import json
 import os
@@ -41,6 +40,9 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import OutputError
+from ..files import check_new_file, write_new_file
+from ..files import current_umask as _umask
+from ..files import os_reason as _os_reason
 
 __all__ = ["MARKER", "OutputFolder", "OutputFolderWarning", "check_new_file", "write_new_file", "is_motorlink_output"]
 
@@ -52,16 +54,6 @@ _SHOWN_FILES = 5
 
 class OutputFolderWarning(UserWarning):
     """The output went somewhere other than asked (a fresh sibling folder); says where."""
-
-
-def _os_reason(exc: OSError) -> str:
-    if exc.errno == errno.EROFS:
-        return "read-only file system"
-    if isinstance(exc, PermissionError) or exc.errno in (errno.EACCES, errno.EPERM):
-        return "permission denied"
-    if exc.errno == errno.ENOSPC:
-        return "no space left on the device"
-    return exc.strerror or type(exc).__name__
 
 
 def _sha256(path: Path) -> str:
@@ -332,56 +324,3 @@ class OutputFolder:
             items = [self._rebased(v) for v in value]
             return items if any(a is not b for a, b in zip(items, value)) else value
         return value
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def check_new_file(path: str | Path, *, force: bool = False, what: str = "output file") -> Path:
-    """Refuse, before any work, an output file that exists (without ``force``), is a
-    folder, or whose folder does not exist; returns ``Path(path)``.
-
-    Raises
-    ------
-    OutputError
-    """
-    path = Path(path)
-    if path.is_dir():
-        raise OutputError(f"{what} {path}: is a folder, not a file")
-    if path.exists() and not force:
-        raise OutputError(f"{what} {path}: exists; pass --force (or force=True) to replace it")
-    if not path.absolute().parent.is_dir():
-        raise OutputError(f"{what} {path}: the folder {path.absolute().parent} does not exist")
-    return path
-
-
-def write_new_file(path: str | Path, content: str | bytes, *, force: bool = False, what: str = "output file") -> Path:
-    """Write ``content`` to ``path``; an existing file only with ``force`` (atomic rename).
-
-    Raises
-    ------
-    OutputError
-        ``path`` exists (without ``force``), is a folder, or cannot be written
-        (permission denied, read-only file system, missing folder).
-    """
-    path = check_new_file(path, force=force, what=what)
-    parent = path.absolute().parent
-    data = content.encode("utf-8") if isinstance(content, str) else content
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=parent)
-    except OSError as exc:
-        raise OutputError(f"{what} {path}: cannot write into {parent}: {_os_reason(exc)}") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())  # as open() would create it (mkstemp makes 0600)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise OutputError(f"{what} {path}: cannot be written: {_os_reason(exc)}") from None
-        raise
-    return path
