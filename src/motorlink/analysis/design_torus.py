@@ -292,10 +292,12 @@ class DesignTorusBranch:
 
     @property
     def stable(self) -> np.ndarray:
+        """Stability of each point of the branch (Hill exponents; see :class:`QuasiPeriodicBranch`)."""
         return self.branch.stable
 
     @property
     def status(self) -> str:
+        """Status of the torus continuation."""
         return self.branch.status
 
     def line(self, label: str) -> np.ndarray:
@@ -312,6 +314,7 @@ class DesignTorusBranch:
         return sorted(rows, key=lambda r_: -r_[2])[:count]
 
     def summary(self) -> str:
+        """Points, range, error estimate, Hill stability and the largest lines, as text."""
         b = self.branch
         err = float(np.max(b.error_estimate)) if len(b) else float("nan")
         lo, hi = (float(self.values.min()), float(self.values.max())) if len(self) else (math.nan, math.nan)
@@ -364,6 +367,7 @@ class DesignTorusBranch:
         }
 
     def to_json(self, **kw) -> str:
+        """The branch as JSON text (:meth:`to_dict`; keyword arguments go to ``json.dumps``)."""
         return json.dumps(self.to_dict(), default=float, **kw)
 
     def plot(self, path: str | Path | None = None, *, ax: Any = None, lines: Sequence[str] | None = None) -> Any:

@@ -67,6 +67,7 @@ class MMFDetails:
 
     @property
     def estimate(self) -> MMFEstimate:
+        """The estimate alone (stator and rotor MMF amplitudes and the current phase)."""
         return MMFEstimate(self.stator_mmf, self.rotor_mmf, self.current_phase)
 
     def summary(self) -> str:

@@ -332,6 +332,7 @@ class Discretization:
         return float((c * dc + s * ds) / a)
 
     def multipliers(self, w: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        """Floquet multipliers of the orbit w, largest modulus first."""
         raise NotImplementedError
 
     def samples(self, w: np.ndarray, fine: bool = False) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover

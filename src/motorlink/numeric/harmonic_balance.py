@@ -305,6 +305,7 @@ class HarmonicBalanceDiscretization(Discretization):
         return out
 
     def initial_guess(self, lam: float, orbit_samples=None) -> np.ndarray:
+        """Unknown vector at parameter ``lam``: zeros, or the Fourier coefficients of ``orbit_samples = (tau, X)`` (tau in [0, 1))."""
         w = np.zeros(self.n + 1)
         w[-1] = lam
         if orbit_samples is not None:

@@ -127,6 +127,7 @@ class QuasiPeriodicBranch:
     @classmethod
     def from_points(cls, hb, parameter: str, pts: list, specials: list, status: str, message: str,
                     p0: np.ndarray, tied: dict | None = None) -> "QuasiPeriodicBranch":
+        """Assemble a branch from the torus continuation's points and special points (used by the continuation)."""
         pr = hb.problem
         j = pr.index(parameter)
         W = np.array([q["w"] for q in pts])
@@ -161,14 +162,17 @@ class QuasiPeriodicBranch:
 
     @property
     def success(self) -> bool:
+        """True unless the continuation failed."""
         return self.status != "failed"
 
     @property
     def covered_range(self) -> tuple[float, float]:
+        """(min, max) of the continuation parameter over the branch (NaN, NaN when empty)."""
         return (float(self.parameter.min()), float(self.parameter.max())) if len(self) else (float("nan"),) * 2
 
     @property
     def folds(self) -> list:
+        """The fold points of the branch."""
         return [s for s in self.special_points if s.kind == "fold"]
 
     def _line_index(self, line) -> int:
@@ -212,10 +216,12 @@ class QuasiPeriodicBranch:
                                      self.coefficients[i], float(self.error_estimate[i]), ex)
 
     def max_real_exponent(self) -> np.ndarray | None:
+        """Largest real part of the torus exponents at each point, or None when stability was not computed."""
         return None if self.exponents is None else np.max(self.exponents.real, axis=1)
 
     # ----------------------------------------------------------------- output
     def summary(self) -> str:
+        """Points, parameter range, status, base frequencies and amplitudes, as text."""
         n = len(self)
         lines = [f"QuasiPeriodicBranch (2-D harmonic balance, H = {self.harmonics}) in {self.parameter_name}: "
                  f"{n} points, {self.parameter.min():.6g} .. {self.parameter.max():.6g}; status {self.status}: "
@@ -303,6 +309,7 @@ class QuasiPeriodicBranch:
         }
 
     def to_json(self, **kw) -> str:
+        """The branch as JSON text (:meth:`to_dict`; keyword arguments go to ``json.dumps``)."""
         return json.dumps(self.to_dict(), **kw)
 
     @classmethod
@@ -336,4 +343,5 @@ class QuasiPeriodicBranch:
 
     @classmethod
     def load(cls, path) -> "QuasiPeriodicBranch":
+        """The branch written as JSON (:meth:`to_json`) at ``path``."""
         return cls.from_dict(json.loads(Path(path).read_text()))

@@ -65,10 +65,12 @@ class TorusExponents:
 
     @property
     def max_real(self) -> float:
+        """Largest real part of the exponents."""
         return float(np.max(self.exponents.real))
 
     @property
     def stable(self) -> bool:
+        """True when every exponent has a negative real part."""
         return self.max_real < 0
 
     @property

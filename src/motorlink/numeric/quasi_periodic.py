@@ -430,6 +430,7 @@ class QuasiPeriodicResponse:
         return sorted(out, key=lambda r: -r[2])
 
     def summary(self) -> str:
+        """Base frequencies, harmonic count, error estimate and the five largest harmonics of x0, as text."""
         H = int(np.max(np.abs(self.indices).sum(axis=1)))
         amps = sorted(((self.amplitude(int(k[0]), int(k[1])), (int(k[0]), int(k[1]))) for k in self.indices),
                       reverse=True)[:5]

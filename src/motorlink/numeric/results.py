@@ -100,6 +100,7 @@ class PeriodicOrbit:
         return F[: count + 1]
 
     def summary(self) -> str:
+        """Period, stability, parameters, error estimate and the amplitudes of each state, as text."""
         names = self.problem.state_names if self.problem is not None else tuple(f"x{i}" for i in range(len(self.first_harmonic)))
         lines = [f"PeriodicOrbit ({self.method}), period T = {self.period:.8g}, {self.stability}",
                  "  params: " + ", ".join(f"{k}={v:g}" for k, v in self.params.items()),
@@ -128,6 +129,7 @@ class PeriodicOrbit:
         return plot_orbit(self, path=path, states=states)
 
     def save(self, path) -> Path:
+        """Write the orbit to an ``.npz`` file (arrays + JSON metadata); returns the path. Read it with :meth:`load`."""
         meta = {"type": "PeriodicOrbit", "params": self.params, "method": self.method, "period": self.period,
                 "error_estimate": self.error_estimate, "autonomous": self.autonomous,
                 "state_names": list(self.problem.state_names) if self.problem is not None else None}
@@ -139,6 +141,7 @@ class PeriodicOrbit:
 
     @classmethod
     def load(cls, path) -> "PeriodicOrbit":
+        """The orbit saved by :meth:`save` at ``path`` (without its problem); DesignError if the file holds another type."""
         meta, a = _load_npz(path)
         if meta.get("type") != "PeriodicOrbit":
             raise DesignError(f"{path}: holds a {meta.get('type')!r}, not a PeriodicOrbit")
@@ -228,6 +231,7 @@ class FrequencyResponse:
 
     @classmethod
     def from_points(cls, disc, pts, specials, status, message, options) -> "FrequencyResponse":
+        """Assemble a response from the continuation's points, special points, status and options (used by the continuation)."""
         lam = np.array([p["w"][-1] for p in pts])
         a1 = np.array([p["a1"] for p in pts])
         ptp = np.array([p["ptp"] for p in pts])
@@ -273,6 +277,7 @@ class FrequencyResponse:
 
     @property
     def folds(self) -> list:
+        """The fold (saddle-node) points of the branch."""
         return self.points_of("fold")
 
     def peak(self, coordinate: int = 0) -> tuple[float, float]:
@@ -290,6 +295,7 @@ class FrequencyResponse:
         return len(self.parameter)
 
     def summary(self) -> str:
+        """Points, parameter range, status, and the peak and folds of each coordinate, as text."""
         lines = [f"FrequencyResponse ({self.method}) in {self.parameter_name}: {len(self)} points, "
                  f"{self.parameter.min():.6g} .. {self.parameter.max():.6g}; status {self.status}: {self.message}"]
         names = self.state_names or tuple(f"x{i}" for i in range(self.first_harmonic.shape[1]))
@@ -358,6 +364,7 @@ class FrequencyResponse:
         }
 
     def save(self, path) -> Path:
+        """Write the response to an ``.npz`` file (arrays + JSON metadata); returns the path. Read it with :meth:`load`."""
         meta = self.to_dict()
         for k in ("parameter", "first_harmonic", "peak_to_peak", "stable", "floquet_multipliers", "error_estimates"):
             meta.pop(k)
@@ -376,6 +383,7 @@ class FrequencyResponse:
 
     @classmethod
     def load(cls, path) -> "FrequencyResponse":
+        """The response (or backbone) saved by :meth:`save` at ``path``; DesignError if the file holds another type."""
         meta, a = _load_npz(path)
         if meta.get("type") not in ("FrequencyResponse", "Backbone"):
             raise DesignError(f"{path}: holds a {meta.get('type')!r}, not a FrequencyResponse")
@@ -405,6 +413,7 @@ class Backbone(FrequencyResponse):
 
     @classmethod
     def from_response(cls, frc: FrequencyResponse, *, linear_frequency: float, mode: int) -> "Backbone":
+        """The backbone of ``mode`` from a period continuation ``frc`` (parameter T turned into the frequency 2 pi/T)."""
         T = frc.parameter
         obj = cls(**{k: getattr(frc, k) for k in FrequencyResponse.__dataclass_fields__})
         obj.parameter_name = "frequency"
@@ -419,6 +428,7 @@ class Backbone(FrequencyResponse):
         return {"linear_frequency": self.linear_frequency, "mode": self.mode}
 
     def summary(self) -> str:
+        """Mode, linear frequency, frequency range, largest amplitude and status, as one line."""
         return (f"Backbone of mode {self.mode + 1} (counted from 1; index mode={self.mode}) (linear frequency {self.linear_frequency:.8g}): {len(self)} points, "
                 f"frequency {self.parameter.min():.6g} .. {self.parameter.max():.6g}, max amplitude "
                 f"{self.first_harmonic[:, 0].max():.6g}; status {self.status}")

@@ -97,6 +97,7 @@ class ShootingDiscretization(Discretization):
         return np.array(w, dtype=float)
 
     def initial_guess(self, lam: float, orbit_samples=None) -> np.ndarray:
+        """Unknown vector at parameter ``lam``: zeros, or the first sample of ``orbit_samples = (tau, X)`` as the initial state."""
         w = np.zeros(self.n + 1)
         w[-1] = lam
         if orbit_samples is not None:

@@ -41,6 +41,7 @@ class TimeResponse:
 
     @property
     def state_names(self) -> tuple:
+        """Names of the states (the problem's, else x0, x1, ...)."""
         return self.problem.state_names if self.problem is not None else tuple(f"x{i}" for i in range(self.x.shape[1]))
 
     def spectrum(self, state: int | str = 0, *, t_start: float | None = None, factors: Mapping[str, float] | None = None,
@@ -55,6 +56,7 @@ class TimeResponse:
         return find_peaks(spec, factors=factors, tolerance=tolerance, count=count)
 
     def summary(self) -> str:
+        """Time span, samples, and each state's final value and peak-to-peak over the second half, as text."""
         lines = [f"TimeResponse ({self.method}): t = {self.t[0]:.6g} .. {self.t[-1]:.6g}, {len(self.t)} samples"]
         for j, nm in enumerate(self.state_names):
             tail = self.x[len(self.t) // 2:, j]
@@ -64,6 +66,7 @@ class TimeResponse:
     __str__ = summary
 
     def to_frame(self):
+        """A pandas DataFrame with the column ``t`` and one column per state."""
         import pandas as pd
 
         df = pd.DataFrame(self.x, columns=list(self.state_names))
@@ -77,6 +80,7 @@ class TimeResponse:
         return plot_time_response(self, path=path, state=state, factors=factors)
 
     def save(self, path) -> Path:
+        """Write the response to an ``.npz`` file; returns the path. Read it with :meth:`load`."""
         path = Path(path).with_suffix(".npz")
         meta = {"type": "TimeResponse", "params": self.params, "method": self.method,
                 "state_names": list(self.state_names)}
@@ -85,6 +89,7 @@ class TimeResponse:
 
     @classmethod
     def load(cls, path) -> "TimeResponse":
+        """The response saved by :meth:`save` at ``path`` (without its problem); DesignError if the file holds another type."""
         with np.load(Path(path)) as z:
             meta = json.loads(str(z["_meta"]))
             if meta.get("type") != "TimeResponse":

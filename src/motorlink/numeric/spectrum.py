@@ -41,6 +41,7 @@ class Spectrum:
     peaks: tuple = field(default=())
 
     def summary(self) -> str:
+        """Window, bins, resolution [rad/s] and the labelled peaks, as text."""
         lines = [f"Spectrum of {self.name} ({self.window} window, {len(self.frequency)} bins, "
                  f"resolution {self.frequency[1] - self.frequency[0]:.4g} rad/s)"]
         lines += [f"  {p}" for p in self.peaks]
@@ -49,11 +50,13 @@ class Spectrum:
     __str__ = summary
 
     def to_frame(self):
+        """A pandas DataFrame with the columns ``frequency`` [rad/s] and ``amplitude``."""
         import pandas as pd
 
         return pd.DataFrame({"frequency": self.frequency, "amplitude": self.amplitude})
 
     def plot(self, path=None, ax=None):
+        """Plot the amplitude spectrum with its peaks (saved to ``path`` if given); returns the Figure."""
         from motorlink.reports.plotting.time_response import plot_spectrum
 
         return plot_spectrum(self, path=path, ax=ax)

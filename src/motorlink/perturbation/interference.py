@@ -186,6 +186,7 @@ class InterferenceDiagram:
 
     @property
     def n_modes(self) -> int:
+        """Number of modes (rows of ``bands_hz``)."""
         return int(self.bands_hz.shape[0])
 
     def _omega0(self) -> np.ndarray:

@@ -258,6 +258,7 @@ class SolvabilityResult:
     # ------------------------------------------------------------- derived forms
     @property
     def detunings(self) -> tuple:
+        """The detuning symbols of the ordered system."""
         return self.ordered.detunings
 
     @property
@@ -267,6 +268,7 @@ class SolvabilityResult:
 
     @property
     def cartesian_state(self) -> tuple:
+        """The slow-flow state in Cartesian form (p1, q1, p2, q2, ...)."""
         out = []
         for p, q in zip(self.p, self.q):
             out += [p, q]

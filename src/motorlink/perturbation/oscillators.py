@@ -276,14 +276,17 @@ class WeaklyNonlinearSystem:
     # --------------------------------------------------------------- symbols
     @property
     def x(self) -> tuple[sp.Symbol, ...]:
+        """The coordinates as real SymPy symbols."""
         return tuple(sp.Symbol(c, real=True) for c in self.coordinates)
 
     @property
     def v(self) -> tuple[sp.Symbol, ...]:
+        """The velocities as real SymPy symbols (``<coordinate>_dot``)."""
         return tuple(sp.Symbol(c + "_dot", real=True) for c in self.coordinates)
 
     @property
     def acc(self) -> tuple[sp.Symbol, ...]:
+        """The accelerations as real SymPy symbols (``<coordinate>_ddot``)."""
         return tuple(sp.Symbol(c + "_ddot", real=True) for c in self.coordinates)
 
     def symbol(self, name: str) -> sp.Symbol:
@@ -707,6 +710,7 @@ class WeaklyNonlinearSystem:
 
     @property
     def n_dof(self) -> int:
+        """Number of coordinates."""
         return len(self.coordinates)
 
     def summary(self) -> str:

@@ -489,6 +489,7 @@ class FrequencyResponseRelation:
         return np.asarray(f(a), float) * np.ones_like(a)
 
     def summary(self) -> str:
+        """The relation, cos/sin of the phase and the branches, as text."""
         lines = [f"Frequency-response relation of mode {self.mode} ({self.amplitude}, {self.detuning}):",
                  f"  {sp.sstr(self.relation)} = 0",
                  f"  cos({self.gamma}) = {sp.sstr(self.cos_gamma)}",
@@ -816,6 +817,7 @@ class MMSResponse:
         return plot_mms_response(self, path, **kw)
 
     def to_jsonable(self) -> dict:
+        """The response data as JSON-ready Python objects (complex numbers as {re, im})."""
         def conv(v):
             if isinstance(v, np.ndarray):
                 if np.iscomplexobj(v):
@@ -838,6 +840,7 @@ class MMSResponse:
         return {"what": self.what, "request": conv(self.request), "data": conv(self.data)}
 
     def summary(self) -> str:
+        """What was computed and its headline numbers (steady states, stability), as text."""
         d = self.data
         head = f"{self.what}:"
         if self.what == "frequency_response":
