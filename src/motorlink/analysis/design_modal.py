@@ -164,6 +164,7 @@ class ModalCoefficients:
 
     @property
     def count(self) -> int:
+        """Number of modes kept (length of ``modes``)."""
         return len(self.modes)
 
     @property
@@ -612,6 +613,7 @@ class CaseAnalysis:
     centre: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record of the case (name, source, type, relations, variable and the solved conditions)."""
         d: dict[str, Any] = {
             "name": self.case.name,
             "source": self.case.source,
@@ -665,6 +667,7 @@ class PaperResonanceAnalysis:
         return "\n".join(lines)
 
     def summary(self) -> str:
+        """Crank and magnetic speeds, modes, coefficient check and the cases, as text."""
         c = self.coefficients
         ms = self.modal_system
         lines = [
@@ -718,6 +721,7 @@ class PaperResonanceAnalysis:
         }
 
     def to_json(self, indent: int | None = 2) -> str:
+        """The analysis as JSON text (:meth:`to_dict`)."""
         return json.dumps(self.to_dict(), indent=indent, ensure_ascii=False)
 
     def to_frame(self) -> Any:

@@ -162,6 +162,7 @@ class DesignSpectrum:
         return float(self.amplitude[m].max()) if np.any(m) else 0.0
 
     def summary(self) -> str:
+        """Resolution and the labelled peaks, as text."""
         lines = [f"Spectrum of {self.name}: resolution {self.resolution_hz:.4g} Hz, {len(self.peaks)} peaks"]
         lines += ["  " + str(p) for p in self.peaks]
         return "\n".join(lines)
@@ -169,6 +170,7 @@ class DesignSpectrum:
     __str__ = summary
 
     def to_frame(self) -> Any:
+        """A pandas DataFrame with the columns ``frequency_hz`` and ``amplitude``."""
         import pandas as pd
 
         return pd.DataFrame({"frequency_hz": self.frequency_hz, "amplitude": self.amplitude})
@@ -317,13 +319,16 @@ class DesignTimeResponse:
 
     @property
     def rms(self) -> float:
+        """Root mean square of ``response`` [m]."""
         return float(np.sqrt(np.mean(self.response ** 2)))
 
     @property
     def peak_to_peak(self) -> float:
+        """max - min of ``response`` [m]."""
         return float(self.response.max() - self.response.min())
 
     def summary(self) -> str:
+        """Model, samples, natural frequencies, rms, peak-to-peak and the spectrum's peaks, as text."""
         sp_ = self.spectrum()
         lines = [
             f"Time response of {self.design.name!r} ({'with' if self.include_motor else 'without'} the motor), "
@@ -604,6 +609,7 @@ class PaperFrequencyResponse:
     epsilon_terms: tuple = ()
 
     def summary(self) -> str:
+        """Case, mode, harmonic, and the peaks of the multiple-scales and harmonic-balance curves, as text."""
         a = self.agreement
         return "\n".join([
             f"Frequency response of {self.analysis.case.name} (mode {self.mode}, harmonic {self.harmonic} of Omega1), "
@@ -618,6 +624,7 @@ class PaperFrequencyResponse:
     __str__ = summary
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record (case, mode, harmonic, agreement, excitation [Hz] and both amplitude curves)."""
         return {"case": self.analysis.case.name, "mode": self.mode, "harmonic": self.harmonic,
                 "agreement": {k: float(v) for k, v in self.agreement.items()},
                 "excitation_hz": [float(x / (2 * math.pi)) for x in self.excitation],
@@ -625,6 +632,7 @@ class PaperFrequencyResponse:
                 "mms_amplitude": [float(x) for x in self.mms_amplitude]}
 
     def to_frame(self) -> Any:
+        """A pandas DataFrame with ``Omega1_hz`` and the harmonic-balance and multiple-scales amplitudes."""
         import pandas as pd
 
         return pd.DataFrame({"Omega1_hz": self.excitation / (2 * math.pi), "harmonic_balance": self.numeric_amplitude,

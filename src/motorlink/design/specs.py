@@ -93,6 +93,7 @@ class Fibre:
         return self.transverse_modulus / (2.0 * self.shear_modulus_23) - 1.0
 
     def problems(self, prefix: str = "fibre") -> list[str]:
+        """Problems of the fibre data (field, value, allowed range); empty when valid."""
         p: list[str] = []
         for f in ("longitudinal_modulus", "transverse_modulus", "shear_modulus_12", "shear_modulus_23", "density"):
             _positive(p, f"{prefix}.{f}", getattr(self, f))
@@ -133,6 +134,7 @@ class Matrix:
         return 2.0 * self.shear_modulus * (1.0 + self.poisson)
 
     def problems(self, prefix: str = "matrix") -> list[str]:
+        """Problems of the matrix data (field, value, allowed range); empty when valid."""
         p: list[str] = []
         _positive(p, f"{prefix}.shear_modulus", self.shear_modulus)
         _positive(p, f"{prefix}.density", self.density)
@@ -172,6 +174,7 @@ class BraidedComposite:
         return self.fibre.density * vf + self.matrix.density * (1.0 - vf)
 
     def problems(self, prefix: str = "material") -> list[str]:
+        """Problems of the composite (its fibre, matrix, volume fraction and braid angles); empty when valid."""
         p = self.fibre.problems(f"{prefix}.fibre") + self.matrix.problems(f"{prefix}.matrix")
         _in_open(p, f"{prefix}.fibre_volume_fraction", self.fibre_volume_fraction, 0.0, 1.0, "(0, 1)")
         for name in ("braid_angle", "braid_angle_beta"):
@@ -222,6 +225,7 @@ class LinkSpec:
         return self.material.density * self.area * self.length
 
     def problems(self, prefix: str) -> list[str]:
+        """Problems of the link's dimensions and material, named under ``prefix``; empty when valid."""
         p: list[str] = []
         for f in ("length", "width", "thickness"):
             _positive(p, f"{prefix}.{f}", getattr(self, f), " m")
@@ -253,6 +257,7 @@ class EccentricitySpec:
         return self.static != 0.0 or self.dynamic != 0.0
 
     def problems(self, prefix: str = "motor.eccentricity") -> list[str]:
+        """Problems of the eccentricities (finite lengths >= 0, finite angles); empty when valid."""
         p: list[str] = []
         for f in ("static", "dynamic"):
             v = getattr(self, f)
@@ -300,6 +305,7 @@ class ShaftSpec:
 
     @property
     def area(self) -> float:
+        """A1 = pi d^2/4 [m^2] (cross-section of the round shaft)."""
         return math.pi * self.diameter**2 / 4.0
 
     @property
@@ -313,6 +319,7 @@ class ShaftSpec:
         return math.pi * self.diameter**4 / 32.0
 
     def problems(self, prefix: str = "motor.shaft") -> list[str]:
+        """Problems of the shaft's lengths, diameter, material, model and bearings; empty when valid."""
         p: list[str] = []
         for f in ("l11", "l12", "l13", "diameter", "youngs_modulus", "shear_modulus", "density"):
             _positive(p, f"{prefix}.{f}", getattr(self, f))
@@ -419,6 +426,7 @@ class MotorSpec:
         return 2.0 * self.synchronous_speed
 
     def problems(self, prefix: str = "motor") -> list[str]:
+        """Problems of the motor's electromagnetic data, shaft and eccentricity; empty when valid."""
         p: list[str] = []
         for f in (
             "core_length",
@@ -521,6 +529,7 @@ class Linkage:
     pin_mass: float = 0.0
 
     def problems(self, prefix: str = "linkage") -> list[str]:
+        """Problems of the links and the frame length; empty when valid."""
         p = (
             self.crank.problems(f"{prefix}.crank")
             + self.coupler.problems(f"{prefix}.coupler")
@@ -550,6 +559,7 @@ class OperatingPoint:
     magnetic_frequency: float | None = None
 
     def problems(self, prefix: str = "operating") -> list[str]:
+        """Problems of the crank speed and magnetic frequency (finite, > 0); empty when valid."""
         p: list[str] = []
         _positive(p, f"{prefix}.crank_speed", self.crank_speed, " rad/s")
         if self.magnetic_frequency is not None:
@@ -566,6 +576,7 @@ class Mesh:
     rocker: int = 2
 
     def problems(self, prefix: str = "mesh") -> list[str]:
+        """Problems of the element counts (integers in [1, 200]); empty when valid."""
         p: list[str] = []
         for f in ("crank", "coupler", "rocker"):
             v = getattr(self, f)
@@ -596,6 +607,7 @@ class Options:
     rocker_root_curvature: str = "free"
 
     def problems(self, prefix: str = "options") -> list[str]:
+        """Problems of the model options (series order, damping kind, ...); empty when valid."""
         p: list[str] = []
         v = self.eccentricity_order
         if not (isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 12):

@@ -337,6 +337,7 @@ class ModalForcing:
 
     @property
     def n_modes(self) -> int:
+        """Number of modes (length of ``omega``)."""
         return int(self.omega.shape[0])
 
     def forced_amplitudes(self) -> np.ndarray:

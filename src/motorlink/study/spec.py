@@ -168,6 +168,7 @@ class Study:
 
     @property
     def shape(self) -> tuple[int, ...]:
+        """Shape of the design grid: one axis per grid variable, plus the sample count when sampled."""
         return tuple(len(a.values_si) for a in self.grid) + ((self.sample_count,) if self.sampled else ())
 
     @property
@@ -214,6 +215,7 @@ class Study:
         return hashlib.sha256(json.dumps(payload, sort_keys=True, default=repr).encode()).hexdigest()
 
     def summary(self) -> str:
+        """Base design, size, grid axes and sampled variables, as text."""
         lines = [f"Study {self.name!r}: {self.size} designs from {self.base.name!r}"]
         for a in self.grid:
             v = a.values
