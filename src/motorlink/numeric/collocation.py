@@ -207,11 +207,13 @@ class CollocationDiscretization(Discretization):
             self._mono = FastFunction(ca.Function("monodromy", [wm, pm], [Mo]))
         # state levels of the interval matrices (transfer matrices, monodromy) of sparse systems
         self._interval_levels = None
-        if nx >= 16 and self.options.linear_solver in ("auto", "levels"):
+        # (also for "sparse": with the dense d nx blocks the monodromy dominated a sparse-LU branch)
+        if nx >= 16 and self.options.linear_solver in ("auto", "levels", "sparse"):
             r, c = ca.jacobian(f, x).sparsity().get_triplet()
             lev = state_levels(sps.coo_matrix((np.ones(len(r)), (r, c)), shape=(nx, nx)))
             if np.bincount(lev).max() * 4 <= nx:
                 self._interval_levels = [np.flatnonzero(lev == k) for k in range(lev.max() + 1)]
+                self._init_level_index()
         solver = self.options.linear_solver
         if self.mode == "forced" and solver in ("auto", "levels"):
             self._init_levels(f, x, force=solver == "levels", cost_ratio=self._level_cost_ratio)
@@ -386,40 +388,57 @@ class CollocationDiscretization(Discretization):
         """:meth:`transfer_matrices` with each interval's collocation matrix ``A_i`` (d nx square)
         solved by block elimination over the state levels (:mod:`.levels`): in the order (level,
         stage, state) ``A_i`` is block tridiagonal with blocks of (states of the level) x d, all
-        intervals at once.  ``J`` is (N, d, nx, nx), ``J[i, j] = df/dx`` at stage j of interval i."""
+        intervals at once.  ``J`` is (N, d, nx, nx), ``J[i, j] = df/dx`` at stage j of interval i.
+
+        The levels are padded to the widest one with decoupled dummy states (zero Jacobian, zero
+        right-hand side, so a zero solution), which lets every block be gathered in one indexing
+        operation; the elimination itself is :func:`.levels.batched_block_tridiagonal_solve`."""
         nx, N, d = self.nx, self.N, self.d
-        groups = self._interval_levels
-        Cs = self.C[1:, 1:].T  # A0 = kron(Cs, I): stage j of state a meets stage k of state a
+        idx, prev, nxt = self._level_index
+        L, m = idx.shape
         h = T / N
-        D, Lo, Up, rhs = [], [], [], []
+        Jp = np.zeros((N, d, nx + 1, nx + 1))
+        Jp[:, :, :nx, :nx] = J
         jj = np.arange(d)
 
-        def stage_diagonal(S, S2):  # (N, d m, d m2): -h J[S, S2] at equal stages
-            sub = J[:, :, S][:, :, :, S2]  # (N, d, m, m2)
-            B = np.zeros((N, d, S.size, d, S2.size))
-            B[:, jj, :, jj, :] = -h * sub.transpose(1, 0, 2, 3)
-            return B
+        def blocks(rows_, cols_):  # (N, L, d m, d m): -h J[rows, cols] on the stage diagonal
+            G = Jp[:, :, rows_[:, :, None], cols_[:, None, :]]  # (N, d, L, m, m)
+            B = np.zeros((N, L, d, m, d, m))
+            B[:, :, jj, :, jj, :] = -h * G.transpose(1, 0, 2, 3, 4)
+            return B.reshape(N, L, d * m, d * m)
 
-        for li, S in enumerate(groups):
-            m = S.size
-            Dl = stage_diagonal(S, S)
-            aa = np.arange(m)
-            Dl[:, :, aa, :, aa] += Cs[None, :, :]
-            D.append(Dl.reshape(N, d * m, d * m))
-            for nb, out in ((li - 1, Lo), (li + 1, Up)):
-                if 0 <= nb < len(groups):
-                    out.append(stage_diagonal(S, groups[nb]).reshape(N, d * m, d * groups[nb].size))
-                else:
-                    out.append(np.zeros((N, d * m, 0)))
-            r = np.zeros((d, m, nx))
-            r[:, np.arange(m), S] = -self.C[0, 1:][:, None]
-            rhs.append(np.broadcast_to(r.reshape(1, d * m, nx), (N, d * m, nx)))
-        xs = batched_block_tridiagonal_solve(D, Lo, Up, rhs)
-        Y = np.zeros((N, d, nx, nx))
-        for S, x in zip(groups, xs):
-            Y[:, :, S, :] = x.reshape(N, d, S.size, nx)
+        Dg = blocks(idx, idx) + self._level_A0
+        Lg, Ug = blocks(idx, prev), blocks(idx, nxt)
+        rhs = self._level_rhs  # (L, d m, nx), the same for every interval
+        xs = batched_block_tridiagonal_solve([Dg[:, i] for i in range(L)], [Lg[:, i] for i in range(L)],
+                                             [Ug[:, i] for i in range(L)],
+                                             [np.broadcast_to(rhs[i], (N,) + rhs[i].shape) for i in range(L)])
+        X = np.stack(xs, axis=1).reshape(N, L, d, m, nx)  # (interval, level, stage, state, column)
+        Y = np.zeros((N, d, nx + 1, nx))
+        Y[:, :, idx.ravel(), :] = X.transpose(0, 2, 1, 3, 4).reshape(N, d, L * m, nx)
+        Y = Y[:, :, :nx, :]
         Phi = self.D[0] * np.eye(nx) + np.einsum("j,njab->nab", self.D[1:], Y)
         return Y.reshape(N, d * nx, nx), Phi
+
+    def _init_level_index(self) -> None:
+        """Index arrays of :meth:`_transfer_levels`: the states of every level padded with the dummy
+        state nx, those of the previous and the next level, and the constant blocks."""
+        nx, d = self.nx, self.d
+        groups = self._interval_levels
+        L, m = len(groups), max(g.size for g in groups)
+        idx = np.full((L, m), nx)
+        for i, g in enumerate(groups):
+            idx[i, : g.size] = g
+        dummy = np.full((1, m), nx)
+        prev = np.vstack([dummy, idx[:-1]])
+        nxt = np.vstack([idx[1:], dummy])
+        Cs = self.C[1:, 1:].T  # A0 = kron(Cs, I): stage j of state a meets stage k of state a
+        self._level_A0 = np.kron(Cs, np.eye(m))  # (d m, d m), also keeps the dummy states regular
+        rhs = np.zeros((L, d, m, nx))
+        for i, g in enumerate(groups):
+            rhs[i, :, np.arange(g.size), g] = -self.C[0, 1:][None, :]
+        self._level_rhs = rhs.reshape(L, d * m, nx)
+        self._level_index = (idx, prev, nxt)
 
     def monodromy(self, w) -> np.ndarray:
         """Monodromy matrix: product of the interval transfer matrices (condensation; the interval
