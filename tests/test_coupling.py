@@ -22,6 +22,8 @@ from motorlink.model import MotorLinkageSystem
 from motorlink.model.coupling import fourier_series, kinematic_coefficients, kinematic_coefficients_sx, \
     self_excitation_force
 
+from figure_checks import assert_axis_labels, assert_png, axes_of, legend_labels
+
 
 @pytest.fixture(scope="module")
 def system():
@@ -211,8 +213,18 @@ def test_frozen_mass_force_and_spectrum_plot(system, tmp_path):
     Uw, _ = system.kinematic_coefficients(0.4 + W * t)
     Q = -(Uw @ M0.T) * W**2
     assert np.abs(F.evaluate(t) - Q).max() < 1e-3 * np.abs(Q).max()
+    # the figure: bars |F_Dk| of the 4 most loaded DOFs at k Omega1 [Hz], one legend entry per DOF
+    (ax,) = axes_of(F.plot())
+    top = np.argsort(-F.amplitude.max(axis=0))[:4]
+    heights = np.array([b.get_height() for b in ax.patches]).reshape(4, -1).T
+    np.testing.assert_allclose(heights, np.maximum(F.amplitude[:, top], 1e-300), rtol=1e-12)
+    widths = ax.patches[0].get_width()
+    centres = np.array([b.get_x() + widths / 2 for b in ax.patches[:F.terms]]) + 1.5 * widths
+    np.testing.assert_allclose(centres, np.arange(1, F.terms + 1) * W / (2 * np.pi), rtol=1e-12)
+    assert len(legend_labels(ax)) == 4
+    assert_axis_labels(ax, "Hz", None)
     F.plot(tmp_path / "spec.png")
-    assert (tmp_path / "spec.png").stat().st_size > 5_000
+    assert_png(tmp_path / "spec.png")
     assert len(F.to_frame()) == system.n * 13
     with pytest.raises(Exception, match="mass"):
         system.self_excitation(mass="average")

@@ -22,6 +22,8 @@ from motorlink.cli.commands.model import modes_command
 from motorlink.model import MotorLinkageSystem
 from motorlink.model.modal import damping_matrix, generalized_modes
 
+from figure_checks import assert_axis_labels, assert_has_line, assert_png, axes_of, legend_labels
+
 
 @pytest.fixture(scope="module")
 def system():
@@ -116,11 +118,23 @@ def test_sweep_frame_dict_and_plots(system, tmp_path):
     df = sw.to_frame()
     assert list(df.columns) == ["crank_angle_deg", "f1_hz", "f2_hz", "f3_hz", "f4_hz"] and len(df) == 24
     assert np.all(np.diff(sw.frequencies_hz, axis=1) > 0)
+    # the figure shows the sweep: one line per mode, x = crank angle [deg] closed at 360, y = f_r [Hz]
+    (ax,) = axes_of(sw.plot())
+    deg = np.append(np.arange(0, 360, 15), 360.0)
+    for r in range(4):
+        assert_has_line(ax, deg, np.append(sw.frequencies_hz[:, r], sw.frequencies_hz[0, r]), label=f"mode {r + 1}")
+    assert legend_labels(ax) == ["mode 1", "mode 2", "mode 3", "mode 4"]
+    assert_axis_labels(ax, "deg", "Hz")
     sw.plot(tmp_path / "freq.png")
-    assert (tmp_path / "freq.png").stat().st_size > 10_000
+    assert_png(tmp_path / "freq.png")
     assert not (tmp_path / "freq.pdf").exists()  # --plot x.png writes x.png only (issue 14)
-    sw.plot_mode(1, 3, tmp_path / "mode1.png")
-    assert (tmp_path / "mode1.png").stat().st_size > 10_000
+    # the mode shape is drawn on the mechanism at the sweep's 4th angle (45 deg): O2, A, B, O4 of the four-bar
+    (ax,) = axes_of(sw.plot_mode(1, 3))
+    st = system.fourbar.solve(np.radians([45.0]))
+    joints = np.array([[0.0, 0.0], st.A[0], st.B[0], st.O4[0]])
+    assert_has_line(ax, joints[:, 0], joints[:, 1], label="undeformed")
+    assert f"{sw.frequencies_hz[3, 0]:.2f} Hz" in ax.get_title() and "45°" in ax.get_title()
+    assert_axis_labels(ax, "m", "m")
 
 
 def test_modes_command_json_and_table(tmp_path):
@@ -129,7 +143,7 @@ def test_modes_command_json_and_table(tmp_path):
     assert out["crank_angle_deg"] == [0.0, 90.0, 180.0, 270.0]
     assert len(out["frequency_hz"]) == 4 and all(len(r) == 3 for r in out["frequency_hz"])
     assert all(r == sorted(r) for r in out["frequency_hz"])
-    assert (tmp_path / "m.png").exists()
+    assert_png(tmp_path / "m.png")
     text = modes_command("paper-2links", angles="0:360:120", count=2, no_motor=True)
     assert "without the motor" in text and "f2 [Hz]" in text
     with pytest.raises(DesignError, match="angles"):
@@ -139,8 +153,15 @@ def test_modes_command_json_and_table(tmp_path):
 
 
 def test_modal_force_plot_and_frequency_only_sweep(system, tmp_path):
-    system.modal(3).plot(tmp_path / "mf.png")
-    assert (tmp_path / "mf.png").stat().st_size > 5_000
+    modal = system.modal(3)
+    (ax,) = axes_of(modal.plot())
+    # one bar per (k, mode), heights |F0Dk| of each mode in turn; one dotted line per natural frequency shown
+    heights = np.array([b.get_height() for b in ax.patches]).reshape(modal.count, -1).T
+    np.testing.assert_allclose(heights, np.maximum(modal.F0D_amplitude, 1e-300), rtol=1e-12)
+    assert legend_labels(ax) == ["mode 1", "mode 2", "mode 3"]
+    assert_axis_labels(ax, "Hz", None)
+    modal.plot(tmp_path / "mf.png")
+    assert_png(tmp_path / "mf.png")
     sw = system.sweep(np.radians([0.0, 90.0]), 3, shapes=False)
     assert sw.shapes is None
     np.testing.assert_allclose(sw.frequencies_hz, system.sweep(np.radians([0.0, 90.0]), 3).frequencies_hz, rtol=1e-10)

@@ -21,6 +21,8 @@ from motorlink.perturbation.resonance import (
     parse_combination,
 )
 
+from figure_checks import assert_axis_labels, assert_has_line, assert_png, axes_of, legend_labels
+
 
 def _get(report, expression):
     i = report.find(expression)
@@ -256,11 +258,27 @@ def test_interference_cycle_bands_and_omega0_per_speed(tmp_path):
     iv = [i for i in d.intervals if i.line == "Omega0 - Omega1" and i.mode == 1]
     lo, hi = d.bands_hz[0]
     assert (iv[0].rpm_low, iv[0].rpm_high) == pytest.approx((60 * lo * 0.98 / 9, 60 * hi * 1.02 / 9), abs=1e-6)
+    # the figure: every forced line drawn over the speed axis at its own frequencies, both bands in the legend
+    (ax,) = axes_of(d.plot())
+    freqs = d.line_frequencies()
+    for ln in d.lines:
+        if not np.all(freqs[ln.name] > ax.get_ylim()[1]):
+            assert_has_line(ax, d.crank_rpm, freqs[ln.name])
+    assert [t for t in legend_labels(ax) if "omega" in t] == [
+        f"$\\omega_{{{m}}}(\\varphi_1)$: {lo:.4g}–{hi:.4g} Hz" for m, (lo, hi) in enumerate(d.bands_hz, start=1)]
+    assert_axis_labels(ax, "rpm", "Hz")
     paths = d.plot(path=tmp_path / "interference.png")
-    png = [p for p in paths if p.suffix == ".png"][0]
-    assert png.stat().st_size > 10_000
-    rp = check_resonances([47.0, 153.0, 269.0], 50.0, 4.8).plot(path=tmp_path / "report.png")
-    assert all(p.stat().st_size > 1000 for p in rp)
+    assert_png([p for p in paths if p.suffix == ".png"][0])
+    # the ranked conditions as bars: without forcing, the percentage of the cycle inside the band, highest first
+    report = check_resonances([47.0, 153.0, 269.0], 50.0, 4.8)
+    (ax,) = axes_of(report.plot())
+    shown = [report.conditions[i] for i in report.ranked()[:15]]
+    assert shown
+    np.testing.assert_allclose([b.get_width() for b in ax.patches], [100 * c.dwell_fraction for c in shown],
+                               rtol=1e-12)
+    assert "(%)" in ax.get_xlabel()
+    rp = report.plot(path=tmp_path / "report.png")
+    assert_png([p for p in rp if p.suffix == ".png"][0])
 
 
 def test_interference_without_omega0_and_bad_input():
