@@ -30,6 +30,7 @@ the offending token.
 """
 from __future__ import annotations
 
+import ast
 import math
 import re
 from dataclasses import dataclass
@@ -448,8 +449,6 @@ def read_srepr(text: str, *, key: str = "srepr") -> sp.Basic:
     strings, numbers, booleans, lists and tuples are accepted; anything else (attribute
     access, other names, lambdas, comprehensions, operators) raises :class:`ExpressionError`.
     """
-    import ast
-
     if not isinstance(text, str):
         raise ExpressionError(f"{key}: srepr text must be a string, got {type(text).__name__}")
     try:

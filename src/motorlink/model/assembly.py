@@ -20,6 +20,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import DesignError
+from ..materials import effective_material
 from .dofs import DofMap
 
 __all__ = [
@@ -73,8 +74,6 @@ def link_properties(design: Any, *, modulus_factor: float = 1.0) -> dict[str, Se
     E is :func:`motorlink.materials.effective_material` ``.axial_modulus`` of each link's
     composite, times ``modulus_factor`` (a calibration knob, 1 by default); ρ its density.
     """
-    from ..materials import effective_material
-
     out = {}
     for name, link in design.links.items():
         mat = effective_material(link.material)

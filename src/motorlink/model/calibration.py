@@ -27,7 +27,11 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import ConvergenceError, DesignError
+from ..materials import effective_material
 from .assembly import PARAMETER_NAMES
+from .modal import generalized_modes
+from .rotor import CoupledOperator, coupled_modes, rotor_kinematic_vector
+from .system import MotorLinkageSystem, load_any_design
 
 __all__ = ["CALIBRATION_PARAMETERS", "CalibrationResult", "calibrate", "scale_moduli"]
 
@@ -166,9 +170,6 @@ class _Problem:
                  include_motor: bool | None, element_models: Any) -> None:
         import casadi as ca
 
-        from ..materials import effective_material
-        from .system import MotorLinkageSystem
-
         self.effective_material = effective_material
         self.design = design
         self.free = free
@@ -190,8 +191,6 @@ class _Problem:
         self.dMK = ca.Function("dMK", [th, p], [ca.jacobian(ca.vec(Mq), p), ca.jacobian(ca.vec(Kq), p)])
         self.rotor = None
         if self.system.include_motor:  # the coupled modes (model/rotor.py): m(p), J(p) and their derivatives
-            from .rotor import rotor_kinematic_vector
-
             sysm = self.system
             MU, _ = sysm.assembly.MK(th, p)
             Ue = ca.DM(rotor_kinematic_vector(sysm.kinematic_coefficients(angle)[1][0], sysm.dofmap))
@@ -277,13 +276,11 @@ class _Problem:
 
     def frequencies(self, x: np.ndarray, jac: bool = False) -> tuple[np.ndarray, np.ndarray | None]:
         """Matched frequencies [Hz] and, with ``jac``, df/dx from dλ = φᵀ(dK − λ dM)φ."""
-        from .modal import generalized_modes
 
         p, dp = self.p_and_dp(x)
         Mq, Kq = self.system.assembly.evaluate(self.angle, p)
         psi = None
         if self.rotor is not None:  # coupled rotor–linkage modes, ψ = (φ, ψ_θ) normalised in [[M, m], [mᵀ, J]]
-            from .rotor import CoupledOperator, coupled_modes
 
             mq, J, dmq, dJ = (np.array(a) for a in self.rotor(self.angle, p))
             mq, J = mq.ravel(), float(np.ravel(J)[0])
@@ -371,7 +368,6 @@ def calibrate(
     """
     from scipy.optimize import least_squares
 
-    from .system import load_any_design
 
     design = load_any_design(design)
     target = _parse_targets(target_hz)

@@ -33,6 +33,8 @@ from typing import Any
 
 import numpy as np
 
+from .coupling import _motor_args
+
 __all__ = ["MagneticForcing", "imposed_eccentricity", "magnetic_forcing", "line_label"]
 
 
@@ -130,8 +132,6 @@ def magnetic_forcing(design: Any, element_models: Any, *, theta0: float = 0.0, s
     ``samples`` points per phase (stator phase over one period of ω0, rotor angle over a turn);
     lines smaller than ``relative_cutoff`` of the largest are dropped (FFT round-off).
     """
-    from .coupling import _motor_args
-
     m = design.motor
     W1 = float(design.operating.crank_speed)
     w0 = float(design.magnetic_frequency) / 2.0

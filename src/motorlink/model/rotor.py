@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DesignError
+from .modal import generalized_modes
 
 __all__ = [
     "KlossCharacteristic",
@@ -258,8 +259,6 @@ def coupled_modes(op: CoupledOperator, count: int | None = None, *, vectors: boo
         satisfy ψᵀ [[M, m], [mᵀ, J]] ψ = I (None without ``vectors``).
     psi_theta : (…, count) their rotor-angle parts ψ_θ = −mᵀφ/J.
     """
-    from .modal import generalized_modes
-
     omega, phi = generalized_modes(op.reduced_mass, op.Kq, count, vectors=vectors)
     if phi is None:
         return omega, None, None

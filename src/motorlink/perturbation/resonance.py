@@ -240,8 +240,6 @@ def format_relation(coefficients: Sequence[int]) -> str:
 def parse_combination(expression: str, n_modes: int) -> tuple[int, ...]:
     """Coefficient vector over ``(Omega0, Omega1, omega_1..omega_n)`` of a text
     such as ``"Omega0 - Omega1 - omega1"`` (inverse of :func:`format_relation`)."""
-    import re
-
     names = {"Omega0": 0, "Omega1": 1, **{f"omega{r}": r + 1 for r in range(1, n_modes + 1)}}
     v = [0] * (n_modes + 2)
     text = expression.replace(" ", "")

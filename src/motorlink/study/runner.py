@@ -18,6 +18,7 @@ written to Zarr as points finish, resumable.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -29,6 +30,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 from distributed.diagnostics.plugin import WorkerPlugin
 
+from .. import __version__
 from ..errors import DesignError, MotorlinkError
 from .quantities import empty_values, evaluate_design, output_variables, warm_up
 from .spec import Study, load_study, lookup
@@ -88,8 +90,6 @@ class StudyWorkerPlugin(WorkerPlugin):
     idempotent = True  # a worker that already has it (same base design and options) is not warmed again
 
     def __init__(self, study: Study) -> None:
-        import hashlib
-
         self.base = study.base
         self.options = study.options
         key = hashlib.sha256(repr((study.base, study.options)).encode()).hexdigest()[:16]
@@ -158,8 +158,6 @@ class _Results:
 
 
 def _attrs(st: Study) -> dict[str, Any]:
-    from .. import __version__
-
     axes = [{"name": a.name, "field": a.field, "kind": a.kind, "unit": a.unit, "scale": a.scale,
              "values": a.values.tolist()} for a in st.grid]
     sampled = [{"name": s.name, "field": s.field, "unit": s.unit, "scale": s.scale, "distribution": s.distribution,

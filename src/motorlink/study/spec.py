@@ -45,6 +45,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .. import __version__
 from ..design import Design, design_from_dict, design_to_dict, load_design, to_si
 from ..design.io import SCHEMA
 from ..design.units import DIMENSIONS, unit_parse_errors, unit_registry
@@ -201,8 +202,6 @@ class Study:
 
     def fingerprint(self) -> str:
         """SHA-256 of what determines the results (base design, axes, samples, options, version)."""
-        from .. import __version__
-
         payload = {
             "base": self.base_si,
             "grid": [(a.field, [repr(v) for v in a.values_si]) for a in self.grid],

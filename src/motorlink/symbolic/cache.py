@@ -21,6 +21,11 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import casadi
+import sympy
+
+from .. import __version__
+
 __all__ = ["cache_directory", "cache_key", "entry_path", "load_entry", "store_entry", "source_hash"]
 
 _FORMAT = 1
@@ -48,11 +53,6 @@ def source_hash() -> str:
 
 def cache_key(inputs: dict[str, Any]) -> str:
     """Key of a derivation: hash of ``inputs`` + SymPy/CasADi/motorlink versions + :func:`source_hash`."""
-    import casadi
-    import sympy
-
-    from .. import __version__
-
     material = {
         "format": _FORMAT,
         "inputs": inputs,

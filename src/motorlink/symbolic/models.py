@@ -22,6 +22,10 @@ import sympy as sp
 from ..errors import DesignError
 from ..expression_parser import read_srepr
 from . import cache as _cache
+from .beam_element import beam_symbols, derive_beam
+from .latex import element_latex
+from .motor_element import derive_motor, motor_symbols
+from .to_casadi import sympy_to_casadi
 
 __all__ = ["ElementModels", "MotorModels", "BeamModels", "SymbolicResults", "element_models", "clear_memory_cache"]
 
@@ -154,8 +158,6 @@ class ElementModels:
 
     def latex(self) -> dict[str, str]:
         """Named LaTeX strings of every derived quantity (see :func:`.latex.element_latex`)."""
-        from .latex import element_latex
-
         return element_latex(self.sympy)
 
     def functions(self) -> dict[str, ca.Function]:
@@ -192,10 +194,6 @@ class ElementModels:
 # ---------------------------------------------------------------------------------------------
 
 def _export(results: dict[str, sp.Basic]) -> dict[str, ca.Function]:
-    from .beam_element import beam_symbols
-    from .motor_element import motor_symbols
-    from .to_casadi import sympy_to_casadi
-
     B, M = beam_symbols(), motor_symbols()
     mag = list(M.magnetic_parameters)
     mag_names = list(MOTOR_PARAMETERS)
@@ -240,9 +238,6 @@ def _assemble(order: int, P: int, functions: dict[str, ca.Function], sym: Symbol
 
 def derive_element_models(eccentricity_order: int = 2, mmf_pole_pairs: int = 1) -> tuple[dict, dict]:
     """Derive everything from scratch (no cache): ``(sympy results, casadi functions)``."""
-    from .beam_element import derive_beam
-    from .motor_element import derive_motor
-
     results: dict[str, sp.Basic] = {}
     results.update(derive_motor(eccentricity_order, mmf_pole_pairs))
     results.update(derive_beam())
