@@ -24,6 +24,8 @@ from motorlink.perturbation import (
     steady_states,
 )
 
+from figure_checks import assert_png, labelled_lines, legend_labels
+
 EX = Path(__file__).resolve().parents[1] / "examples" / "oscillators"
 R = lambda n: sp.Symbol(n, real=True)  # noqa: E731
 
@@ -197,8 +199,26 @@ def test_results_render_and_export(tmp_path):
     # callable, and the same states addressed by the excitation Omega = w0 + eps*sigma
     rel = resp.relation
     np.testing.assert_allclose(rel([0.45])["a"], rel.amplitudes_vs_excitation([1.0 + 0.1 * 0.45])["a"], rtol=1e-12)
+    # the figure against the textbook (N&M Eq. 4.1.22-4.1.23): the backbone sigma = 3 alpha a^2/(8 w0), the
+    # peak a = F/(2 mu w0) on it; every steady state of the result is a vertex of a drawn branch
+    fig, ax = resp.plot()
+    lines = labelled_lines(ax)
+    ab = np.asarray(lines["backbone"].get_ydata())
+    np.testing.assert_allclose(lines["backbone"].get_xdata(), 3 * p["alpha"] * ab ** 2 / (8 * p["w0"]), rtol=1e-12)
+    a_peak = p["F"] / (2 * p["mu"] * p["w0"])
+    np.testing.assert_allclose(lines["peak"].get_ydata(), [a_peak], rtol=1e-9)
+    np.testing.assert_allclose(lines["peak"].get_xdata(), [3 * p["alpha"] * a_peak ** 2 / (8 * p["w0"])], rtol=1e-9)
+    branches = [ln for ln in ax.get_lines() if ln.get_label().startswith(("response", "_child"))]
+    xs = np.concatenate([np.asarray(ln.get_xdata(), float) for ln in branches])
+    ys = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in branches])
+    assert xs.size >= sg.size
+    drawn_resid = (p["mu"] ** 2 + (xs - 3 * p["alpha"] * ys ** 2 / (8 * p["w0"])) ** 2) * ys ** 2 \
+        - p["F"] ** 2 / (4 * p["w0"] ** 2)
+    assert np.max(np.abs(drawn_resid)) < 1e-10
+    assert {"response (stable)", "response (unstable)", "backbone", "peak"} <= set(legend_labels(ax))
+    assert ax.get_ylabel().startswith("amplitude") and ax.get_xlabel()
     out = resp.plot(tmp_path / "frc.png")
-    assert any(Path(o).suffix == ".png" and Path(o).stat().st_size > 1000 for o in out)
+    assert_png(next(o for o in out if Path(o).suffix == ".png"))
     with pytest.raises(DesignError, match="allowed are"):
         evaluate_request(res, {"what": "nonsense"})
     with pytest.raises(DesignError, match="unknown key"):
