@@ -7,6 +7,8 @@ cos(bL) cosh(bL) = -1 solved independently with brentq.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import scipy.linalg as sl
@@ -161,3 +163,45 @@ def test_lagrange_builder_on_textbook_systems():
         lagrange_system([q], [v], Energy((), (m * v**3,)))
     with pytest.raises(DerivationError, match="velocities"):
         lagrange_system([q], [v, k], Energy((), (m * v**2,)))
+
+
+def _quintic_hermite_matrices() -> tuple[np.ndarray, np.ndarray]:
+    """Unit-length quintic Hermite (DOFs w, w', w'' at both ends) stiffness int N''^T N'' and mass int N^T N,
+    computed here with numpy alone: the basis from the 6 interpolation conditions, the integrals by an
+    8-point Gauss-Legendre rule (exact for these degree-10 polynomials)."""
+    powers = np.arange(6)
+
+    def derivative_rows(x: float) -> list[np.ndarray]:
+        return [np.where(powers >= d, np.array([math.perm(int(k), d) for k in powers]) * x ** np.maximum(powers - d, 0),
+                         0.0) for d in (0, 1, 2)]
+
+    coefficients = np.linalg.inv(np.array(derivative_rows(0.0) + derivative_rows(1.0)))
+    g, weights = np.polynomial.legendre.leggauss(8)
+    xs, weights = (g + 1) / 2, weights / 2
+    N = np.array([derivative_rows(x)[0] @ coefficients for x in xs])
+    N2 = np.array([derivative_rows(x)[2] @ coefficients for x in xs])
+    return (N2.T * weights) @ N2, (N.T * weights) @ N
+
+
+def test_element_matrices_are_the_closed_form_linear_bar_and_quintic_hermite_beam(em):
+    """k2, m2 entry by entry: axial EA/l [[1, -1], [-1, 1]] and m l/6 [[2, 1], [1, 2]] (linear bar); bending the
+    quintic Hermite element, K = EI/(70 l^3) [1200, 600 l, 30 l^2, -1200, 600 l, -30 l^2; ...] with mass entry
+    181/462 m l (first rows typed below as exact fractions, full matrices from the quadrature above)."""
+    length, EA, EI, m = 0.37, 2.3e6, 41.0, 1.9
+    K, M = em.beam.stiffness_matrix(length, EA, EI), em.beam.mass_matrix(length, m)
+    axial, bending = [0, 4], [1, 2, 3, 5, 6, 7]
+    np.testing.assert_allclose(K[np.ix_(axial, axial)], EA / length * np.array([[1, -1], [-1, 1]]), rtol=1e-13)
+    np.testing.assert_allclose(M[np.ix_(axial, axial)], m * length / 6 * np.array([[2, 1], [1, 2]]), rtol=1e-13)
+    assert np.all(K[np.ix_(axial, bending)] == 0) and np.all(M[np.ix_(axial, bending)] == 0)
+    k_unit, m_unit = _quintic_hermite_matrices()
+    scale = np.array([1, length, length**2, 1, length, length**2])  # DOF w, w' = dw/dx, w'' per unit length
+    k_ref = EI / length**3 * k_unit * np.outer(scale, scale)
+    m_ref = m * length * m_unit * np.outer(scale, scale)
+    np.testing.assert_allclose(K[np.ix_(bending, bending)], k_ref, rtol=1e-12, atol=1e-12 * np.abs(k_ref).max())
+    np.testing.assert_allclose(M[np.ix_(bending, bending)], m_ref, rtol=1e-12, atol=1e-12 * np.abs(m_ref).max())
+    first_k = EI / (70 * length**3) * np.array([1200, 600 * length, 30 * length**2, -1200, 600 * length,
+                                                 -30 * length**2])
+    first_m = m * length * np.array([181 / 462, 311 / 4620 * length, 281 / 55440 * length**2, 25 / 231,
+                                     -151 / 4620 * length, 181 / 55440 * length**2])
+    np.testing.assert_allclose(K[1, bending], first_k, rtol=1e-12)
+    np.testing.assert_allclose(M[1, bending], first_m, rtol=1e-12)
