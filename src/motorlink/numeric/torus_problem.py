@@ -12,6 +12,7 @@ The command line (:func:`motorlink.cli.commands.numeric.qp_frc_command`) continu
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Mapping, Sequence
 
 import casadi as ca
@@ -51,8 +52,8 @@ def _torus_names(path, rates, names: list[str], frequencies) -> tuple[str, str]:
     return cands[0], cands[1]
 
 
-def torus_problem_from_oscillator_file(path, *, frequencies: Sequence[str] | str | None = None,
-                                       params: Mapping[str, float] | None = None):
+def torus_problem_from_oscillator_file(path: str | Path, *, frequencies: Sequence[str] | str | None = None,
+                                       params: Mapping[str, float] | None = None) -> PeriodicProblem:
     """A PeriodicProblem with ``torus_rhs`` from an oscillator file with two excitation frequencies.
 
     Parameters

@@ -108,7 +108,8 @@ def parse_coordinates(spec: str | int | Sequence[str | int] | None, problem: Per
 
 def frc_command(source: str, parameter: str, range_: str | Sequence[float], *, harmonics: int | None = None,
                 collocation: str | Sequence[int] | None = None,
-                as_json: bool = False, plot: str | None = None, coordinate=None, strict: bool = True) -> str:
+                as_json: bool = False, plot: str | None = None,
+                coordinate: str | int | Sequence[str | int] | None = None, strict: bool = True) -> str:
     """``motorlink frc SOURCE --parameter NAME --range A:B [--harmonics H | --collocation N,D]``.
 
     Harmonic balance with H harmonics when ``harmonics`` is given, else collocation (default
