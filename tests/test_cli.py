@@ -82,7 +82,8 @@ def test_elements_pins_the_closed_form_entries(capsys):
     # The design's own numbers: a link of width b and thickness h (bending in the thickness) has
     # EA = E_x b h and EI = E_x b h^3 / 12; its elements are l / n long. The motor element's torsion
     # DOFs u3, u4 are joined by the shaft segment l13: GJ/l13 [[., -1], [-1, 1]] with J = pi d^4 / 32
-    # (a uniform shaft in torsion; Przemieniecki, Theory of Matrix Structural Analysis, Sec. 5.4).
+    # (a uniform shaft in torsion; Przemieniecki, Theory of Matrix Structural Analysis, Sec. 5.4);
+    # the trace of each beam element's k2 from its closed form.
     import math
 
     from motorlink.design import load_design
@@ -101,6 +102,12 @@ def test_elements_pins_the_closed_form_entries(capsys):
         assert li["EA_n"] == pytest.approx(e_x * b * h, rel=1e-12)
         assert li["EI_n_m2"] == pytest.approx(e_x * b * h**3 / 12, rel=1e-12)
         assert li["rho_a_kg_m"] == pytest.approx(1600.0 * b * h, rel=1e-12)
+        # trace of the beam element k2 (Eq. 16): the linear bar EA/l [[1, -1], [-1, 1]] and the quintic
+        # Hermite bending element EI/(70 l^3) with diagonal 1200, 384 l^2, 6 l^4 at each node (the closed
+        # form tests/test_symbolic_beam.py checks entry by entry)
+        le, ea, ei = link.length / li["elements"], e_x * b * h, e_x * b * h**3 / 12
+        trace = 2 * ea / le + ei / (70 * le**3) * 2 * (1200 + 384 * le**2 + 6 * le**4)
+        assert li["trace_k2"] == pytest.approx(trace, rel=1e-12)
     sh = design.motor.shaft
     gj_l13 = sh.shear_modulus * math.pi * sh.diameter**4 / 32 / sh.l13
     k1 = data["motor"]["stiffness_k1"]
