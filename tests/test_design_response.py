@@ -19,6 +19,8 @@ from motorlink.analysis.design_response import (
     simulate_design,
 )
 
+from figure_checks import assert_axis_labels, assert_has_line, assert_png, axes_of
+
 MODES10 = tuple(range(1, 11))
 
 
@@ -122,8 +124,16 @@ def test_figs_8_13_qualitative(responses):
 
 def test_figures_written(responses, tmp_path):
     for (name, motor), r in responses.items():
-        r.plot(tmp_path / f"{name}-{motor}")
-        assert (tmp_path / f"{name}-{motor}.png").stat().st_size > 5000
+        # above: the time history in mm; below: the spectrum with every listed peak marked where it is
+        top, bottom = axes_of(r.plot())
+        assert_has_line(top, r.t, r.response * 1e3)
+        assert_axis_labels(top, "s", "mm")
+        assert_axis_labels(bottom, "Hz", "m")
+        for p in r.spectrum().peaks:
+            assert any(np.allclose(ln.get_xdata(), [p.frequency_hz], rtol=1e-12)
+                       and np.allclose(ln.get_ydata(), [p.amplitude], rtol=1e-12) for ln in bottom.get_lines()), p
+    r.plot(tmp_path / "figure")
+    assert_png(tmp_path / "figure.png")
     r = responses[("paper-1links", True)]
     assert "spectral peaks" in r.summary()
     df = r.to_frame()
@@ -136,7 +146,7 @@ def test_simulate_command_json(tmp_path):
     d = json.loads(out)
     assert d["include_motor"] is False and d["node"] == "coupler_mid" and d["peaks"]
     assert len(d["t"]) == len(d["response_m"]) > 100
-    assert (tmp_path / "sim.png").exists()
+    assert_png(tmp_path / "sim.png")
     assert "Time response" in simulate_command("paper-2links", duration=0.25, model="modal")
     with pytest.raises(DesignError, match="revolution"):
         simulate_command("paper-2links", duration=0.05, model="modal")

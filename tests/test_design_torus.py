@@ -33,6 +33,8 @@ from motorlink.errors import DesignError
 from motorlink.model import build_system
 from motorlink.numeric.quasi_periodic import TorusHarmonicBalance
 
+from figure_checks import assert_png
+
 
 def _design(es=25e-6, ed=10e-6):
     d = paper_design("1-links")
@@ -167,7 +169,7 @@ def test_cli_frc_design_quasi_periodic(tmp_path, capsys):
     assert data["values"][0] == 20.0 and data["values"][-1] == pytest.approx(30.0)
     labels = [ln["label"] for ln in data["lines"]]
     assert {"Omega0", "Omega0 - Omega1", "Omega1"} <= set(labels)
-    assert (tmp_path / "t.png").stat().st_size > 1000
+    assert_png(tmp_path / "t.png")  # the CLI's --plot writes the file it names
     assert d.motor.eccentricity.static == 25e-6
     assert main(["frc", str(path), "--quasi-periodic", "--parameter", "speed", "--range", "1:2"]) == 1
     assert "e_static" in capsys.readouterr().err

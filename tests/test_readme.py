@@ -14,6 +14,8 @@ import pytest
 
 from motorlink.cli import main
 
+from figure_checks import assert_png
+
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 
@@ -33,7 +35,7 @@ def test_python_example_runs(tmp_path):
                           env=dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1"))
     assert proc.returncode == 0, proc.stderr[-4000:]
     assert "rank" in proc.stdout and "ModeSweep" in proc.stdout
-    assert (tmp_path / "frc.png").stat().st_size > 10_000
+    assert_png(tmp_path / "frc.png")  # this test is about the file the README's example writes
     assert not (tmp_path / "frc.pdf").exists()  # --plot x.png / .plot("x.png") writes what it says
 
 
