@@ -24,11 +24,15 @@ from ...errors import ConvergenceError, DesignError
 from ...limits import check_simulation
 from ...model import build_system
 from ...numeric import problem as pr
-from ...numeric.continuation import AccuracyWarning, backbone as backbone_branch, frequency_response
+from ...numeric.continuation import AccuracyWarning, frequency_response
+from ...numeric.continuation import backbone as backbone_branch
 from ...numeric.options import CollocationOptions, HarmonicBalanceOptions
 from ...numeric.problem import PeriodicProblem
 from ...numeric.qp_continuation import TorusContinuationOptions, continue_torus
-from ...numeric.torus_problem import DEFAULT_HARMONICS, torus_problem_from_oscillator_file
+from ...numeric.torus_problem import (
+    DEFAULT_HARMONICS,
+    torus_problem_from_oscillator_file,
+)
 from ...progress import Progress
 from ..common import check_csv, is_design, load, write_table
 from ..tables import simulate_rows
