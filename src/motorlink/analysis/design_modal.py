@@ -36,8 +36,10 @@ a CasADi Function to :mod:`motorlink.numeric` (time integration, continuation).
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
@@ -866,6 +868,7 @@ def analyse_case(
     span: float = 0.08,
     points: int = 401,
     force_scale: float | None = None,
+    cache: bool = True,
 ) -> CaseAnalysis:
     """Multiple scales of Eq. (36) for one case: solvability conditions, frequency response.
 
@@ -874,25 +877,27 @@ def analyse_case(
     29-30), Ω1,case being the crank speed at the centre of the curve (the backbone: the
     linear frequency shift of the ε-terms), and held fixed across the (narrow) curve;
     ``force_scale`` fixes the factor instead (1: no scaling).  The curve spans σ in
-    ±``span`` ω_j around the backbone.
+    ±``span`` ω_j around the backbone.  ``cache`` (default) reuses the result of an identical
+    earlier call in this process (:data:`ANALYSIS_MEMO_SIZE`; the same numbers, a copy);
+    False derives again.
     """
     terms = _check_terms(epsilon_terms)
     c = coefficients
     if force_scale is not None:
-        return _analyse(c, case, terms, tolerance, span, points, float(force_scale), [])
+        return _analyse(c, case, terms, tolerance, span, points, float(force_scale), [], cache=cache)
     scale = 1.0
     params = {f"omega{m}": float(w) for m, w in zip(c.modes, c.omega)}
     params.update({"Omega1": c.crank_speed, "Omega0": c.magnetic_frequency})
     if case.variable != "Omega1":
-        return _analyse(c, case, terms, tolerance, span, points, 1.0, [])
+        return _analyse(c, case, terms, tolerance, span, points, 1.0, [], cache=cache)
     w1 = _case_variable_value(case, params)
     scale = (w1 / c.crank_speed) ** 2
-    out = _analyse(c, case, terms, tolerance, span, points, scale, [])
+    out = _analyse(c, case, terms, tolerance, span, points, scale, [], cache=cache)
     if out.relation is not None and out.centre != 0.0:
         w1c = _case_variable_value(case, params, out.centre)
         sc = (w1c / c.crank_speed) ** 2
         if abs(sc / scale - 1) > 1e-3:
-            out = _analyse(c, case, terms, tolerance, span, points, sc, [])
+            out = _analyse(c, case, terms, tolerance, span, points, sc, [], cache=cache)
             w1 = w1c
             scale = sc
     if abs(scale - 1) > 1e-12:
@@ -901,8 +906,62 @@ def analyse_case(
     return out
 
 
+#: Per-process memo of :func:`_analyse` (the multiple-scales derivation of one case with the
+#: design's numbers, its frequency-response relation and curve), keyed by the content of the
+#: coefficients and every argument; bounded (least recently used dropped past
+#: :data:`ANALYSIS_MEMO_SIZE`). The main job derives a case in the multiple-scales stage and
+#: again in :func:`~motorlink.analysis.design_response.paper_frequency_response`; the second
+#: call gets a copy of the first result. :func:`clear_analysis_memo` empties it.
+ANALYSIS_MEMO_SIZE = 32
+_ANALYSIS_MEMO: "OrderedDict[tuple, CaseAnalysis]" = OrderedDict()
+
+
+def clear_analysis_memo() -> None:
+    """Forget every memoised case analysis (see :data:`ANALYSIS_MEMO_SIZE`)."""
+    _ANALYSIS_MEMO.clear()
+
+
+def _coefficients_digest(c: ModalCoefficients) -> str:
+    """SHA-256 of every field of ``c`` (arrays by dtype, shape and bytes)."""
+    h = hashlib.sha256()
+    for name in c.__dataclass_fields__:
+        v = getattr(c, name)
+        h.update(name.encode())
+        if isinstance(v, np.ndarray):
+            a = np.ascontiguousarray(v)
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.tobytes())
+        else:
+            h.update(repr(v).encode())
+    return h.hexdigest()
+
+
+def _copy_analysis(a: CaseAnalysis) -> CaseAnalysis:
+    """A copy whose mutable parts (notes, curve, peak) the caller may change."""
+    return replace(a, notes=list(a.notes), curve=None if a.curve is None else dict(a.curve),
+                   peak=None if a.peak is None else dict(a.peak))
+
+
 def _analyse(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: float, span: float, points: int,
-             scale: float, notes: list) -> CaseAnalysis:
+             scale: float, notes: list, *, cache: bool = True) -> CaseAnalysis:
+    """:func:`_analyse_uncached` through the memo (``cache=False``: derive again, store nothing)."""
+    if not cache:
+        return _analyse_uncached(c, case, terms, tolerance, span, points, scale, notes)
+    key = (_coefficients_digest(c), case, tuple(terms), float(tolerance), float(span), int(points), float(scale),
+           tuple(notes))
+    hit = _ANALYSIS_MEMO.get(key)
+    if hit is None:
+        hit = _analyse_uncached(c, case, terms, tolerance, span, points, scale, list(notes))
+        _ANALYSIS_MEMO[key] = hit
+        while len(_ANALYSIS_MEMO) > ANALYSIS_MEMO_SIZE:
+            _ANALYSIS_MEMO.popitem(last=False)
+    else:
+        _ANALYSIS_MEMO.move_to_end(key)
+    return _copy_analysis(hit)
+
+
+def _analyse_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: float, span: float,
+                      points: int, scale: float, notes: list) -> CaseAnalysis:
     from ..perturbation.mms import solvability_conditions
     from ..perturbation.response import FrequencyResponseRelation
 

@@ -403,16 +403,30 @@ def _node_dofs(system: Any, node: str) -> tuple[int, int, str]:
     return ix, iy[0], link
 
 
-def _integrate(f: Any, nx: int, tgrid: np.ndarray, method: str, rtol: float, atol: float, params: Any = None
-               ) -> tuple[np.ndarray, dict]:
-    """Integrate x' = f(t, x) from x(0) = 0 on ``tgrid`` (CasADi Function f(t, x) -> xdot)."""
+def _integrate(f: Any, nx: int, tgrid: np.ndarray, method: str, rtol: float, atol: float, params: Any = None,
+               *, sx: bool = True) -> tuple[np.ndarray, dict]:
+    """Integrate x' = f(t, x) from x(0) = 0 on ``tgrid`` (CasADi Function f(t, x) -> xdot).
+
+    CVODES runs once over the whole output grid. ``sx`` (default) builds the ODE on SX symbols:
+    the right-hand sides are SX Functions, so the ODE and the Jacobian CVODES evaluates at every
+    step are one flat SX graph (the same operations, ~3x faster than the MX call graph, which
+    ``sx=False`` keeps; a right-hand side that only takes MX falls back to it).
+    """
     import casadi as ca
 
     x0 = np.zeros(nx)
     if method == "cvodes":
-        t = ca.MX.sym("t")
-        x = ca.MX.sym("x", nx)
-        dae = {"x": x, "t": t, "ode": f(t, x)}
+        t = ca.SX.sym("t")
+        x = ca.SX.sym("x", nx)
+        try:
+            ode = f(t, x) if sx else None
+        except (NotImplementedError, RuntimeError):  # a right-hand side that only takes MX
+            ode = None
+        if ode is None:
+            t = ca.MX.sym("t")
+            x = ca.MX.sym("x", nx)
+            ode = f(t, x)
+        dae = {"x": x, "t": t, "ode": ode}
         opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 1_000_000}
         F = ca.integrator("design_sim", "cvodes", dae, float(tgrid[0]), [float(s) for s in tgrid[1:]], opts)
         try:
