@@ -15,13 +15,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from ..errors import DesignError
 from ..materials import effective_material
 from .dofs import DofMap
+
+if TYPE_CHECKING:
+    import casadi as ca
+    from numpy.typing import ArrayLike
+
+    from ..design.specs import Design
+    from ..symbolic.models import ElementModels
+
 
 __all__ = [
     "SectionProperties",
@@ -68,7 +76,7 @@ class SectionProperties:
                 raise DesignError(f"section.{f} = {v!r}: must be a finite number > 0")
 
 
-def link_properties(design: Any, *, modulus_factor: float = 1.0) -> dict[str, SectionProperties]:
+def link_properties(design: Design, *, modulus_factor: float = 1.0) -> dict[str, SectionProperties]:
     """ρA, EA, EI of the crank, coupler and rocker of ``design`` (Eq. 8, 14).
 
     E is :func:`motorlink.materials.effective_material` ``.axial_modulus`` of each link's
@@ -93,7 +101,7 @@ def parameter_vector(props: dict[str, SectionProperties], pin_mass: float, crank
     return np.array(p + [pin_mass, k], dtype=float)
 
 
-def element_rotation(angle: Any) -> Any:
+def element_rotation(angle: float | ca.SX) -> np.ndarray | ca.SX:
     """R_i (Eq. 17): the 8 × 8 map from global [X, Y, θ, κ]×2 to local [u, w, θ, κ]×2
     of an element whose axis makes ``angle`` with X (CasADi SX)."""
     import casadi as ca
@@ -119,17 +127,17 @@ class Assembly:
     dofmap : the DOF map.
     """
 
-    MK: Any
-    MKq: Any
+    MK: ca.Function
+    MKq: ca.Function
     dofmap: DofMap
     _evaluators: dict = field(default_factory=dict, repr=False, compare=False)
 
-    def evaluate(self, theta: Any, p: np.ndarray, *, independent: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, theta: float, p: np.ndarray, *, independent: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """M, K at one crank angle (numpy)."""
         M, K = self.sweep(np.array([float(theta)]), p, independent=independent)
         return M[0], K[0]
 
-    def sweep(self, thetas: Any, p: np.ndarray, *, independent: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def sweep(self, thetas: ArrayLike, p: np.ndarray, *, independent: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """M, K at many crank angles: arrays (n_angles, n, n), one mapped Function call
         (evaluated through CasADi's buffer interface straight into numpy memory)."""
         f = self.MKq if independent else self.MK
@@ -149,7 +157,7 @@ class Assembly:
 class _MappedEvaluator:
     """A dense ``Function.map(count)`` with numpy buffers (no DM conversion)."""
 
-    def __init__(self, f: Any, count: int) -> None:
+    def __init__(self, f: ca.Function, count: int) -> None:
         import casadi as ca
 
         x = ca.SX.sym("theta")
@@ -178,7 +186,7 @@ class _MappedEvaluator:
         return tuple(o.reshape(c, n, n).transpose(0, 2, 1).copy() for o in self.out)  # type: ignore[return-value]
 
 
-def batch(dm: Any, count: int) -> np.ndarray:
+def batch(dm: ca.DM, count: int) -> np.ndarray:
     """Turn a mapped output (n × n·count, horizontally stacked) into (count, n, n)."""
     a = np.array(dm)
     n = a.shape[0]
@@ -187,7 +195,7 @@ def batch(dm: Any, count: int) -> np.ndarray:
 
 def build_assembly(
     dofmap: DofMap,
-    element_models: Any,
+    element_models: ElementModels,
     orientation: Callable[[str, Any], Any],
     *,
     motor_matrices: tuple[np.ndarray, np.ndarray] | None = None,

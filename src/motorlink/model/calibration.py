@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
@@ -32,6 +32,14 @@ from .assembly import PARAMETER_NAMES
 from .modal import generalized_modes
 from .rotor import CoupledOperator, coupled_modes, rotor_kinematic_vector
 from .system import MotorLinkageSystem, load_any_design
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from numpy.typing import ArrayLike
+
+    from ..design.specs import BraidedComposite, Design, LinkSpec
+    from ..symbolic.models import ElementModels
+
 
 __all__ = ["CALIBRATION_PARAMETERS", "CalibrationResult", "calibrate", "scale_moduli"]
 
@@ -43,7 +51,7 @@ _P = {n: i for i, n in enumerate(PARAMETER_NAMES)}
 _LINKS = ("crank", "coupler", "rocker")
 
 
-def scale_moduli(material: Any, factor: float) -> Any:
+def scale_moduli(material: BraidedComposite, factor: float) -> BraidedComposite:
     """A braided composite whose fibre and matrix moduli are all multiplied by ``factor``.
 
     The micromechanics rules are homogeneous of degree one in the moduli (Poisson
@@ -75,8 +83,8 @@ class CalibrationResult:
     success, message, nfev : the optimiser's report.
     """
 
-    design: Any
-    initial_design: Any
+    design: Design
+    initial_design: Design
     free: tuple[str, ...]
     values: dict[str, Any]
     initial: dict[str, Any]
@@ -127,7 +135,7 @@ class CalibrationResult:
             "message": self.message,
         }
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """One row per matched mode: target, initial, fitted, relative residual."""
         import pandas as pd
 
@@ -166,8 +174,8 @@ class CalibrationResult:
 class _Problem:
     """Frequencies and their exact sensitivities as functions of the free parameters."""
 
-    def __init__(self, design: Any, free: tuple[str, ...], side: str, modes: tuple[int, ...], angle: float,
-                 include_motor: bool | None, element_models: Any) -> None:
+    def __init__(self, design: Design, free: tuple[str, ...], side: str, modes: tuple[int, ...], angle: float,
+                 include_motor: bool | None, element_models: ElementModels | None) -> None:
         import casadi as ca
 
         self.effective_material = effective_material
@@ -225,7 +233,7 @@ class _Problem:
             v["crank_root_stiffness"] = math.exp(v["crank_root_stiffness"])
         return v
 
-    def _link_EM(self, link: Any, vf: float | None) -> tuple[float, float]:
+    def _link_EM(self, link: LinkSpec, vf: float | None) -> tuple[float, float]:
         mat = link.material if vf is None else replace(link.material, fibre_volume_fraction=vf)
         key = (id(link), -1.0 if vf is None else vf)
         if key not in self._mat_cache:
@@ -306,7 +314,7 @@ class _Problem:
         df_dp = dlam_dp / (4 * math.pi * np.sqrt(lam))[:, None]
         return f, df_dp @ dp
 
-    def design_for(self, x: np.ndarray) -> Any:
+    def design_for(self, x: np.ndarray) -> Design:
         """The Design with the parameters x written into its fields."""
         v = self.values(x)
         lk = self.start_design.linkage
@@ -330,7 +338,7 @@ class _Problem:
         return self.design.with_(linkage=lk2, description=desc)
 
 
-def _parse_targets(target_hz: Any) -> np.ndarray:
+def _parse_targets(target_hz: ArrayLike | str) -> np.ndarray:
     if isinstance(target_hz, str):
         try:
             target_hz = [float(x) for x in target_hz.replace(" ", "").split(",") if x]
@@ -343,14 +351,14 @@ def _parse_targets(target_hz: Any) -> np.ndarray:
 
 
 def calibrate(
-    design: Any,
-    target_hz: Any,
+    design: Design | str | Path,
+    target_hz: ArrayLike | str,
     free: Sequence[str] = ("modulus_factor",),
     *,
     modes: Sequence[int] | None = None,
     angle: float = 0.0,
     include_motor: bool | None = None,
-    element_models: Any = None,
+    element_models: ElementModels | None = None,
     max_nfev: int = 200,
     raise_on_failure: bool = False,
 ) -> CalibrationResult:

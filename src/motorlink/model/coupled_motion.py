@@ -19,7 +19,7 @@ Hands a CasADi Function ``(t, x) -> xdot`` to :mod:`motorlink.analysis.design_re
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +27,11 @@ from ..errors import DesignError
 from .coupling import FourierForce, RotorCoupling, kinematic_coefficients_sx
 from .kinematics import FourBar
 from .rotor import CoupledOperator, coupled_modes
+
+if TYPE_CHECKING:
+    from .assembly import Assembly
+    from .dofs import DofMap
+
 
 __all__ = ["coupled_damping", "coupled_equations_of_motion", "state_size"]
 
@@ -53,7 +58,7 @@ def coupled_damping(op: CoupledOperator, kind: str, ratio: float) -> np.ndarray:
 
 def coupled_equations_of_motion(
     *,
-    dofmap: Any,
+    dofmap: DofMap,
     coupling: RotorCoupling,
     damping: np.ndarray,
     c_e: float,
@@ -63,7 +68,7 @@ def coupled_equations_of_motion(
     force: FourierForce | None = None,
     rotor_torque: FourierForce | None = None,
     b: np.ndarray | None = None,
-    assembly: Any = None,
+    assembly: Assembly | None = None,
     p: np.ndarray | None = None,
     fourbar: FourBar | None = None,
     crank_speed: float = 0.0,

@@ -19,13 +19,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import DesignError
 from .dofs import DofMap
 from .kinematics import FourBar, loop_angles
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from pathlib import Path
+
+    import casadi as ca
+    import pandas as pd
+    from numpy.typing import ArrayLike
+
+    from ..design.specs import Design, MotorSpec, ShaftSpec
+    from ..symbolic.models import ElementModels
+    from .assembly import Assembly
+
 
 __all__ = [
     "RotorCoupling",
@@ -92,7 +105,7 @@ class RotorCoupling:
         )
 
 
-def _motor_args(motor: Any) -> tuple[float, ...]:
+def _motor_args(motor: MotorSpec) -> tuple[float, ...]:
     return (
         motor.stator_inner_radius,
         motor.core_length,
@@ -104,12 +117,12 @@ def _motor_args(motor: Any) -> tuple[float, ...]:
     )
 
 
-def shaft_polar_inertia(shaft: Any) -> float:
+def shaft_polar_inertia(shaft: ShaftSpec) -> float:
     """ρ J_p l1 of the motor shaft [kg m²]."""
     return shaft.density * shaft.polar_moment * shaft.length
 
 
-def rotor_coupling(design: Any, dofmap: DofMap, element_models: Any, crank_EI: float) -> RotorCoupling:
+def rotor_coupling(design: Design, dofmap: DofMap, element_models: ElementModels, crank_EI: float) -> RotorCoupling:
     """Build :class:`RotorCoupling` for ``design`` (Eq. 21-28, 33).
 
     ``crank_EI`` is E2 I2 of the crank root (Eq. 26). Without the motor element the crank
@@ -151,7 +164,7 @@ def rotor_coupling(design: Any, dofmap: DofMap, element_models: Any, crank_EI: f
 
 
 # -- kinematic coefficients (Eq. 30) --------------------------------------------------
-def kinematic_coefficients(fourbar: FourBar, dofmap: DofMap, thetas: Any) -> tuple[np.ndarray, np.ndarray]:
+def kinematic_coefficients(fourbar: FourBar, dofmap: DofMap, thetas: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """U_ω and U_ε of Eq. (30) at the crank angles ``thetas``: arrays (n_angles, n).
 
     Nodal translations: the node's rigid acceleration in X, Y (P'' and P' of the point
@@ -182,10 +195,10 @@ def kinematic_coefficients(fourbar: FourBar, dofmap: DofMap, thetas: Any) -> tup
     return Uw, Ue
 
 
-def link_orientation(fourbar: FourBar) -> Any:
+def link_orientation(fourbar: FourBar) -> Callable[[str, ca.SX], ca.SX]:
     """``orientation(link, theta)``: the element axis angle of each link (CasADi)."""
 
-    def orientation(link: str, theta: Any) -> Any:
+    def orientation(link: str, theta: ca.SX) -> ca.SX:
         """Axis angle of the elements of ``link`` at crank angle ``theta``."""
         t3, t4 = loop_angles(theta, *fourbar.lengths, branch=fourbar.branch)
         if link == "crank":
@@ -199,7 +212,7 @@ def link_orientation(fourbar: FourBar) -> Any:
     return orientation
 
 
-def kinematic_coefficients_sx(fourbar: FourBar, dofmap: DofMap, theta: Any) -> tuple[Any, Any]:
+def kinematic_coefficients_sx(fourbar: FourBar, dofmap: DofMap, theta: ca.SX) -> tuple[ca.SX, ca.SX]:
     """U_ω(θ), U_ε(θ) as CasADi SX expressions of the SX crank angle ``theta``, by
     automatic differentiation of the loop-closure positions (second method beside the
     closed-form :func:`kinematic_coefficients`)."""
@@ -281,7 +294,7 @@ class FourierForce:
         """C_k = F_Dk e^{iφ_k}: F_Dk(t) = Re(C_k e^{ikΩ1t})."""
         return self.amplitude * np.exp(1j * self.phase)
 
-    def evaluate(self, t: Any, *, include_mean: bool = True) -> np.ndarray:
+    def evaluate(self, t: ArrayLike, *, include_mean: bool = True) -> np.ndarray:
         """The series at times t: shape t.shape + (n,)."""
         t = np.asarray(t, float)
         k = np.arange(1, self.terms + 1)
@@ -293,7 +306,7 @@ class FourierForce:
             out = out + self.mean[None, :]
         return out.reshape(t.shape + (self.mean.size,))
 
-    def casadi(self, t: Any) -> Any:
+    def casadi(self, t: ca.SX) -> ca.SX:
         """The series (without the mean) as a CasADi expression of the symbolic time ``t``."""
         import casadi as ca
 
@@ -301,7 +314,7 @@ class FourierForce:
         return ca.mtimes(ca.DM((self.amplitude * np.cos(self.phase)).T), ca.cos(arg)) - ca.mtimes(
             ca.DM((self.amplitude * np.sin(self.phase)).T), ca.sin(arg))
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """Long table: k, DOF, amplitude [N or N m], phase [rad]."""
         import pandas as pd
 
@@ -313,7 +326,7 @@ class FourierForce:
                 rows.append({"k": k + 1, "dof": lb, "amplitude": self.amplitude[k, i], "phase": self.phase[k, i]})
         return pd.DataFrame(rows)
 
-    def plot(self, path: Any = None, *, dofs: int = 4) -> Any:
+    def plot(self, path: str | Path | None = None, *, dofs: int = 4) -> Any:
         """Amplitude spectra F_Dk of the ``dofs`` most loaded DOFs against k Ω1."""
         from ..reports.plotting.frequencies import plot_force_spectrum
 
@@ -366,7 +379,7 @@ def equations_of_motion(
     K: np.ndarray | None = None,
     U_eps: np.ndarray | None = None,
     force: FourierForce | None = None,
-    assembly: Any = None,
+    assembly: Assembly | None = None,
     p: np.ndarray | None = None,
     fourbar: FourBar | None = None,
     crank_speed: float = 0.0,

@@ -33,11 +33,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import DesignError
+
+if TYPE_CHECKING:
+    from ..design.specs import Mesh
+
 
 __all__ = ["DofInfo", "BeamElementDofs", "DofMap", "build_dofmap", "straight_beam_dofmap", "ROCKER_ROOT_CURVATURE"]
 
@@ -156,7 +160,7 @@ class _Builder:
 
 
 def build_dofmap(
-    mesh: Any,
+    mesh: Mesh,
     lengths: tuple[float, float, float],
     *,
     include_motor: bool = True,

@@ -27,10 +27,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .dofs import DofInfo, DofMap
+
+if TYPE_CHECKING:
+    from ..design.specs import ShaftSpec
+
 
 __all__ = ["hermite_beam", "shaft_plane_matrices", "flexible_dofmap", "shaft_matrices", "SHAFT_NODES"]
 
@@ -46,7 +51,7 @@ def hermite_beam(L: float, rhoA: float, EI: float) -> tuple[np.ndarray, np.ndarr
     return m, k
 
 
-def shaft_plane_matrices(shaft, rotor_mass: float) -> tuple[np.ndarray, np.ndarray]:
+def shaft_plane_matrices(shaft: ShaftSpec, rotor_mass: float) -> tuple[np.ndarray, np.ndarray]:
     """Mass and stiffness of one bending plane, DOFs (w, w') at B1, R, B2, O (8 × 8), with the
     rotor mass and diametral inertia and the bearing springs (infinite stiffness: not added;
     the caller holds those DOFs)."""
@@ -67,7 +72,7 @@ def shaft_plane_matrices(shaft, rotor_mass: float) -> tuple[np.ndarray, np.ndarr
     return M, K
 
 
-def flexible_dofmap(base: DofMap, shaft) -> tuple[DofMap, list[int]]:
+def flexible_dofmap(base: DofMap, shaft: ShaftSpec) -> tuple[DofMap, list[int]]:
     """Append the shaft's bending DOFs to ``base`` (a DOF map built with ``free_roots=True``).
 
     O4's translations are held; O2's become the shaft output's. Returns the new map and the
@@ -112,7 +117,7 @@ def flexible_dofmap(base: DofMap, shaft) -> tuple[DofMap, list[int]]:
     return dm, list(base.motor[:4]) + block
 
 
-def shaft_matrices(paper_M: np.ndarray, paper_K: np.ndarray, shaft, rotor_mass: float
+def shaft_matrices(paper_M: np.ndarray, paper_K: np.ndarray, shaft: ShaftSpec, rotor_mass: float
                    ) -> tuple[np.ndarray, np.ndarray]:
     """The motor block (20 × 20, in the order of :func:`flexible_dofmap`'s index list): the
     paper element's torsion part on U3, U4 (positions 2, 3) and the two bending planes

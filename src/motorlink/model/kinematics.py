@@ -21,11 +21,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import AssemblyError
+
+if TYPE_CHECKING:
+    import casadi as ca
+    import pandas as pd
+    from numpy.typing import ArrayLike
+
+    from ..design.specs import Linkage
+
 
 __all__ = [
     "FourBar",
@@ -52,7 +60,7 @@ def _ops_for(x: Any) -> Any:
     return np
 
 
-def loop_angles(theta2: Any, a: float, b: float, c: float, d: float, branch: int = 1) -> tuple[Any, Any]:
+def loop_angles(theta2: ArrayLike | ca.SX, a: float, b: float, c: float, d: float, branch: int = 1) -> tuple[Any, Any]:
     """Coupler and rocker angles (θ3, θ4) from the loop closure O2A + AB = O2O4 + O4B.
 
     Works on numpy arrays and on CasADi symbols (for the assembled Function).
@@ -108,7 +116,7 @@ class FourBarState:
     aB: np.ndarray
     transmission_angle: np.ndarray
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """The state as a pandas DataFrame, one row per crank angle (degrees, rad/s)."""
         import pandas as pd
 
@@ -179,7 +187,7 @@ class FourBar:
                 )
 
     @classmethod
-    def from_linkage(cls, linkage: Any) -> "FourBar":
+    def from_linkage(cls, linkage: Linkage) -> "FourBar":
         """From a :class:`motorlink.design.specs.Linkage`."""
         return cls(
             linkage.crank.length, linkage.coupler.length, linkage.rocker.length, linkage.frame_length, linkage.assembly
@@ -240,7 +248,7 @@ class FourBar:
         return p
 
     # -- positions, velocities, accelerations ----------------------------------------
-    def angles(self, theta2: Any) -> tuple[np.ndarray, np.ndarray]:
+    def angles(self, theta2: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """(θ3, θ4) at the crank angle(s) ``theta2`` (vectorised)."""
         t2 = np.asarray(theta2, dtype=float)
         self._check_closes(t2)
@@ -258,7 +266,7 @@ class FourBar:
                 f"[{abs(b - c):.6g}, {b + c:.6g}] m; the linkage cannot be assembled there"
             )
 
-    def solve(self, theta2: Any, omega2: Any = 1.0, alpha2: Any = 0.0) -> FourBarState:
+    def solve(self, theta2: ArrayLike, omega2: ArrayLike = 1.0, alpha2: ArrayLike = 0.0) -> FourBarState:
         """Positions, angular velocities and accelerations at crank angle(s) ``theta2``.
 
         Velocity loop: a ω2 i e^{iθ2} + b ω3 i e^{iθ3} = c ω4 i e^{iθ4}; acceleration loop
@@ -309,7 +317,7 @@ class FourBar:
             transmission_angle=self.transmission_angle(t2),
         )
 
-    def transmission_angle(self, theta2: Any) -> np.ndarray:
+    def transmission_angle(self, theta2: ArrayLike) -> np.ndarray:
         """Transmission angle μ ∈ [0, π] between coupler and rocker:
         cos μ = (b² + c² − f²)/(2bc), f² = a² + d² − 2ad cos θ2."""
         a, b, c, d = self.lengths
@@ -317,7 +325,7 @@ class FourBar:
         f2 = a * a + d * d - 2 * a * d * np.cos(t2)
         return np.arccos(np.clip((b * b + c * c - f2) / (2 * b * c), -1.0, 1.0))
 
-    def link_rates(self, theta2: Any) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    def link_rates(self, theta2: ArrayLike) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Kinematic coefficients of the link angles: ``{link: (dψ/dθ2, d²ψ/dθ2²)}``.
 
         The angular acceleration of a link is ψ'' φ̇1² + ψ' φ̈1 (Eq. 30).
@@ -330,7 +338,7 @@ class FourBar:
             "rocker": (one.omega4, one.alpha4),
         }
 
-    def point_kinematics(self, theta2: Any, link: str, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def point_kinematics(self, theta2: ArrayLike, link: str, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position P, dP/dθ2 and d²P/dθ2² of the point at fraction ``s`` ∈ [0, 1] along ``link``.
 
         Links run crank O2→A, coupler A→B, rocker B→O4 (the element direction of the

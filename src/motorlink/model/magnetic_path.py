@@ -29,16 +29,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .coupling import _motor_args
 
+if TYPE_CHECKING:
+    import pandas as pd
+    from numpy.typing import ArrayLike
+
+    from ..design.specs import Design, MotorSpec
+    from ..symbolic.models import ElementModels
+
+
 __all__ = ["MagneticForcing", "imposed_eccentricity", "magnetic_forcing", "line_label"]
 
 
-def imposed_eccentricity(motor: Any, theta: Any) -> np.ndarray:
+def imposed_eccentricity(motor: MotorSpec, theta: ArrayLike) -> np.ndarray:
     """E0 (…, 2) [m] at rotor angles ``theta`` [rad] (global X, Y)."""
     e = motor.eccentricity
     th = np.asarray(theta, float)
@@ -99,7 +107,7 @@ class MagneticForcing:
         """No imposed forcing at all."""
         return not self.lines and not np.any(self.mean_force) and self.mean_torque == 0.0
 
-    def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Force (…, 2) and torque (…) at times t (the series)."""
         t = np.asarray(t, float)
         w = self.frequencies()
@@ -108,7 +116,7 @@ class MagneticForcing:
         tq = np.real(ph @ self.torque) + self.mean_torque
         return f, tq
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """One row per line: label, frequency [Hz], |F_x|, |F_y| [N], |T| [N m]."""
         import pandas as pd
 
@@ -125,7 +133,7 @@ class MagneticForcing:
                 + (f" (largest {big})" if big else ""))
 
 
-def magnetic_forcing(design: Any, element_models: Any, *, theta0: float = 0.0, samples: int = 16,
+def magnetic_forcing(design: Design, element_models: ElementModels, *, theta0: float = 0.0, samples: int = 16,
                      relative_cutoff: float = 1e-9) -> MagneticForcing:
     """The lines of the pull force, torque pulsation and unbalance of ``design`` (module docstring).
 

@@ -41,12 +41,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import DesignError
 from .modal import generalized_modes
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..design.specs import MotorSpec
+    from .dofs import DofMap
+
 
 __all__ = [
     "KlossCharacteristic",
@@ -90,13 +97,13 @@ class KlossCharacteristic:
     damping: float
     rotor_time_constant: float
 
-    def dynamic_damping(self, omega: Any) -> Any:
+    def dynamic_damping(self, omega: ArrayLike) -> float | np.ndarray:
         """The in-phase part of the torque response at the oscillation frequency ω [rad/s]:
         c(ω) = c_e/(1 + ω²τ'²) [N m s/rad] (c(0) = c_e, the rigid mode's)."""
         w = np.asarray(omega, float)
         return self.damping / (1.0 + (w * self.rotor_time_constant) ** 2)
 
-    def torque(self, slip: Any) -> Any:
+    def torque(self, slip: ArrayLike) -> float | np.ndarray:
         """T(s) [N m] of the Kloss curve."""
         s = np.asarray(slip, float)
         return 2.0 * self.breakdown_torque / (s / self.breakdown_slip + self.breakdown_slip / s)
@@ -118,7 +125,7 @@ class KlossCharacteristic:
                 f"tau' = {self.rotor_time_constant * 1e3:.3g} ms")
 
 
-def kloss_characteristic(motor: Any) -> KlossCharacteristic:
+def kloss_characteristic(motor: MotorSpec) -> KlossCharacteristic:
     """:class:`KlossCharacteristic` of ``motor`` (a :class:`~motorlink.design.specs.MotorSpec`).
 
     T_n = P_n/ω_n, s_n = 1 − ω_n/ω_sync (ω_sync = 2πf/p), λ = ``breakdown_torque_ratio``;
@@ -151,7 +158,7 @@ def kloss_characteristic(motor: Any) -> KlossCharacteristic:
 
 
 # ----------------------------------------------------------------- coupling vectors
-def shaft_twist_coupling(motor: Any, dofmap: Any) -> np.ndarray:
+def shaft_twist_coupling(motor: MotorSpec, dofmap: DofMap) -> np.ndarray:
     """b (n,): the cross term θ̇ bᵀU̇ of the shaft's kinetic energy ½ρJ_p∫(θ̇ + v̇)² dx.
 
     With the Appendix torsion shape functions (φ3 = 1 − e12 on segment 2 and e13 on segment 3,
@@ -169,7 +176,7 @@ def shaft_twist_coupling(motor: Any, dofmap: Any) -> np.ndarray:
     return b
 
 
-def rotor_kinematic_vector(U_eps: np.ndarray, dofmap: Any) -> np.ndarray:
+def rotor_kinematic_vector(U_eps: np.ndarray, dofmap: DofMap) -> np.ndarray:
     """U_ε restricted to the linkage: the motor element's torsion entries (measured from the
     rotor angle, so with no rigid part of their own) set to zero. Works on (n,) or (a, n)."""
     Ue = np.array(U_eps, float, copy=True)
@@ -234,7 +241,7 @@ class CoupledOperator:
         return self.c_e / self.J
 
 
-def coupled_operator(M: np.ndarray, K: np.ndarray, T: np.ndarray, U_eps: np.ndarray, dofmap: Any, *,
+def coupled_operator(M: np.ndarray, K: np.ndarray, T: np.ndarray, U_eps: np.ndarray, dofmap: DofMap, *,
                      J0: float, b: np.ndarray, c_e: float, tau: float = 0.0) -> CoupledOperator:
     """:class:`CoupledOperator` from U-space M, K (…, n, n) and U_ε (…, n) (one or many angles)."""
     if not (J0 > 0 and math.isfinite(J0)):

@@ -22,11 +22,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from motorlink.errors import DesignError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .resonance import ModalForcing
+
 
 __all__ = [
     "ExcitationLine",
@@ -276,15 +282,15 @@ def _bands(natural_hz) -> np.ndarray:
 
 
 def interference_diagram(
-    natural_hz,
-    crank_rpm,
+    natural_hz: ArrayLike,
+    crank_rpm: ArrayLike,
     *,
-    omega0_hz=50.0,
+    omega0_hz: ArrayLike | None = 50.0,
     kmax: int = 12,
     tolerance: float = 0.05,
     operating_rpm: float | None = None,
     bands: bool = False,
-    forcing: Any = None,
+    forcing: ModalForcing | None = None,
 ) -> InterferenceDiagram:
     """Speeds to avoid: excitation lines of Eq. (37) against natural-frequency bands.
 

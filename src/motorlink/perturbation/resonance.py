@@ -29,7 +29,7 @@ import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
@@ -40,6 +40,12 @@ from motorlink.perturbation.frequency_factors import (
     canonical_sign,
     frequency_factors,
 )
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..model.modal import ModalSystem
+
 
 __all__ = [
     "RESONANCE_TYPES",
@@ -318,7 +324,7 @@ class ModalForcing:
     line_amplitudes: np.ndarray | None = None
 
     @classmethod
-    def from_modal(cls, modal: Any) -> "ModalForcing":
+    def from_modal(cls, modal: ModalSystem) -> ModalForcing:
         """From a :class:`motorlink.model.modal.ModalSystem` (read by attribute names only)."""
         lines = tuple(tuple(x) for x in (getattr(modal, "magnetic_lines", ()) or ()))
         amps = getattr(modal, "magnetic_F0D", None)
@@ -481,15 +487,15 @@ def _validate(natural_hz, omega0_hz, omega1_hz, kmax, tolerance, crank_angles_de
 
 
 def check_resonances(
-    natural_hz,
+    natural_hz: ArrayLike,
     omega0_hz: float,
     omega1_hz: float,
     *,
     kmax: int = 12,
     tolerance: float = 0.05,
-    crank_angles_deg=None,
-    forcing: "ModalForcing | None" = None,
-) -> "ResonanceReport":
+    crank_angles_deg: ArrayLike | None = None,
+    forcing: ModalForcing | None = None,
+) -> ResonanceReport:
     """Find every resonance condition (1)-(7) of Section 3 within a tolerance.
 
     Parameters

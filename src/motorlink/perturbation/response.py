@@ -946,7 +946,7 @@ def _check_overrides(res: SolvabilityResult, params: dict) -> None:
 
 
 def slow_flow_eigenvalues(res: SolvabilityResult, detuning_values: Sequence[float], *, state: str = "steady",
-                          detuning: str | None = None, parameters: dict | None = None, **search) -> list[dict]:
+                          detuning: str | None = None, parameters: dict | None = None, **search: Any) -> list[dict]:
     """Eigenvalues of the slow flow (Cartesian Jacobian) and growth rates at states of the case.
 
     ``state = "trivial"``: the state ``p = q = 0`` at each detuning (unforced cases: parametric

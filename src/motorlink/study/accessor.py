@@ -2,10 +2,14 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
+
+if TYPE_CHECKING:
+    import pandas as pd
+
 
 __all__ = ["StudyAccessor"]
 
@@ -19,32 +23,32 @@ class StudyAccessor:
     def __init__(self, ds: xr.Dataset) -> None:
         self._ds = ds
 
-    def margin_map(self, x: str | None = None, y: str | None = None, *, mode: int = 1, path: Any = None, **kw: Any) -> Any:
+    def margin_map(self, x: str | None = None, y: str | None = None, *, mode: int = 1, path: str | Path | None = None, **kw: Any) -> Any:
         """Resonance margin of ``mode`` over two grid axes (:func:`~motorlink.reports.plotting.study.plot_margin_map`)."""
         from ..reports.plotting.study import plot_margin_map
 
         return plot_margin_map(self._ds, x, y, mode=mode, path=path, **kw)
 
-    def in_band_map(self, x: str | None = None, y: str | None = None, *, mode: int = 1, path: Any = None,
+    def in_band_map(self, x: str | None = None, y: str | None = None, *, mode: int = 1, path: str | Path | None = None,
                     **kw: Any) -> Any:
         """Fraction of the cycle in the resonance band of ``mode`` over two grid axes."""
         from ..reports.plotting.study import plot_in_band_map
 
         return plot_in_band_map(self._ds, x, y, mode=mode, path=path, **kw)
 
-    def frequency_bands(self, x: str | None = None, *, path: Any = None, **kw: Any) -> Any:
+    def frequency_bands(self, x: str | None = None, *, path: str | Path | None = None, **kw: Any) -> Any:
         """Frequency bands of every mode against a grid axis (a Campbell-type picture)."""
         from ..reports.plotting.study import plot_frequency_bands
 
         return plot_frequency_bands(self._ds, x, path=path, **kw)
 
-    def histograms(self, *, path: Any = None, **kw: Any) -> Any:
+    def histograms(self, *, path: str | Path | None = None, **kw: Any) -> Any:
         """Histograms of the frequencies and margins over the samples, with percentiles."""
         from ..reports.plotting.study import plot_sample_histograms
 
         return plot_sample_histograms(self._ds, path=path, **kw)
 
-    def percentile_bands(self, x: str | None = None, *, path: Any = None, **kw: Any) -> Any:
+    def percentile_bands(self, x: str | None = None, *, path: str | Path | None = None, **kw: Any) -> Any:
         """Percentile bands over the samples of the frequencies and margins against a grid axis."""
         from ..reports.plotting.study import plot_percentile_bands
 
@@ -56,7 +60,7 @@ class StudyAccessor:
 
         return plot_study(self._ds, folder)
 
-    def failures(self) -> Any:
+    def failures(self) -> pd.DataFrame:
         """The failed and partial points as a pandas DataFrame (their coordinates, status, reason)."""
         ds = self._ds
         bad = ds["status"] >= 2

@@ -36,16 +36,25 @@ import math
 import time
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
+from ..analysis.design_modal import EPSILON_TERMS, modal_coefficients
 from ..errors import ConvergenceError, DesignError
 from ..model import MotorLinkageSystem
-from ..numeric import HarmonicBalanceDiscretization, HarmonicBalanceOptions, PeriodicProblem
+from ..numeric import (
+    HarmonicBalanceDiscretization,
+    HarmonicBalanceOptions,
+    PeriodicProblem,
+)
 from ..perturbation.frequency_factors import frequency_factors
 from ..perturbation.resonance import ModalForcing
-from ..analysis.design_modal import EPSILON_TERMS, modal_coefficients
+
+if TYPE_CHECKING:
+    from ..analysis.design_modal import ModalCoefficients
+    from ..design.specs import Design
+
 
 __all__ = [
     "QUANTITIES",
@@ -195,7 +204,7 @@ def _factor_table(n_modes: int, kmax: int) -> _FactorTable:
     return _FactorTable(np.array([f.coefficients for f in fs], dtype=float), tuple(f.expression for f in fs))
 
 
-def forcing_filter(coefficients: Any, forcing_tolerance: float) -> Callable[[Sequence[int], int], bool]:
+def forcing_filter(coefficients: ModalCoefficients, forcing_tolerance: float) -> Callable[[Sequence[int], int], bool]:
     """``forced(factor_coefficients, j)``: whether the modal forcing of a frequency factor on
     mode j (0-based) is not negligible.
 
@@ -335,7 +344,7 @@ def response_problem(r: int, N: int, H: int) -> tuple[PeriodicProblem, HarmonicB
     return problem, disc
 
 
-def response_parameters(c: Any) -> np.ndarray:
+def response_parameters(c: ModalCoefficients) -> np.ndarray:
     """The parameter vector of :func:`response_problem` for coefficients ``c`` (crank speed Ω1)."""
     L = c.linear(RESPONSE_TERMS)
     F0D = np.asarray(c.F0D) / float(c.force_scale)
@@ -345,7 +354,7 @@ def response_parameters(c: Any) -> np.ndarray:
     ])
 
 
-def damping_of(c: Any) -> np.ndarray:
+def damping_of(c: ModalCoefficients) -> np.ndarray:
     """The (r, r) damping matrix C0 of Eq. (36): the coefficients' full one (coupled modes) or diag(2ξω)."""
     D = getattr(c, "damping_matrix", None)
     return np.diag(c.damping) if D is None else np.asarray(D, float)
@@ -371,7 +380,7 @@ class _Response:
     warm-started from the previous speed.
     """
 
-    def __init__(self, system: MotorLinkageSystem, coefficients: Any, phi: np.ndarray, H: int, angle: float,
+    def __init__(self, system: MotorLinkageSystem, coefficients: ModalCoefficients, phi: np.ndarray, H: int, angle: float,
                  method: str = "auto") -> None:
         c = coefficients
         self.c = c
@@ -432,13 +441,13 @@ class _Response:
 
 
 # ------------------------------------------------------------------ one design
-def warm_up(design: Any, options: QuantityOptions) -> None:
+def warm_up(design: Design, options: QuantityOptions) -> None:
     """Build the heavy objects of a study once in this process (element models, the
     assembled CasADi Functions' code paths, the harmonic-balance Functions)."""
     evaluate_design(design, options)
 
 
-def evaluate_design(design: Any, options: QuantityOptions) -> tuple[dict[str, np.ndarray], dict[str, float], list[str]]:
+def evaluate_design(design: Design, options: QuantityOptions) -> tuple[dict[str, np.ndarray], dict[str, float], list[str]]:
     """The quantities of one design.
 
     Returns

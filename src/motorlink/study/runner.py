@@ -25,7 +25,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import TYPE_CHECKING, Any, Callable, Iterable
 
 import numpy as np
 from distributed.diagnostics.plugin import WorkerPlugin
@@ -34,6 +34,11 @@ from .. import __version__
 from ..errors import DesignError, MotorlinkError
 from .quantities import empty_values, evaluate_design, output_variables, warm_up
 from .spec import Study, load_study, lookup
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from distributed import Client, Worker
+
 
 __all__ = ["STATUS", "run", "evaluate_point", "StudyWorkerPlugin", "open_results", "results_path", "to_netcdf"]
 
@@ -95,7 +100,7 @@ class StudyWorkerPlugin(WorkerPlugin):
         key = hashlib.sha256(repr((study.base, study.options)).encode()).hexdigest()[:16]
         self.name = f"motorlink-study-{key}"
 
-    def setup(self, worker: Any = None) -> None:
+    def setup(self, worker: Worker | None = None) -> None:
         for k, v in _THREAD_ENV.items():
             os.environ.setdefault(k, v)
         try:
@@ -109,7 +114,7 @@ class StudyWorkerPlugin(WorkerPlugin):
         except MotorlinkError:
             pass  # the base design's own failure is recorded with its point
 
-    def teardown(self, worker: Any = None) -> None:
+    def teardown(self, worker: Worker | None = None) -> None:
         return None
 
 
@@ -137,7 +142,7 @@ class _Results:
             idx.append(i)
         return np.array(sorted(idx), dtype=np.int64)
 
-    def flat_dataset(self) -> Any:
+    def flat_dataset(self) -> xr.Dataset:
         import xarray as xr
 
         st = self.study
@@ -243,7 +248,7 @@ class _Store:
 
 
 # ------------------------------------------------------------------ the N-D dataset
-def _nd_dataset(flat: Any) -> Any:
+def _nd_dataset(flat: xr.Dataset) -> xr.Dataset:
     """Reshape a flat store (dims ``point``, ``mode``) into the study's dimensions."""
     import xarray as xr
 
@@ -273,7 +278,7 @@ def _nd_dataset(flat: Any) -> Any:
     return ds
 
 
-def open_results(out: str | Path) -> Any:
+def open_results(out: str | Path) -> xr.Dataset:
     """The results of a study's output folder (or a ``results.zarr`` path) as an N-D Dataset."""
     import xarray as xr
 
@@ -284,7 +289,7 @@ def open_results(out: str | Path) -> Any:
     return _nd_dataset(xr.open_zarr(path, consolidated=True).load())
 
 
-def to_netcdf(ds: Any, path: str | Path, *, overwrite: bool = False) -> Path:
+def to_netcdf(ds: xr.Dataset, path: str | Path, *, overwrite: bool = False) -> Path:
     """Write a study Dataset as NetCDF (scipy backend, NetCDF3: no compiled extras needed)."""
     path = Path(path)
     if path.exists() and not overwrite:
@@ -338,9 +343,9 @@ def _batches(idx: np.ndarray, size: int) -> list[list[int]]:
     return [idx[i : i + size].tolist() for i in range(0, len(idx), size)]
 
 
-def run(study: Study | str | Path, client: Any = None, *, out: str | Path | None = None, resume: bool = False,
+def run(study: Study | str | Path, client: Client | None = None, *, out: str | Path | None = None, resume: bool = False,
         workers: int | None = None, scheduler: str | None = None, batch_size: int | None = None,
-        progress: bool | None = None, on_batch: Callable[[int, int], None] | None = None) -> Any:
+        progress: bool | None = None, on_batch: Callable[[int, int], None] | None = None) -> xr.Dataset:
     """Run a design study and return its results as an ``xarray.Dataset``.
 
     Parameters
@@ -448,7 +453,7 @@ def run(study: Study | str | Path, client: Any = None, *, out: str | Path | None
     return ds
 
 
-def _make_client(st: Study, workers: int | None, scheduler: str | None, own: list[Any]) -> Any:
+def _make_client(st: Study, workers: int | None, scheduler: str | None, own: list[Any]) -> Client:
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -465,7 +470,7 @@ def _make_client(st: Study, workers: int | None, scheduler: str | None, own: lis
     return client
 
 
-def _distributed(client: Any, st: Study, pending: np.ndarray, size: int,
+def _distributed(client: Client, st: Study, pending: np.ndarray, size: int,
                  store_items: Callable[[list[tuple[int, dict[str, Any]]]], None]) -> None:
     from distributed import as_completed
     from distributed.scheduler import KilledWorker

@@ -12,11 +12,18 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from motorlink.reports.plotting.style import COLORS, MARKERS, new_figure, save_figure
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ...perturbation.interference import InterferenceDiagram
+    from ...perturbation.resonance import ResonanceReport
+
 
 __all__ = ["plot_interference", "plot_resonance_report"]
 
@@ -24,10 +31,10 @@ _LINE_COLORS = {"super-harmonic": COLORS[0], "primary": COLORS[1], "combination"
 
 
 def plot_interference(
-    diagram,
+    diagram: InterferenceDiagram,
     path: str | Path | None = None,
     *,
-    ax=None,
+    ax: Axes | None = None,
     fmax_hz: float | None = None,
     label_lines: bool | str = True,
 ) -> Any:
@@ -119,7 +126,8 @@ def _line_tex(name: str) -> str:
     return f"${relation_latex(name)}$"
 
 
-def plot_resonance_report(report, path: str | Path | None = None, *, ax=None, top: int = 15) -> Any:
+def plot_resonance_report(report: ResonanceReport, path: str | Path | None = None, *, ax: Axes | None = None,
+                          top: int = 15) -> Any:
     """The ``top`` highest-risk conditions of a ResonanceReport as horizontal bars.
 
     With forcing (:meth:`ResonanceReport.ranked`): the risk relative to the highest, one
