@@ -15,6 +15,7 @@ import sys
 import pytest
 
 from motorlink import cli
+from motorlink.errors import ConvergenceError
 from motorlink.progress import Progress, progress_enabled
 
 BAD_FREQUENCIES = ["check", "--frequencies", "47,abc", "--omega0", "50", "--omega1", "4.8"]
@@ -279,8 +280,8 @@ def test_analyze_shows_every_stage(monkeypatch, tmp_path, capsys):
     _as_terminal(monkeypatch)
     import motorlink.reports.analyze as an
 
-    def not_run(result, st):
-        raise RuntimeError("not run in this test")
+    def not_run(job, st):
+        raise ConvergenceError("not run in this test")  # a known failure: the stage degrades
 
     for name in list(an._STAGE_FUNCS):
         monkeypatch.setitem(an._STAGE_FUNCS, name, not_run)

@@ -156,7 +156,7 @@ def test_analysis_coefficients_and_cases(analysis1, modal1):
         assert an.full_sizes[k] > 0.0
     assert an.rotor_modes and all(modal1.frequencies_hz[m - 1] > 500 for m in an.rotor_modes)
     names = [c.case.name for c in an.cases]
-    assert names[:3] == [c.name for c in paper_cases("paper-1links", 3)]
+    assert names[:3] == [c.name for c in paper_cases(an.design, 3)]
     sup, comb, both = an.cases[:3]
     w = modal1.omega[0]
     W1, W0 = modal1.crank_speed, modal1.magnetic_frequency

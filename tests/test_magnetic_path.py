@@ -229,9 +229,9 @@ def test_report_section_on_the_magnetic_path(tmp_path):
     mag = {"off": magnetic_line_response(d)}
     for line in ("Omega0", "Omega0 - Omega1"):
         mag[line] = magnetic_line_response(d, tuned_to=(line, 1))
-    text = L._sec_magnetic(SimpleNamespace(design=d, data={"magnetic": mag}))
+    text = L._sec_magnetic(SimpleNamespace(design=d, modal=SimpleNamespace(magnetic=mag)))
     assert r"\section{The magnetic path}" in text and r"\Omega_{0}-\Omega_{1}" in text
-    assert L._sec_magnetic(SimpleNamespace(design=paper_design("1-links"), data={})) == ""
+    assert L._sec_magnetic(SimpleNamespace(design=paper_design("1-links"), modal=None)) == ""
     doc = L.latex_document(text, "magnetic path").replace(r"\usepackage{graphicx}",
                                                           r"\usepackage{graphicx,longtable,booktabs}")
     html = latex_to_html(doc, tmp_path)

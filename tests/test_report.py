@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 import sympy as sp
 
-from motorlink.errors import DesignError
+from motorlink.errors import ConvergenceError, DesignError
 from motorlink.analysis import design_modal as DM
 from motorlink.reports import analyze as A
 from motorlink.reports import latex as L
@@ -280,8 +280,8 @@ def test_symbolic_modal_oscillators_rejects_modes_out_of_range():
 
 # ------------------------------------------------------------------------------ degradation and input
 def test_a_failing_stage_is_marked_not_computed_and_the_run_continues(tmp_path, monkeypatch):
-    def boom(result, st):
-        raise RuntimeError("simulated failure of the model stage")
+    def boom(job, st):
+        raise ConvergenceError("simulated failure of the model stage")
 
     from dataclasses import replace
 

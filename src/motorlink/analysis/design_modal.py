@@ -41,13 +41,17 @@ import json
 import math
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 import sympy as sp
 
 from ..errors import DesignError
 from ..perturbation.oscillators import WeaklyNonlinearSystem
+from ..perturbation.resonance import parse_combination
+
+if TYPE_CHECKING:
+    from ..design.specs import Design, PaperData
 
 __all__ = [
     "EPSILON_TERMS",
@@ -554,30 +558,34 @@ def design_case(name: str, vectors: Sequence[Sequence[int]], source: str, type_:
     return PaperCase(name, rels, tuple(tuple(v) for v in vectors), sig, variable, source, type_)
 
 
-def paper_cases(design_name: str, n_modes: int, *, include_motor: bool = True) -> list[PaperCase]:
-    """The resonance cases Section 4 names for the paper's presets (relations on mode 1).
+def paper_cases(paper: PaperData | Design | None, n_modes: int, *, include_motor: bool = True) -> list[PaperCase]:
+    """The resonance cases the paper names for a design: its ``[paper]`` table
+    (:class:`~motorlink.design.specs.PaperData`, Section 4), nothing matched by name.
 
-    ``paper-1links`` without the motor: 10Ω1 ≈ ω1; with it also Ω0 − Ω1 ≈ ω1 and both at
-    once; ``paper-2links``: Ω0 + Ω1 ≈ ω1, 11Ω1 ≈ ω1 and both at once.  Other designs: none.
+    ``paper`` is the design or its PaperData; None (a design of one's own) gives no cases.
+    Each case ``"factor - omega_j"`` becomes a case ``"factor ≈ omega_j"`` on mode j;
+    the cases with Ω0 (the motor's magnetic terms) are left out with ``include_motor=False``;
+    two or more cases also give the multiple case of all of them at once. For
+    ``paper-1links`` with the motor: 10Ω1 ≈ ω1, Ω0 − Ω1 ≈ ω1 and both at once; without it
+    10Ω1 ≈ ω1 alone; ``paper-2links``: 11Ω1 ≈ ω1, Ω0 + Ω1 ≈ ω1 and both at once.
     """
-    n = n_modes
-    cases: list[PaperCase] = []
-    if "1links" in design_name:
-        sup = _vector(0, 10, {1: -1}, n)
-        cases.append(design_case("10*Omega1 ≈ omega1", [sup], "paper", "super-harmonic"))
-        if include_motor:
-            comb = _vector(1, -1, {1: -1}, n)
-            cases.append(design_case("Omega0 - Omega1 ≈ omega1", [comb], "paper", "combination"))
-            cases.append(design_case("10*Omega1 ≈ omega1 & Omega0 - Omega1 ≈ omega1", [sup, comb], "paper",
-                                    "multiple"))
-    elif "2links" in design_name:
-        sup = _vector(0, 11, {1: -1}, n)
-        comb = _vector(1, 1, {1: -1}, n)
-        cases.append(design_case("11*Omega1 ≈ omega1", [sup], "paper", "super-harmonic"))
-        if include_motor:
-            cases.append(design_case("Omega0 + Omega1 ≈ omega1", [comb], "paper", "combination"))
-            cases.append(design_case("11*Omega1 ≈ omega1 & Omega0 + Omega1 ≈ omega1", [sup, comb], "paper",
-                                    "multiple"))
+    data = getattr(paper, "paper", paper)
+    if data is None:
+        return []
+    kept = []
+    for relation, name in zip(data.cases, data.case_names):
+        v = parse_combination(relation, n_modes)
+        if v[0] != 0 and not include_motor:
+            continue
+        if v[0] == 0:
+            kind = "primary" if abs(v[1]) == 1 else "super-harmonic"
+        else:
+            kind = "primary" if v[1] == 0 else "combination"
+        kept.append((name, v, kind))
+    cases = [design_case(name, [v], "paper", kind) for name, v, kind in kept]
+    if len(kept) >= 2:
+        cases.append(design_case(" & ".join(name for name, _, _ in kept), [v for _, v, _ in kept], "paper",
+                                 "multiple"))
     return cases
 
 
@@ -1111,7 +1119,7 @@ def paper_resonance_analysis(
                               crank_angles_deg=np.degrees(th))
     frozen = check_resonances(ms.frequencies_hz[:n_check], W0, W1, kmax=N, tolerance=tolerance)
     if cases is None:
-        cs = paper_cases(d.name, n_check, include_motor=system.include_motor)
+        cs = paper_cases(d.paper, n_check, include_motor=system.include_motor)
         known = set()
         for pc in cs:
             for v in pc.vectors:

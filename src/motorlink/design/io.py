@@ -16,6 +16,7 @@ Layout of a design file (every quantity may carry a unit, e.g. ``"210 mm"``)::
     [operating]        # crank_speed, magnetic_frequency (optional)
     [mesh]             # crank, coupler, rocker
     [options]          # eccentricity_order, damping_kind, damping_ratio, fourier_terms, include_motor, rocker_root_curvature
+    [paper]            # optional: natural_frequencies, cases the paper publishes for this design (PaperData)
 
 :func:`design_from_dict` reports *every* problem at once in one
 :class:`~motorlink.errors.DesignError` (``.problems``): unknown keys (with a "did you
@@ -37,6 +38,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import DesignError
+from ..files import write_new_file
 from .specs import (
     BraidedComposite,
     Design,
@@ -49,6 +51,7 @@ from .specs import (
     MotorSpec,
     OperatingPoint,
     Options,
+    PaperData,
     ShaftSpec,
     EccentricitySpec,
 )
@@ -59,7 +62,7 @@ __all__ = ["design_from_dict", "design_to_dict", "load_design", "save_design", "
 _HINT = "fix the fields named above; units may be written, e.g. '210 mm', '288 rpm', '30 deg'"
 
 # Field kinds: a dimension name (a quantity), or "int", "str", "bool", "fractions" (4 numbers),
-# or a nested table given as a dict.
+# "frequencies" (a list of frequencies), "strings" (a list of strings), or a nested table given as a dict.
 FIBRE = {
     "name": "str",
     "longitudinal_modulus": "pressure",
@@ -137,6 +140,7 @@ OPTIONS = {
     "include_motor": "bool",
     "rocker_root_curvature": "str",
 }
+PAPER = {"natural_frequencies": "frequencies", "cases": "strings"}
 SCHEMA: dict[str, Any] = {
     "name": "str",
     "description": "str",
@@ -147,6 +151,7 @@ SCHEMA: dict[str, Any] = {
     "operating": OPERATING,
     "mesh": MESH,
     "options": OPTIONS,
+    "paper": PAPER,
 }
 _REQUIRED = {"links.crank.length", "links.coupler.length", "links.rocker.length", "linkage.frame_length"}
 _REQUIRED_TABLES = {"links", "links.crank", "links.coupler", "links.rocker", "linkage"}
@@ -186,6 +191,15 @@ def _convert(kind: str, value: Any, path: str, col: _Collector) -> Any:
             if not isinstance(value, (list, tuple)):
                 raise DesignError(f"{path} = {value!r}: must be a list of four numbers, got type {type(value).__name__}")
             return tuple(to_si(v, "dimensionless", f"{path}[{i}]") for i, v in enumerate(value))
+        if kind in ("frequencies", "strings"):
+            if not isinstance(value, (list, tuple)):
+                raise DesignError(f"{path} = {value!r}: must be a list, got type {type(value).__name__}")
+            if kind == "strings":
+                bad = [i for i, v in enumerate(value) if not isinstance(v, str)]
+                if bad:
+                    raise DesignError(f"{path}[{bad[0]}] = {value[bad[0]]!r}: must be a string")
+                return tuple(value)
+            return tuple(to_si(v, "frequency", f"{path}[{i}]") for i, v in enumerate(value))
         return to_si(value, kind, path)
     except DesignError as exc:  # UnitError is a DesignError
         col.add(path, exc.problems[0])
@@ -329,6 +343,7 @@ def design_from_dict(data: Mapping[str, Any], *, name: str | None = None) -> Des
         "operating": OperatingPoint(**top.get("operating", {})),
         "mesh": Mesh(**top.get("mesh", {})),
         "options": Options(**top.get("options", {})),
+        "paper": PaperData(**top["paper"]) if "paper" in top else None,
     }
     # Design.problems() on an unvalidated instance, so that its whole-design checks are merged
     # with ours before anything raises.
@@ -379,7 +394,7 @@ def load_design(name_or_path: str | Path) -> Design:
     DesignError
         Unknown preset / missing file, invalid TOML, or an invalid design (all problems).
     """
-    from . import presets
+    from . import presets  # presets are parsed by this module (presets imports io): the one call back up
 
     text = str(name_or_path)
     if isinstance(name_or_path, str) and text in presets.PRESETS:
@@ -406,6 +421,10 @@ def load_design(name_or_path: str | Path) -> Design:
 def _value_out(kind: str, value: Any) -> Any:
     if kind in ("int", "str", "bool"):
         return value
+    if kind == "strings":
+        return list(value)
+    if kind == "frequencies":
+        return [format_quantity(v, "frequency") for v in value]
     if kind == "fractions":
         return [float(v) for v in value]
     if kind == "dimensionless":
@@ -463,6 +482,7 @@ def design_to_dict(design: Design) -> dict[str, Any]:
         "operating": _spec_dict(design.operating, OPERATING),
         "mesh": _spec_dict(design.mesh, MESH),
         "options": _spec_dict(design.options, OPTIONS),
+        **({"paper": _spec_dict(design.paper, PAPER)} if design.paper is not None else {}),
     }
 
 
@@ -528,6 +548,4 @@ def save_design(design: Design, path: str | Path, *, overwrite: bool = False) ->
     OutputError
         ``path`` exists and ``overwrite`` is False, is a folder, or cannot be written.
     """
-    from ..reports.output_folder import write_new_file
-
     return write_new_file(path, dumps_design(design), force=overwrite, what="design file")

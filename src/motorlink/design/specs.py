@@ -18,6 +18,7 @@ constants), ``symbolic`` (element models) and ``model`` (the 24-DOF system).
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from dataclasses import dataclass, field, fields, replace
 from typing import Literal
@@ -35,6 +36,7 @@ __all__ = [
     "OperatingPoint",
     "Mesh",
     "Options",
+    "PaperData",
     "Design",
     "DesignWarning",
     "PLAUSIBLE",
@@ -627,9 +629,66 @@ class Options:
         return p
 
 
+#: A resonance relation of the paper's form "factor - omega_j" (Eq. 37), e.g. "10*Omega1 - omega1".
+_TERM = r"(?:\d+\s*\*\s*)?(?:Omega[01]|omega[1-9]\d*)"
+_RELATION = re.compile(rf"^\s*[+-]?\s*{_TERM}(?:\s*[+-]\s*{_TERM})*\s*-\s*omega[1-9]\d*\s*$")
+
+
+@dataclass(frozen=True)
+class PaperData:
+    """What the paper publishes for one of its examples (a ``[paper]`` table of a design file).
+
+    The main job (``motorlink analyze``) sets these beside its own results; nothing is
+    matched by the design's name: a design without a ``[paper]`` table has no paper data.
+
+    Attributes
+    ----------
+    natural_frequencies : the published natural frequencies [Hz], lowest first (Section 4;
+        54 Hz for the 2-links, NOTES.md item 15).
+    cases : the resonance cases Section 4 names, each a relation ``"factor - omega_j"`` that
+        is nearly zero (Eq. 37), e.g. ``"10*Omega1 - omega1"``, ``"Omega0 - Omega1 - omega1"``.
+    """
+
+    natural_frequencies: tuple[float, ...] = ()
+    cases: tuple[str, ...] = ()
+
+    def problems(self, prefix: str = "paper") -> list[str]:
+        """Problems of the published data (frequencies and cases); empty when valid."""
+        p: list[str] = []
+        f = self.natural_frequencies
+        if not isinstance(f, tuple) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in f):
+            p.append(f"{prefix}.natural_frequencies = {f!r}: must be a list of frequencies, e.g. [\"47 Hz\", \"153 Hz\"]")
+        else:
+            for i, x in enumerate(f):
+                if not (math.isfinite(x) and x > 0):
+                    p.append(f"{prefix}.natural_frequencies[{i}] = {x!r}: must be a positive frequency [Hz]")
+            if all(math.isfinite(x) and x > 0 for x in f) and any(b < a for a, b in zip(f, f[1:])):
+                p.append(f"{prefix}.natural_frequencies = {list(f)!r}: must be in increasing order (mode 1 first)")
+        if not isinstance(self.cases, tuple):
+            p.append(f"{prefix}.cases = {self.cases!r}: must be a list of relations such as \"10*Omega1 - omega1\"")
+            return p
+        for i, c in enumerate(self.cases):
+            if not isinstance(c, str) or not _RELATION.match(c):
+                p.append(f"{prefix}.cases[{i}] = {c!r}: must be a relation \"factor - omega_j\" of Eq. (37) over "
+                         "Omega0, Omega1, omega1..omegaN with integer factors, e.g. \"10*Omega1 - omega1\" or "
+                         "\"Omega0 - Omega1 - omega1\"")
+        if len(set(self.cases)) != len(self.cases):
+            p.append(f"{prefix}.cases = {list(self.cases)!r}: a case is listed twice")
+        return p
+
+    @property
+    def case_names(self) -> tuple[str, ...]:
+        """The cases as ``"factor ≈ omega_j"`` (``"10*Omega1 ≈ omega1"``), the names the design's
+        multiple-scales analysis gives them."""
+        return tuple(re.sub(r"\s*-\s*(omega\d+)\s*$", r" ≈ \1", c.strip()) for c in self.cases)
+
+
 @dataclass(frozen=True)
 class Design:
     """A complete motor–linkage design; validated as a whole on construction.
+
+    ``paper`` holds what the paper publishes for this design (:class:`PaperData`; the
+    presets' ``[paper]`` table), None for a design of one's own.
 
     Raises
     ------
@@ -645,6 +704,7 @@ class Design:
     mesh: Mesh = field(default_factory=Mesh)
     options: Options = field(default_factory=Options)
     description: str = ""
+    paper: PaperData | None = None
 
     def __post_init__(self) -> None:
         problems = self.problems()
@@ -665,6 +725,7 @@ class Design:
             + self.operating.problems("operating")
             + self.mesh.problems("mesh")
             + self.options.problems("options")
+            + (self.paper.problems("paper") if self.paper is not None else [])
         )
         p += _linkage_geometry_problems(self.linkage)
         p += _plausibility_problems(self)

@@ -1,29 +1,23 @@
 """What the command line and the report share about a design.
 
 ``element_data`` are the element models of Section 2.1-2.2 and the Appendix evaluated for a
-design (``motorlink elements``); ``design_resonance_report`` is the resonance check of Eq. (37)
-over the crank cycle from the model's ω_r(φ1) (``motorlink check``, ``analyze``, ``mms``).
+design (``motorlink elements``); ``design_resonance_report`` (from
+:mod:`motorlink.analysis.resonance_check`) is the resonance check of Eq. (37) over the crank
+cycle from the model's ω_r(φ1) (``motorlink check``, ``analyze``, ``mms``).
 It only reads results; nothing upstream imports it. The text of these commands is printed by
 :mod:`motorlink.cli.commands`.
 """
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
 
+from ..analysis.resonance_check import CHECK_ANGLE_STEP_DEG, CHECK_MODES, design_resonance_report, off_resonance_cases
 from ..design.specs import Design
 
 __all__ = ["element_data", "design_frequency_bands", "design_resonance_report",
            "CHECK_ANGLE_STEP_DEG", "CHECK_MODES", "off_resonance_cases", "design_mms_analysis"]
-
-#: Crank-angle step of the resonance check over the cycle, the same in `check`, `analyze`
-#: (full and --quick) and `mms`, so that every command reports the same conditions.
-CHECK_ANGLE_STEP_DEG = 5.0
-#: Modes compared with the frequency factors (the modes of the modal equations, Eq. 36).
-CHECK_MODES = 3
-
 
 def element_data(design: Design) -> dict:
     """The element models of ``design`` as JSON-ready numbers (``motorlink elements --json``):
@@ -76,50 +70,6 @@ def design_frequency_bands(design: Design, *, angles_deg: Sequence[float], count
     return np.asarray(sweep.frequencies_hz)
 
 
-def design_resonance_report(design: Design, *, kmax: int | None = None, tolerance: float = 0.05,
-                            angle_step_deg: float = CHECK_ANGLE_STEP_DEG, count: int = CHECK_MODES,
-                            omega0_hz: float | None = None, omega1_hz: float | None = None):
-    """The resonance check of Eq. (37) of a design over its crank cycle, ranked by risk.
-
-    The natural frequencies come from the model at every ``angle_step_deg`` of the cycle;
-    the modal forcing (``F0Dk``, ``K012/K013``, ``K0eps``, damping) from its modal equations
-    (Eq. 36) at crank angle 0. Every command that checks a design calls this, so that they
-    report the same numbers.
-    """
-    from ..model import build_system
-    from ..perturbation.resonance import ModalForcing, check_resonances
-
-    system = build_system(design)
-    count = min(int(count), system.dofmap.n_independent)
-    angles = np.arange(0.0, 360.0, float(angle_step_deg))
-    sweep = system.sweep(np.radians(angles), count)
-    modal = system.modal(count, angle=0.0, matrices="frozen")
-    w0 = design.magnetic_frequency / (2 * math.pi) if omega0_hz is None else omega0_hz
-    w1 = design.operating.crank_speed / (2 * math.pi) if omega1_hz is None else omega1_hz
-    N = design.options.fourier_terms if kmax is None else kmax
-    return check_resonances(np.asarray(sweep.frequencies_hz)[:, :count], w0, w1, kmax=N, tolerance=tolerance,
-                            crank_angles_deg=angles, forcing=ModalForcing.from_modal(modal))
-
-
-def off_resonance_cases(report, cases: Sequence[str], natural_hz_at_0: Sequence[float]) -> list[dict]:
-    """The named cases (e.g. the paper's) that the check over the cycle does not find: not near
-    resonance at the operating speed. Each ``{"expression", "detuning_hz", "relative_detuning"}``
-    at crank angle 0."""
-    from ..perturbation.resonance import parse_combination
-
-    out = []
-    n = report.n_modes
-    base = np.concatenate([[report.omega0_hz, report.omega1_hz], np.asarray(natural_hz_at_0, float)[:n]])
-    for e in cases:
-        if report.find(e) is not None:
-            continue
-        v = np.asarray(parse_combination(e, n), float)
-        j = int(np.nonzero(v[2:] < 0)[0][0]) if np.any(v[2:] < 0) else int(np.nonzero(v[2:])[0][0])
-        sigma = float(v @ base[: len(v)])
-        out.append({"expression": e, "detuning_hz": sigma, "relative_detuning": sigma / float(base[2 + j])})
-    return out
-
-
 def design_mms_analysis(design: Design, case: str | None = None):
     """``motorlink mms DESIGN [--case REL]``: the multiple-scales analysis of the design's Eq. (36)
     (:func:`motorlink.analysis.design_modal.paper_resonance_analysis`), of the one case ``case``
@@ -150,24 +100,3 @@ def _ranked(analysis, design: Design):
     (the same conditions, ranked by risk with the same numbers as ``check`` and ``analyze``)."""
     analysis.report = design_resonance_report(design, tolerance=analysis.tolerance)
     return analysis
-
-
-def case_is_off_resonance(result, case) -> bool:
-    """Whether a case of an analysis run (:class:`~motorlink.reports.analyze.ResonanceCaseResult`)
-    is not near resonance at the operating speed: one of its relations is not found by the
-    check over the crank cycle (it holds at no crank angle within the tolerance)."""
-    from ..perturbation.resonance import format_relation
-
-    rep = result.data.get("resonance")
-    if rep is None:
-        return False
-    paper = getattr(case, "paper", None)
-    vectors = list(paper.case.vectors) if paper is not None else ([case.coefficients] if case.coefficients else [])
-    n = rep.n_modes
-    for v in vectors:
-        v = tuple(v)
-        if any(v[2 + n:]):  # a relation on modes the check does not cover: cannot say
-            return False
-        if rep.find(format_relation(v[: 2 + n])) is None:
-            return True
-    return False

@@ -19,7 +19,6 @@ from ...design.specs import Design
 from ...errors import DesignError
 from ...limits import check_kmax
 from ...perturbation.resonance import ResonanceReport, check_resonances
-from ...reports.analyze import PAPER_CASES, _paper_key
 from ...reports.summary import CHECK_ANGLE_STEP_DEG, CHECK_MODES, design_resonance_report, off_resonance_cases
 from ..common import check_csv, load, parse_floats, write_table
 from ..tables import check_rows
@@ -28,9 +27,8 @@ __all__ = ["check", "check_report", "check_command"]
 
 
 def _paper_cases(design: Design) -> tuple[str, ...]:
-    """The resonance cases the paper names for ``design`` (Section 4), none for other designs."""
-    key = _paper_key(design)
-    return tuple(PAPER_CASES[key]) if key else ()
+    """The resonance cases the paper names for ``design`` (its ``[paper]`` table), none without one."""
+    return tuple(design.paper.cases) if design.paper is not None else ()
 
 
 def check_report(design: str | Design | None, *, frequencies: Sequence[float] | None = None,

@@ -20,7 +20,7 @@ from .document import (build_report, compile_pdf, design_mms_latex, find_latex, 
 from .format import (LINE_WIDTH, case_title_latex, family_latex, fit_math, latex_escape, load_template,
                      markdown_to_latex, math_display, visible_width)
 from .sections.assumptions import KEY_ASSUMPTIONS, read_assumptions
-from .sections.magnetic import _sec_magnetic
+from .sections.magnetic import _sec_magnetic as _sec_magnetic  # the tests render this one section
 from .sections.resonance import RANKED_TOP
 
 __all__ = [

@@ -5,14 +5,16 @@ becomes a ``\\notcomputed{...}`` box (defined in ``templates/preamble.tex``).
 """
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import sympy as sp
 
 from .format import fit_math, latex_escape, visible_width
 
 __all__: list[str] = []
+
 
 def _notcomputed(reason: str) -> str:
     return r"\notcomputed{" + latex_escape(reason) + "}\n"

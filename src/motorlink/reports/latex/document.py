@@ -18,14 +18,7 @@ from typing import Any
 
 import sympy as sp
 
-from .format import (
-    _normalised,
-    _round_floats,
-    case_title_latex,
-    latex_escape,
-    load_template,
-    math_display,
-)
+from .format import _normalised, _round_floats, case_title_latex, latex_escape, load_template, math_display
 from .sections.assumptions import _sec_assumptions
 from .sections.design import _sec_design
 from .sections.elements import _sec_elements

@@ -13,8 +13,9 @@ import math
 import re
 import string
 import unicodedata
+from collections.abc import Sequence
 from importlib import resources
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -121,7 +122,7 @@ def _markdown_table(rows: list[str]) -> str:
     while head and not head[-1]:
         head = head[:-1]
     n = max(len(head), 1)
-    fmt = lambda r: " & ".join(_markdown_inline(c) for c in (r + [""] * n)[:n]) + r" \\"  # noqa: E731
+    fmt = lambda r: " & ".join(_markdown_inline(c) for c in (r + [""] * n)[:n]) + r" \\"
     col = f"p{{{10.6 / n:.2f}cm}}"  # wrapping columns that fit the cell of the assumptions table
     return ("{\\begin{tabular}{@{}" + col * n + "@{}}\\toprule " + fmt(head) + " \\midrule "
             + " ".join(fmt(r) for r in body) + " \\bottomrule\\end{tabular}}")
@@ -238,7 +239,7 @@ def _terms_latex(expr: Any, names: dict | None) -> list[str]:
         # the printer's order, so that the split lines read like sympy.latex(expr)
         try:
             terms = expr.as_ordered_terms()
-        except Exception:  # noqa: BLE001
+        except Exception:
             pass
     return [sp.latex(t, symbol_names=names or {}) for t in terms]
 
@@ -320,7 +321,7 @@ def _round_floats(e: Any, digits: int = 4) -> Any:
         rep = {f: sp.Float(f, digits) for f in e.atoms(sp.Float)}
         rep.update({r: sp.Float(r, digits) for r in e.atoms(sp.Rational) if abs(r.q) > 1000})
         return e.xreplace(rep)
-    except Exception:  # noqa: BLE001
+    except Exception:
         return e
 
 
@@ -346,7 +347,7 @@ def _real_form(e: Any) -> Any:
             return e2
         if sp.count_ops(e2) <= sp.count_ops(e):
             return e2
-    except Exception:  # noqa: BLE001
+    except Exception:
         pass
     return e
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from .style import COLORS, MARKERS, STABLE, UNSTABLE, new_figure, save_figure
 
-__all__ = ["plot_mms_response", "plot_branches", "annotate_frc", "coupler_midpoint_mm_per_modal_unit"]
+__all__ = ["plot_mms_response", "plot_branches", "annotate_frc", "plot_case_response"]
 
 
 def _segments(x: np.ndarray, y: np.ndarray, stable: np.ndarray):
@@ -155,39 +155,61 @@ def plot_mms_response(resp: Any, path: str | Path | None = None, *, axis: str = 
     return fig, ax
 
 
-def coupler_midpoint_mm_per_modal_unit(result: Any, mode: int) -> float | None:
-    """Transverse deflection [mm] of the coupler midpoint per unit modal amplitude of ``mode``
-    (the mass-normalised mode shape at crank angle 0), or None when the run has no modes."""
-    from ..analyze import _coupler_midpoint
-
-    try:
-        system = result.data["systems"]["with_motor"]
-        shape = np.asarray(result.data["sweeps"]["with_motor"].shapes[0])[:, mode - 1]
-    except (KeyError, IndexError, AttributeError):
-        return None
-    w, _ = _coupler_midpoint(system, shape[None, :], 0.0)
-    v = abs(float(w[0])) * 1e3
-    return v if v > 0 else None
-
-
-def annotate_frc(ax: Any, case: Any, result: Any, relation_tex: str) -> None:
+def annotate_frc(ax: Any, case: Any, relation_tex: str, design_name: str = "") -> None:
     """Labels of a report FR curve: typeset relation, modal amplitude with the coupler-midpoint
-    amplitude in mm on a second axis, and a note when the curve is linear (no fold)."""
+    amplitude in mm on a second axis (``case.coupler_mm_per_modal_unit``), and a note when the
+    curve is linear (no fold) or the case is not near resonance at the operating speed."""
     mode = case.modes[0] if case.modes else 1
     ax.set_xlabel(f"detuning $\\sigma/2\\pi$ [Hz]   (${relation_tex} = \\varepsilon\\sigma$)")
     ax.set_ylabel(f"modal amplitude $\\eta_{{{mode}}}$ (mass-normalised)")
-    mm = coupler_midpoint_mm_per_modal_unit(result, mode)
+    mm = case.coupler_mm_per_modal_unit
     if mm is not None:
         sec = ax.secondary_yaxis("right", functions=(lambda a: a * mm, lambda y: y / mm))
         sec.set_ylabel("coupler midpoint, transverse [mm]")
     folds = [p for p in getattr(case.numeric, "special_points", ()) or () if getattr(p, "kind", "") == "fold"]
     unstable = case.response is not None and not bool(np.all(case.response["stable"]))
     linear = not folds and not unstable
-    from ..summary import case_is_off_resonance
-
-    off = case_is_off_resonance(result, case)
-    notes = (["not near resonance at the operating speed: curve at the crank speed where it would hold"] if off else [])
+    notes = (["not near resonance at the operating speed: curve at the crank speed where it would hold"]
+             if case.off_resonance else [])
     notes += ["linear at this forcing: single-valued, no fold"] if linear else []
-    ax.set_title(f"{result.design.name}: {case.type} resonance ${relation_tex} \\approx 0$"
+    ax.set_title((f"{design_name}: " if design_name else "") + f"{case.type} resonance ${relation_tex} \\approx 0$"
                  + "".join("\n" + n for n in notes), fontsize=8.5)
     ax.legend(loc="upper left", fontsize=7)
+
+
+def plot_case_response(case: Any, modal: Any, path: Any = None, *, design_name: str = "") -> Any:
+    """The frequency response of a main-job case (:class:`~motorlink.analysis.main_job.ResonanceCaseResult`):
+    multiple scales (stable solid, unstable dashed), its backbone, the numerical points
+    (harmonic balance or collocation, with their special points) and the backbone of the
+    numerical continuation; detuning from ``case.response_center``."""
+    from ...analysis.main_job.response import numeric_curve
+    from ...perturbation.resonance import relation_latex
+
+    fig, ax = new_figure(height=3.2)
+    omega = case.response_center
+    if case.response is not None:
+        s_hz = case.response["sigma"] / (2 * np.pi)
+        amp = case.response["amplitude"]
+        for j, m in enumerate(case.modes):
+            ax.plot(s_hz, np.where(case.response["stable"], amp[:, j], np.nan), color=COLORS[j],
+                    label=f"multiple scales, η{m}", **STABLE)
+            ax.plot(s_hz, np.where(~case.response["stable"], amp[:, j], np.nan), color=COLORS[j], **UNSTABLE)
+    if case.backbone is not None:
+        ax.plot(case.backbone["sigma"] / (2 * np.pi), case.backbone["amplitude"], color="0.3", linestyle=":",
+                linewidth=1.2, label="backbone (multiple scales)")
+    if case.numeric is not None and len(case.numeric):
+        s_num, a_num, stab, label = numeric_curve(case, modal)
+        if case.numeric_pfr is None:
+            for sp_ in case.numeric.special_points:
+                if sp_.kind in MARKERS:
+                    ax.plot([(sp_.parameter - omega) / (2 * np.pi)], [sp_.first_harmonic[0]], **MARKERS[sp_.kind])
+        ax.plot(s_num, np.where(stab, a_num, np.nan), color=COLORS[1], marker="o", markersize=2.5,
+                linestyle="none", label=f"{label} (stable)")
+        if np.any(~stab):
+            ax.plot(s_num, np.where(~stab, a_num, np.nan), color=COLORS[1], marker="x", markersize=3,
+                    linestyle="none", label=f"{label} (unstable)")
+    annotate_frc(ax, case, relation_latex(case.expression.split(" & ")[0].replace(" ≈ omega", " - omega")),
+                 design_name)
+    if path is not None:
+        save_figure(fig, path)
+    return fig

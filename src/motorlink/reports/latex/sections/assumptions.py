@@ -6,15 +6,11 @@ import re
 from pathlib import Path
 from typing import Any
 
-from ..blocks import (
-    _longtable,
-)
-from ..format import (
-    latex_escape,
-    markdown_to_latex,
-)
+from ..blocks import _longtable
+from ..format import latex_escape, markdown_to_latex
 
 __all__: list[str] = []
+
 
 def read_assumptions(root: str | Path | None = None) -> tuple[list[dict[str, str]], str]:
     """Entries of ``docs/assumptions.md`` (or, before the lead merged them,

@@ -4,15 +4,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..blocks import (
-    _longtable,
-)
-from ..format import (
-    latex_escape,
-)
+from ..blocks import _longtable
+from ..format import latex_escape
 from .assumptions import KEY_ASSUMPTIONS
 
 __all__: list[str] = []
+
 
 def _sec_design(result: Any) -> str:
     d = result.design
@@ -62,5 +59,5 @@ def _sec_design(result: Any) -> str:
     out.append(_longtable("L{5.2cm}lrL{6.8cm}", ["stage", "status", "s", "result / reason"], srows,
                           size=r"\footnotesize"))
     out.append(f"Analysis run time {result.seconds:.1f} s before the report ({'quick settings: ' if result.quick else 'full settings: '}"
-               f"crank angles every {result.headline['settings']['crank_angle_step_deg']:g} deg).")
+               f"crank angles every {result.settings.angle_step_deg:g} deg).")
     return "\n".join(out) + "\n"

@@ -4,26 +4,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..blocks import (
-    _entries_table,
-    _longtable,
-    _stage_box,
-)
-from ..format import (
-    _file,
-    _fmt,
-    latex_escape,
-    math_display,
-)
+from ..blocks import _entries_table, _longtable, _stage_box
+from ..format import _file, _fmt, latex_escape, math_display
 
 __all__: list[str] = []
+
 
 def _sec_elements(result: Any) -> str:
     out = [r"\section{Element models derived by SymPy}\label{sec:elements}"]
     box = _stage_box(result, "elements")
     if box:
         return out[0] + "\n" + box
-    em = result.data["elements"]
+    em = result.elements.models
     S = em.sympy
     out.append(f"The energies are written with the paper's shape functions and integrated exactly by SymPy "
                f"(eccentricity series order {em.order}, MMF space harmonic $P={em.mmf_pole_pairs}$); Lagrange's "
@@ -70,7 +62,7 @@ def _sec_elements(result: Any) -> str:
         if key in S:
             out.append(_entries_table(S[key], tex, caption=cap))
     # numbers
-    nums = result.data.get("element_numbers", {})
+    nums = result.elements.motor_numbers
     if nums:
         out.append(r"\paragraph{With the design's numbers.} Motor element (SI units):")
         for key, tex in (("m1", r"\overline{\mathbf m}_1"), ("k1", r"\overline{\mathbf k}_1"),
@@ -78,7 +70,7 @@ def _sec_elements(result: Any) -> str:
             A = nums[key]
             body = r" \\ ".join(" & ".join(_fmt(x)[1:-1] if x != 0 else "0" for x in row) for row in A)
             out.append(rf"\[ {tex} = \left[\begin{{array}}{{rrrr}}{body}\end{{array}}\right] \]")
-    beams = result.data.get("beam_numbers", {})
+    beams = result.elements.beam_numbers
     if beams:
         rows = [(latex_escape(k), _fmt(le * 1e3), _fmt(mb[0, 0]), _fmt(kb[0, 0]), _fmt(kb[1, 1]))
                 for k, (le, mb, kb) in beams.items()]

@@ -5,19 +5,15 @@ from __future__ import annotations
 from typing import Any
 
 from ....perturbation.resonance import relation_latex
-from ..blocks import (
-    _longtable,
-)
-from ..format import (
-    _fmt,
-    latex_escape,
-)
+from ..blocks import _longtable
+from ..format import _fmt, latex_escape
 
 __all__: list[str] = []
 
+
 def _sec_magnetic(result: Any) -> str:
     """The magnetic path (eccentricity / unbalance), when the design has one (issue 11)."""
-    mag = result.data.get("magnetic")
+    mag = result.modal.magnetic if result.modal is not None else None
     if not mag:
         return ""
 

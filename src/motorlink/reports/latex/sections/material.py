@@ -6,17 +6,11 @@ from typing import Any
 
 import numpy as np
 
-from ..blocks import (
-    _figure,
-    _longtable,
-    _stage_box,
-)
-from ..format import (
-    _fmt,
-    latex_escape,
-)
+from ..blocks import _figure, _longtable, _stage_box
+from ..format import _fmt, latex_escape
 
 __all__: list[str] = []
+
 
 def _sec_material(result: Any) -> str:
     out = [r"\section{Effective braided-composite properties}\label{sec:material}"]
@@ -28,13 +22,13 @@ def _sec_material(result: Any) -> str:
                r"yarn directions ($\pm\alpha$, $\pm\beta$) and averaged (cf.\ Eq.~11--14). The beam uses "
                r"$E_x = 1/\bar S_{11}$, $EA$, $EI$ with $I=bh^3/12$ and $\rho A$.")
     rows = []
-    for r in result.data["material_rows"]:
+    for r in result.material.rows:
         rows.append((latex_escape(r["link"]), _fmt(r["E_x_gpa"]), _fmt(r["G_xz_gpa"]), _fmt(r["density_kg_m3"], 5),
                      _fmt(r["EA_n"]), _fmt(r["EI_nm2"]), _fmt(r["rhoA_kg_m"])))
     out.append(_longtable("lrrrrrr", ["link", r"$E_x$ [GPa]", r"$G_{xz}$ [GPa]", r"$\rho$ [kg/m$^3$]", r"$EA$ [N]",
                                        r"$EI$ [N\,m$^2$]", r"$\rho A$ [kg/m]"], rows,
                           caption="Effective properties of the links.", label="tab:material"))
-    eff = next(iter(result.data["material"].values()))
+    eff = next(iter(result.material.materials.values()))
     C = np.asarray(eff.stiffness) / 1e9
     body = r" \\ ".join(" & ".join(f"{x:.3f}" if abs(x) > 1e-9 * np.abs(C).max() else "0" for x in row) for row in C)
     out.append(r"The averaged stiffness of the first link [GPa] (Voigt order $x,y,z,yz,xz,xy$):")

@@ -5,27 +5,18 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..blocks import (
-    _figure,
-    _longtable,
-    _stage_box,
-)
-from ..format import (
-    LINE_WIDTH,
-    _fmt,
-    latex_escape,
-    load_template,
-    visible_width,
-)
+from ..blocks import _figure, _longtable, _stage_box
+from ..format import LINE_WIDTH, _fmt, latex_escape, load_template, visible_width
 
 __all__: list[str] = []
+
 
 def _sec_modal(result: Any) -> str:
     box = _stage_box(result, "modal")
     if box:
         return r"\section{Modal equations}" + "\n" + box
     d = result.design
-    modal = result.data["modal"]
+    modal = result.modal.modal
     text = load_template("modal.tex").substitute(angle=f"{math.degrees(modal.angle):.0f}",
                                                  damping=f"{d.options.damping_ratio:g}",
                                                  damping_kind=latex_escape(d.options.damping_kind),

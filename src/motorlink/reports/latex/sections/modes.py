@@ -6,21 +6,15 @@ from typing import Any
 
 import numpy as np
 
-from ..blocks import (
-    _figure,
-    _longtable,
-    _stage_box,
-)
-from ..format import (
-    _fmt,
-    load_template,
-)
+from ..blocks import _figure, _longtable, _stage_box
+from ..format import _fmt, load_template
 
 __all__: list[str] = []
 
+
 def _sec_assembly(result: Any) -> str:
     d = result.design
-    systems = result.data.get("systems")
+    systems = result.modes.systems if result.modes is not None else None
     if not systems:
         return r"\section{The assembled system}" + "\n" + (_stage_box(result, "modes") or "")
     s = systems["with_motor"]
@@ -51,13 +45,14 @@ def _sec_modes(result: Any) -> str:
     box = _stage_box(result, "modes")
     if box:
         return out[0] + "\n" + box
-    sw = result.data["sweeps"]
+    sw = result.modes.sweeps
+    head = result.modes.to_dict()
     out.append(r"The generalised eigenproblem is solved at every crank angle (paper note~18): with the motor, "
                r"for the coupled rotor--linkage operator with the rotor angle free (mass "
                r"$\begin{bmatrix}\mathbf M&\mathbf m\\\mathbf m^{\mathrm T}&J\end{bmatrix}$, "
                r"stiffness $\mathrm{diag}(\mathbf K,0)$; its elastic modes lie at or above those of an ideal "
                r"drive, paper note~19), and for the linkage alone driven at constant speed.")
-    rm = result.headline.get("rigid_mode")
+    rm = head.get("rigid_mode")
     if rm:
         out.append(r"The rigid rotation of rotor and mechanism is a mode of zero frequency with no damping ratio "
                    r"(zero stiffness): its speed perturbations decay at " + _fmt(rm["decay_rate_per_s"][0]) + "--"
@@ -68,7 +63,7 @@ def _sec_modes(result: Any) -> str:
                    + f"{100 * rm['reflected_inertia_fraction'][0]:.0f}--{100 * rm['reflected_inertia_fraction'][1]:.0f}"
                    + r"\,\% of $J_0$); the mean slip is $s$ = " + _fmt(rm["slip"]) + " (no external load).")
     rows = []
-    fr = result.headline["frequencies_hz"]
+    fr = head["frequencies_hz"]
     for r in range(sw["with_motor"].count):
         a = fr["with_motor"][f"mode{r + 1}"]
         b = fr["without_motor"].get(f"mode{r + 1}", {})

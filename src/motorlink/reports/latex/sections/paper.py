@@ -5,23 +5,20 @@ from __future__ import annotations
 from typing import Any
 
 from ....perturbation.resonance import relation_latex
-from ..blocks import (
-    _longtable,
-    _stage_box,
-)
+from ..blocks import _longtable, _stage_box
 
 __all__: list[str] = []
 
-def _sec_paper(result: Any) -> str:
-    from ...analyze import PAPER_FREQUENCIES_HZ
 
+def _sec_paper(result: Any) -> str:
     out = [r"\section{The paper's numbers beside ours}\label{sec:paper}"]
-    key = result.paper_key
-    fr = result.headline.get("frequencies_hz")
-    if not key:
-        out.append("This design is not one of the paper's examples; the published numbers do not apply.")
+    paper = result.paper
+    fr = result.modes.to_dict()["frequencies_hz"] if result.modes is not None else None
+    if paper is None or not paper.natural_frequencies:
+        out.append("This design has no \\texttt{[paper]} table: it is not one of the paper's examples, and the "
+                   "published numbers do not apply.")
         return "\n".join(out) + "\n"
-    pub = PAPER_FREQUENCIES_HZ[key]
+    pub = paper.natural_frequencies
     if not fr:
         return "\n".join(out) + "\n" + (_stage_box(result, "modes") or "")
     rows = []
@@ -51,23 +48,19 @@ def _sec_paper(result: Any) -> str:
 
 def _headline_sentences(result: Any) -> str:
     """The headline numbers of the run, for the abstract."""
-    from ...analyze import PAPER_FREQUENCIES_HZ
-
-    h = result.headline
     out = []
-    mat = h.get("material")
+    mat = result.material.to_dict() if result.material is not None else None
     if mat:
         ex = sorted({round(v["E_x_gpa"], 2) for v in mat.values()})
         out.append("The links' effective axial modulus is " + ", ".join(f"{x:g}" for x in ex) + "\\,GPa.")
-    fr = h.get("frequencies_hz", {}).get("with_motor")
+    fr = result.modes.to_dict()["frequencies_hz"]["with_motor"] if result.modes is not None else None
     if fr:
         rng = "; ".join(f"{m['min']:.1f}--{m['max']:.1f}" for m in list(fr.values())[:3])
         s = f"Over the crank cycle the first three natural frequencies with the motor are {rng}\\,Hz"
-        key = result.paper_key
-        if key:
-            s += " (the paper: " + "/".join(f"{x:g}" for x in PAPER_FREQUENCIES_HZ[key]) + "\\,Hz)"
+        if result.paper is not None and result.paper.natural_frequencies:
+            s += " (the paper: " + "/".join(f"{x:g}" for x in result.paper.natural_frequencies) + "\\,Hz)"
         out.append(s + ".")
-    res = h.get("resonance")
+    res = result.resonance.to_dict() if result.resonance is not None else None
     if res:
         top = [c for c in res.get("top", []) if c.get("risk")]
         s_ = (f"Of the {res['count']} resonance conditions within {100 * res['tolerance']:g}\\,\\% somewhere over the "
