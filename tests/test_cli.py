@@ -116,6 +116,24 @@ def test_elements_pins_the_closed_form_entries(capsys):
     assert data["motor"]["mass_m1"][0][0] == data["motor"]["mass_m1"][1][1]
 
 
+def test_element_numbers_is_a_frozen_result_the_command_prints(capsys):
+    import dataclasses
+
+    from motorlink.analysis.elements import element_numbers
+    from motorlink.design import load_design
+
+    res = element_numbers(load_design("paper-1links"))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        res.design_name = "x"
+    assert main(["elements", "paper-1links"]) == 0
+    assert capsys.readouterr().out == res.summary() + "\n"
+    frame = res.to_frame()
+    assert list(frame["link"]) == ["crank", "coupler", "rocker"]
+    for b in res.beams:  # the consistent bar: m/3 + m/6 + m/6 + m/3 = rho A l_e
+        assert b.element_mass == pytest.approx(b.mass_per_length * b.element_length, rel=1e-12)
+        assert b.mass.shape == b.stiffness.shape == (8, 8)
+
+
 def test_elements_text(capsys):
     assert main(["elements", "paper-1links"]) == 0
     out = capsys.readouterr().out

@@ -1,7 +1,6 @@
 """What the command line and the report share about a design.
 
-``element_data`` are the element models of Section 2.1-2.2 and the Appendix evaluated for a
-design (``motorlink elements``); ``design_resonance_report`` (from
+``design_resonance_report`` (from
 :mod:`motorlink.analysis.resonance_check`) is the resonance check of Eq. (37) over the crank
 cycle from the model's ω_r(φ1) (``motorlink check``, ``analyze``, ``mms``).
 It only reads results; nothing upstream imports it. The text of these commands is printed by
@@ -16,43 +15,8 @@ import numpy as np
 from ..analysis.resonance_check import CHECK_ANGLE_STEP_DEG, CHECK_MODES, design_resonance_report, off_resonance_cases
 from ..design.specs import Design
 
-__all__ = ["element_data", "design_frequency_bands", "design_resonance_report",
+__all__ = ["design_frequency_bands", "design_resonance_report",
            "CHECK_ANGLE_STEP_DEG", "CHECK_MODES", "off_resonance_cases", "design_mms_analysis"]
-
-def element_data(design: Design) -> dict:
-    """The element models of ``design`` as JSON-ready numbers (``motorlink elements --json``):
-    the motor element (Eq. 7: mass ``m1``, stiffness ``k1``, magnetic stiffness parts
-    ``K11, K12, K13`` of the rotor block) and, per link, its beam elements (Eq. 16)."""
-    from ..materials import effective_material
-    from ..symbolic import element_models
-
-    em = element_models(eccentricity_order=design.options.eccentricity_order,
-                        mmf_pole_pairs=design.motor.mmf_pole_pairs)
-    m, sh = design.motor, design.motor.shaft
-    mass = np.array(em.motor.mass(sh.l11, sh.l12, sh.l13, sh.density * sh.area, sh.density * sh.polar_moment,
-                                  m.rotor_mass, m.rotor_inertia), dtype=float)
-    stiff = np.array(em.motor.stiffness(sh.l11, sh.l12, sh.l13, sh.youngs_modulus * sh.second_moment,
-                                        sh.shear_modulus * sh.polar_moment), dtype=float)
-    parts = [np.array(x, dtype=float) for x in em.motor.magnetic_stiffness_parts(
-        m.stator_inner_radius, m.core_length, m.permeance, m.sigma, m.stator_mmf, m.rotor_mmf, m.current_phase)]
-    links = {}
-    for link_name, link in design.links.items():
-        eff = effective_material(link.material)
-        n_el = getattr(design.mesh, link_name)
-        le = link.length / n_el
-        mb = np.array(em.beam.mass(le, eff.density * link.area), dtype=float)
-        kb = np.array(em.beam.stiffness(le, eff.axial_modulus * link.area, eff.axial_modulus * link.second_moment),
-                      dtype=float)
-        links[link_name] = {"elements": int(n_el), "element_length_m": le, "EA_n": eff.axial_modulus * link.area,
-                            "EI_n_m2": eff.axial_modulus * link.second_moment,
-                            "rho_a_kg_m": eff.density * link.area,
-                            "element_mass_kg": float(mb[np.ix_([0, 4], [0, 4])].sum()),
-                            "trace_k2": float(np.trace(kb))}
-    return {"design": design.name, "eccentricity_order": em.order, "mmf_pole_pairs": em.mmf_pole_pairs,
-            "motor": {"dofs": ["u1", "u2", "u3", "u4"], "mass_m1": mass.tolist(), "stiffness_k1": stiff.tolist(),
-                      "magnetic_stiffness_rotor_block": {n: k[:2, :2].tolist()
-                                                         for n, k in zip(("K11", "K12", "K13"), parts)}},
-            "links": links}
 
 
 def design_frequency_bands(design: Design, *, angles_deg: Sequence[float], count: int = 3,
