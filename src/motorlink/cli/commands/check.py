@@ -1,7 +1,7 @@
 """``motorlink check``: the resonance conditions of Eq. (37), of a design over its crank cycle or of
 given frequencies, through one function (:func:`check_report`).
 
-A design's check is :func:`motorlink.reports.summary.design_resonance_report` (the same conditions
+A design's check is :func:`motorlink.analysis.resonance_check.design_resonance_report` (the same conditions
 and risks as ``analyze`` and ``mms DESIGN``); given frequencies go to
 :func:`motorlink.perturbation.resonance.check_resonances`. The command prints the
 :class:`~motorlink.perturbation.resonance.ResonanceReport`'s summary, its JSON or ``--csv`` rows.
@@ -15,11 +15,16 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ...analysis.resonance_check import (
+    CHECK_ANGLE_STEP_DEG,
+    CHECK_MODES,
+    design_resonance_report,
+    off_resonance_cases,
+)
 from ...design.specs import Design
 from ...errors import DesignError
 from ...limits import check_kmax
 from ...perturbation.resonance import ResonanceReport, check_resonances
-from ...reports.summary import CHECK_ANGLE_STEP_DEG, CHECK_MODES, design_resonance_report, off_resonance_cases
 from ..common import check_csv, load, parse_floats, write_table
 from ..tables import check_rows
 
@@ -46,12 +51,12 @@ def check_report(design: str | Design | None, *, frequencies: Sequence[float] | 
     kmax : largest harmonic k, p of Omega1 (default: the design's N, 12 with frequencies only).
     tolerance : detuning tolerance |sigma|/omega_r as a fraction.
     angles_deg, count : crank angles of the design's sweep (their median step is used; default
-        :data:`~motorlink.reports.summary.CHECK_ANGLE_STEP_DEG`) and the number of modes.
+        :data:`~motorlink.analysis.resonance_check.CHECK_ANGLE_STEP_DEG`) and the number of modes.
 
     Returns
     -------
     (report, off) : the :class:`ResonanceReport` over the crank cycle, ranked by risk
-        (:func:`~motorlink.reports.summary.design_resonance_report`) or of the given frequencies
+        (:func:`~motorlink.analysis.resonance_check.design_resonance_report`) or of the given frequencies
         (:func:`~motorlink.perturbation.resonance.check_resonances`); ``off`` the cases the paper
         names for the design that the check does not find (not near resonance at the operating speed).
     """
