@@ -20,6 +20,7 @@ from motorlink.analysis.design_response import (
 )
 
 from figure_checks import assert_axis_labels, assert_has_line, assert_png, axes_of
+from golden import assert_golden
 
 MODES10 = tuple(range(1, 11))
 
@@ -117,8 +118,9 @@ def test_figs_8_13_qualitative(responses):
     for name in ("paper-1links", "paper-2links"):
         a, b = responses[(name, False)].rms, responses[(name, True)].rms
         # the paper's claim (1), recomputed with the coupled rotor (10 modes, 3 s from rest):
-        # 1-links 2.6 % smaller, 2-links 9.6 % larger than with the ideal drive
+        # 1-links 3.0 % smaller, 2-links 9.6 % larger than with the ideal drive (stored as golden values)
         assert abs(b / a - 1) > 0.02
+        assert_golden("design_response.rms_coupled_over_ideal", name, b / a)
         assert responses[(name, "ideal")].rms == pytest.approx(a, rel=0.02)
 
 

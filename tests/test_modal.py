@@ -23,6 +23,7 @@ from motorlink.model import MotorLinkageSystem
 from motorlink.model.modal import damping_matrix, generalized_modes
 
 from figure_checks import assert_axis_labels, assert_has_line, assert_png, axes_of, legend_labels
+from golden import assert_golden
 
 
 @pytest.fixture(scope="module")
@@ -167,3 +168,10 @@ def test_modal_force_plot_and_frequency_only_sweep(system, tmp_path):
     np.testing.assert_allclose(sw.frequencies_hz, system.sweep(np.radians([0.0, 90.0]), 3).frequencies_hz, rtol=1e-10)
     with pytest.raises(ValueError, match="shapes"):
         sw.plot_mode(1, 0)
+
+
+@pytest.mark.parametrize("variant", ["1-links", "2-links"])
+def test_paper_frequencies_at_crank_angle_0_are_unchanged(variant):
+    """Regression guard (tests/data/golden.toml): the presets' first three frequencies at crank angle 0."""
+    f = MotorLinkageSystem(paper_design(variant)).sweep(np.radians([0.0]), 3).frequencies_hz[0]
+    assert_golden("modal.frequencies_hz_at_crank_angle_0", variant, list(f))
