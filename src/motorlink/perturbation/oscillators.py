@@ -108,6 +108,53 @@ def exact_numbers(expr: Any) -> sp.Expr:
     return expr.xreplace({f: to_exact(float(f)) for f in floats})
 
 
+def _numeric_harmonics(expr: sp.Expr, fast: dict, slow: dict, eps: sp.Symbol) -> sp.Expr | None:
+    """``expr`` (numeric coefficients times products of fast ``W`` and slow ``E`` exponential
+    symbols) as the real sum ``sum_th A cos(t*th) + B sin(t*th)``, or None when it is not of that
+    form (a symbolic coefficient, an imaginary remainder): then ``simplify`` writes it.
+
+    ``c exp(i th t) + conj(c) exp(-i th t) = 2 Re(c) cos(th t) - 2 Im(c) sin(th t)`` term by term,
+    with ``th = nu + eps s`` of ``W = exp(i nu t)``, ``E = exp(i s eps t)``: what ``simplify``
+    gives for such a sum (a design's hard forcing, exact rationals), without its search.
+    """
+    freq = {w: nu for nu, w in fast.items()}
+    freq.update({e_: eps * s for s, e_ in slow.items()})
+    parts: dict[sp.Expr, list] = {}
+    for term in sp.Add.make_args(sp.expand(expr)):
+        coef, theta = sp.Integer(1), sp.Integer(0)
+        for base, power in term.as_powers_dict().items():
+            if base in freq:
+                if not power.is_Integer:
+                    return None
+                theta += power * freq[base]
+            elif base.is_number:
+                coef *= base ** power
+            else:
+                return None
+        re_, im_ = coef.as_real_imag()
+        theta = sp.expand(theta)
+        sign = -1 if theta.could_extract_minus_sign() else 1
+        theta = sign * theta
+        acc = parts.setdefault(theta, [sp.Integer(0), sp.Integer(0), sp.Integer(0), sp.Integer(0)])
+        # c e^{i th} = (re cos - im sin) + i (re sin + im cos), with sin(-th) = -sin(th)
+        acc[0] += re_
+        acc[1] += -sign * im_
+        acc[2] += sign * re_
+        acc[3] += im_
+    out = sp.Integer(0)
+    for theta, (cos_re, sin_re, sin_im, cos_im) in parts.items():
+        if theta == 0:
+            if cos_im != 0:
+                return None
+            out += cos_re
+            continue
+        if sin_im != 0 or cos_im != 0:
+            return None  # not real
+        arg = sp.Mul(TIME, theta)
+        out += cos_re * sp.cos(arg) + sin_re * sp.sin(arg)
+    return out
+
+
 def _canonical(nu: sp.Expr) -> sp.Expr:
     """Canonical form of a frequency: exact numbers, powers denested, expanded."""
     nu = exact_numbers(nu)
@@ -629,7 +676,9 @@ class WeaklyNonlinearSystem:
             if gk.is_polynomial(eps):
                 # coeff() keeps exact numbers (a Poly would turn rationals into floats)
                 cs = [sp.expand(gk.coeff(eps, j)) for j in range(3)]
-                if sp.Poly(gk, eps, domain="EX").degree() > 2:
+                # degree in eps of the expanded polynomial: the largest power of a term (no Poly
+                # over EX of the whole right-hand side)
+                if max((t_.as_powers_dict().get(eps, 0) for t_ in sp.Add.make_args(gk)), default=0) > 2:
                     notes.append(f"{self.coordinates[k]}: terms of O(eps**3) and higher neglected")
             else:
                 cs = [sp.expand(gk.subs(eps, 0)), sp.expand(sp.diff(gk, eps).subs(eps, 0)),
@@ -701,6 +750,9 @@ class WeaklyNonlinearSystem:
 
     def _trig_back(self, expr, fast, slow):
         """A term in fast/slow exponential symbols written back with exp(i*nu*t) (for messages)."""
+        harmonics = _numeric_harmonics(expr, fast, slow, self.eps)
+        if harmonics is not None:
+            return harmonics
         rep = {w: sp.exp(sp.I * nu * TIME) for nu, w in fast.items()}
         rep.update({e_: sp.exp(sp.I * s * self.eps * TIME) for s, e_ in slow.items()})
         try:
