@@ -10,15 +10,9 @@ from .interference import InterferenceDiagram, interference_diagram
 from .mms import SolvabilityResult, solvability_conditions
 from .oscillators import OrderedSystem, WeaklyNonlinearSystem
 from .resonance import ResonanceCondition, ResonanceReport, check_resonances
-from .response import (
-    FrequencyResponseRelation,
-    MMSResponse,
-    SteadyState,
-    evaluate_request,
-    slow_flow_eigenvalues,
-    stability_boundaries,
-    steady_states,
-)
+from .evaluation import MMSResponse, evaluate_request
+from .response import FrequencyResponseRelation
+from .steady_states import SteadyState, slow_flow_eigenvalues, stability_boundaries, steady_states
 
 __all__ = [
     "FrequencyFactor",

@@ -2,7 +2,7 @@
 
 * An oscillator file (:mod:`motorlink.equations`): :func:`mms_command` derives the solvability
   conditions of its resonance case (:func:`motorlink.perturbation.mms.solvability_conditions`),
-  carries out its ``[[evaluate]]`` requests (:func:`motorlink.perturbation.response.evaluate_request`)
+  carries out its ``[[evaluate]]`` requests (:func:`motorlink.perturbation.evaluation.evaluate_request`)
   and prints their summaries or JSON; ``--verify`` adds the numeric cross-check
   (:func:`motorlink.analysis.verify.verify_file`).
 * A design: the analysis of its Eq. (36) (:func:`motorlink.reports.summary.design_mms_analysis`),
@@ -20,7 +20,7 @@ from ...equations import load_oscillator_file
 from ...errors import DerivationError, DesignError
 from ...perturbation.mms import solvability_conditions
 from ...perturbation.oscillators import WeaklyNonlinearSystem
-from ...perturbation.response import MMSResponse, evaluate_request, standalone_latex
+from ...perturbation.evaluation import MMSResponse, evaluate_request, standalone_latex
 from ...progress import Progress
 from ...reports.latex import design_mms_latex
 from ...reports.output_folder import check_new_file, write_new_file

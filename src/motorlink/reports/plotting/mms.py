@@ -1,4 +1,4 @@
-"""Figures of multiple-scales results (:class:`motorlink.perturbation.response.MMSResponse`).
+"""Figures of multiple-scales results (:class:`motorlink.perturbation.evaluation.MMSResponse`).
 
 Frequency-response curves from the amplitude-frequency relation (stable branches solid,
 unstable dashed, in the one style of :mod:`.style`), the backbone, fold (jump) points and
@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ...errors import MotorlinkError
 from .style import COLORS, MARKERS, STABLE, UNSTABLE, new_figure, save_figure
 
 __all__ = ["plot_mms_response", "plot_branches", "annotate_frc", "plot_case_response"]
@@ -46,7 +47,7 @@ def plot_branches(ax, x: np.ndarray, y: np.ndarray, stable: np.ndarray, *, color
 
 
 def plot_mms_response(resp: Any, path: str | Path | None = None, *, axis: str = "detuning", ax=None):
-    """Plot an :class:`~motorlink.perturbation.response.MMSResponse`.
+    """Plot an :class:`~motorlink.perturbation.evaluation.MMSResponse`.
 
     Parameters
     ----------
@@ -70,63 +71,7 @@ def plot_mms_response(resp: Any, path: str | Path | None = None, *, axis: str = 
     use_exc = axis == "excitation"
     xlabel = sig_name
     if resp.what in ("frequency_response", "peak", "folds") and rel is not None:
-        params = resp.request.get("parameters", {})
-        grid = d.get("sigma_grid")
-        if rel.branches:
-            a_top = 1.05 * float(np.max(d["a"])) if np.size(d.get("a", [])) else None
-            c = rel.curve(a_max=a_top, parameters=params, points=800)
-            keep = np.ones(c["a"].size, bool)
-            if grid is not None:  # only the requested detuning range
-                keep = (c["sigma"] >= grid.min()) & (c["sigma"] <= grid.max())
-            x_all = c["excitation"] if use_exc else c["sigma"]
-            for b in np.unique(c["branch"]):
-                m = (c["branch"] == b) & keep
-                order = np.argsort(c["a"][m])
-                plot_branches(ax, x_all[m][order], c["a"][m][order], c["stable"][m][order], color=COLORS[0],
-                              label="response", labels=(b == np.unique(c["branch"])[0]))
-            have = set(ax.get_legend_handles_labels()[1])
-            for st_flag, style in ((True, STABLE), (False, UNSTABLE)):
-                lab = f"response ({'stable' if st_flag else 'unstable'})"
-                if lab not in have and np.any(c["stable"][keep] == st_flag):
-                    ax.plot([], [], color=COLORS[0], label=lab, **style)
-        else:
-            x = d["excitation"] if use_exc else d["sigma"]
-            st = d["stable"]
-            ax.plot(x[st], d["a"][st], ".", color=COLORS[0], label="stable")
-            ax.plot(x[~st], d["a"][~st], "x", color=COLORS[1], label="unstable")
-        if rel.trivial and grid is not None:
-            xs = grid
-            if use_exc:
-                from ...perturbation.response import _excitation, _values
-
-                _, exc = _excitation(res, rel.detuning, _values(res, params))
-                xs = exc(grid) * np.ones_like(grid) if exc else grid
-            ax.plot(xs, np.zeros_like(xs), color=COLORS[3], linewidth=0.8, label="trivial solution")
-        try:
-            amax = float(np.max(d["a"])) if "a" in d and np.size(d["a"]) else rel.peak(params)["a"]
-            ab = np.linspace(0, amax * 1.05, 100)
-            sb = rel.backbone_sigma(ab, params)
-            if grid is not None:
-                inside = (sb >= grid.min()) & (sb <= grid.max())
-                ab, sb = ab[inside], sb[inside]
-            if use_exc:
-                from ...perturbation.response import _excitation, _values
-
-                _, exc = _excitation(res, rel.detuning, _values(res, params))
-                sb = exc(sb) * np.ones_like(sb) if exc else sb
-            ax.plot(sb, ab, color=COLORS[2], linestyle=":", linewidth=1.2, label="backbone")
-        except Exception:
-            pass
-        folds = d.get("fold_points") or (d.get("folds") if resp.what == "folds" else None)
-        if folds:
-            ax.plot([p["excitation" if use_exc else "sigma"] for p in folds], [p["a"] for p in folds],
-                    label="fold (jump)", **MARKERS["fold"])
-        pk = d.get("peak") or (d if resp.what == "peak" else None)
-        if pk:
-            ax.plot([pk["excitation" if use_exc else "sigma"]], [pk["a"]], label="peak", **MARKERS["peak"])
-        if use_exc:
-            xlabel = str(res.ordered.relations[0][0]) if res.ordered.relations else xlabel
-        ax.set_ylabel(f"amplitude {rel.amplitude}")
+        xlabel = _draw_frequency_response(ax, resp, use_exc, xlabel)
     elif resp.what == "steady_states":
         states = d["states"]
         n = len(res.a)
@@ -153,6 +98,76 @@ def plot_mms_response(resp: Any, path: str | Path | None = None, *, axis: str = 
     if path is not None:
         return save_figure(fig, path)
     return fig, ax
+
+
+def _draw_frequency_response(ax: Any, resp: Any, use_exc: bool, xlabel: str) -> str:
+    """The response branches, trivial solution, backbone, folds and peak of an MMS
+    frequency response on ``ax``; returns the x label."""
+    res, rel, d = resp.solvability, resp.relation, resp.data
+    params = resp.request.get("parameters", {})
+    grid = d.get("sigma_grid")
+    if rel.branches:
+        a_top = 1.05 * float(np.max(d["a"])) if np.size(d.get("a", [])) else None
+        c = rel.curve(a_max=a_top, parameters=params, points=800)
+        keep = np.ones(c["a"].size, bool)
+        if grid is not None:  # only the requested detuning range
+            keep = (c["sigma"] >= grid.min()) & (c["sigma"] <= grid.max())
+        x_all = c["excitation"] if use_exc else c["sigma"]
+        for b in np.unique(c["branch"]):
+            m = (c["branch"] == b) & keep
+            order = np.argsort(c["a"][m])
+            plot_branches(ax, x_all[m][order], c["a"][m][order], c["stable"][m][order], color=COLORS[0],
+                          label="response", labels=(b == np.unique(c["branch"])[0]))
+        have = set(ax.get_legend_handles_labels()[1])
+        for st_flag, style in ((True, STABLE), (False, UNSTABLE)):
+            lab = f"response ({'stable' if st_flag else 'unstable'})"
+            if lab not in have and np.any(c["stable"][keep] == st_flag):
+                ax.plot([], [], color=COLORS[0], label=lab, **style)
+    else:
+        x = d["excitation"] if use_exc else d["sigma"]
+        st = d["stable"]
+        ax.plot(x[st], d["a"][st], ".", color=COLORS[0], label="stable")
+        ax.plot(x[~st], d["a"][~st], "x", color=COLORS[1], label="unstable")
+    if rel.trivial and grid is not None:
+        xs = grid
+        if use_exc:
+            from ...perturbation.response import _excitation, _values
+
+            _, exc = _excitation(res, rel.detuning, _values(res, params))
+            xs = exc(grid) * np.ones_like(grid) if exc else grid
+        ax.plot(xs, np.zeros_like(xs), color=COLORS[3], linewidth=0.8, label="trivial solution")
+    _draw_backbone(ax, res, rel, d, params, grid, use_exc)
+    folds = d.get("fold_points") or (d.get("folds") if resp.what == "folds" else None)
+    if folds:
+        ax.plot([p["excitation" if use_exc else "sigma"] for p in folds], [p["a"] for p in folds],
+                label="fold (jump)", **MARKERS["fold"])
+    pk = d.get("peak") or (d if resp.what == "peak" else None)
+    if pk:
+        ax.plot([pk["excitation" if use_exc else "sigma"]], [pk["a"]], label="peak", **MARKERS["peak"])
+    if use_exc:
+        xlabel = str(res.ordered.relations[0][0]) if res.ordered.relations else xlabel
+    ax.set_ylabel(f"amplitude {rel.amplitude}")
+    return xlabel
+
+
+def _draw_backbone(ax: Any, res: Any, rel: Any, d: dict, params: dict, grid: Any, use_exc: bool) -> None:
+    """The backbone of the relation over the drawn amplitudes (left out when it cannot be
+    evaluated there: no peak, or a relation without a real backbone)."""
+    try:
+        amax = float(np.max(d["a"])) if "a" in d and np.size(d["a"]) else rel.peak(params)["a"]
+        ab = np.linspace(0, amax * 1.05, 100)
+        sb = rel.backbone_sigma(ab, params)
+        if grid is not None:
+            inside = (sb >= grid.min()) & (sb <= grid.max())
+            ab, sb = ab[inside], sb[inside]
+        if use_exc:
+            from ...perturbation.response import _excitation, _values
+
+            _, exc = _excitation(res, rel.detuning, _values(res, params))
+            sb = exc(sb) * np.ones_like(sb) if exc else sb
+        ax.plot(sb, ab, color=COLORS[2], linestyle=":", linewidth=1.2, label="backbone")
+    except (MotorlinkError, ValueError, TypeError, KeyError, ArithmeticError):
+        return
 
 
 def annotate_frc(ax: Any, case: Any, relation_tex: str, design_name: str = "") -> None:
