@@ -168,54 +168,7 @@ class _Converter:
                     out.append(html.escape(s[i + 1:i + 2]))
                     i += 2
                     continue
-                name = m.group(1)
-                j = i + m.end()
-                if name in ("texttt", "textbf", "emph", "textit", "textsuperscript", "textsubscript", "mbox", "text"):
-                    arg, j = _group(s, j) if j < len(s) and s[j] == "{" else ("", j)
-                    tag = {"texttt": "code", "textbf": "strong", "emph": "em", "textit": "em",
-                           "textsuperscript": "sup", "textsubscript": "sub"}.get(name)
-                    inner = self.inline(arg)
-                    out.append(f"<{tag}>{inner}</{tag}>" if tag else inner)
-                elif name == "textcolor":
-                    col, j = _group(s, j)
-                    arg, j = _group(s, j)
-                    color = "#1a6b1a" if col.startswith("green") else ("#9b1c1c" if col.startswith("red") else "#333")
-                    out.append(f'<span style="color:{color}">{self.inline(arg)}</span>')
-                elif name in ("ref", "eqref"):
-                    arg, j = _group(s, j)
-                    out.append(f'<a href="#{html.escape(_slug(arg))}" data-ref="{html.escape(arg)}">'
-                               f"{html.escape(self.labels.get(arg, '?'))}</a>")
-                elif name == "label":
-                    _, j = _group(s, j)
-                elif name == "resizebox":
-                    _, j = _group(s, j)
-                    _, j = _group(s, j)
-                    arg, j = _group(s, j)
-                    out.append(self.inline(arg))
-                elif name == "newline":
-                    out.append("<br>")
-                elif name in _DROP:
-                    pass
-                elif name == "renewcommand":
-                    _, j = _group(s, j)
-                    _, j = _group(s, j)
-                elif name in ("notcomputed", "notebox"):
-                    arg, j = _group(s, j)
-                    head = "<strong>Not computed:</strong> " if name == "notcomputed" else ""
-                    out.append(f'<div class="{name}">{head}{self.inline(arg)}</div>')
-                elif name == "begin" and s.startswith("{tabular}", j):  # a table inside a cell
-                    k = _find_end(s, j + len("{tabular}"), "tabular")
-                    inner = s[j + len("{tabular}"):k]
-                    _, b0 = _group(inner, 0) if inner.startswith("{") else ("", 0)
-                    out.append(self.table(inner[b0:]))
-                    j = k + len(r"\end{tabular}")
-                elif name == "tfrac":
-                    out.append(self.math(s[i:j + 2], display=False))
-                    j += 2
-                else:
-                    self.unknown[name] = self.unknown.get(name, 0) + 1
-                    out.append(html.escape("\\" + name))
-                i = j
+                i = self.command(m.group(1), s, i, i + m.end(), out)
                 continue
             if ch in "{}":
                 i += 1
@@ -232,6 +185,56 @@ class _Converter:
             out.append(html.escape(ch, quote=False))
             i += 1
         return "".join(out)
+
+    def command(self, name: str, s: str, i: int, j: int, out: list[str]) -> int:
+        """HTML of the command ``\\name`` at ``s[i]`` (its arguments from ``s[j]``) appended to
+        ``out``; returns the index after its arguments."""
+        if name in ("texttt", "textbf", "emph", "textit", "textsuperscript", "textsubscript", "mbox", "text"):
+            arg, j = _group(s, j) if j < len(s) and s[j] == "{" else ("", j)
+            tag = {"texttt": "code", "textbf": "strong", "emph": "em", "textit": "em",
+                   "textsuperscript": "sup", "textsubscript": "sub"}.get(name)
+            inner = self.inline(arg)
+            out.append(f"<{tag}>{inner}</{tag}>" if tag else inner)
+        elif name == "textcolor":
+            col, j = _group(s, j)
+            arg, j = _group(s, j)
+            color = "#1a6b1a" if col.startswith("green") else ("#9b1c1c" if col.startswith("red") else "#333")
+            out.append(f'<span style="color:{color}">{self.inline(arg)}</span>')
+        elif name in ("ref", "eqref"):
+            arg, j = _group(s, j)
+            out.append(f'<a href="#{html.escape(_slug(arg))}" data-ref="{html.escape(arg)}">'
+                       f"{html.escape(self.labels.get(arg, '?'))}</a>")
+        elif name == "label":
+            _, j = _group(s, j)
+        elif name == "resizebox":
+            _, j = _group(s, j)
+            _, j = _group(s, j)
+            arg, j = _group(s, j)
+            out.append(self.inline(arg))
+        elif name == "newline":
+            out.append("<br>")
+        elif name in _DROP:
+            pass
+        elif name == "renewcommand":
+            _, j = _group(s, j)
+            _, j = _group(s, j)
+        elif name in ("notcomputed", "notebox"):
+            arg, j = _group(s, j)
+            head = "<strong>Not computed:</strong> " if name == "notcomputed" else ""
+            out.append(f'<div class="{name}">{head}{self.inline(arg)}</div>')
+        elif name == "begin" and s.startswith("{tabular}", j):  # a table inside a cell
+            k = _find_end(s, j + len("{tabular}"), "tabular")
+            inner = s[j + len("{tabular}"):k]
+            _, b0 = _group(inner, 0) if inner.startswith("{") else ("", 0)
+            out.append(self.table(inner[b0:]))
+            j = k + len(r"\end{tabular}")
+        elif name == "tfrac":
+            out.append(self.math(s[i:j + 2], display=False))
+            j += 2
+        else:
+            self.unknown[name] = self.unknown.get(name, 0) + 1
+            out.append(html.escape("\\" + name))
+        return j
 
     def math(self, tex: str, display: bool) -> str:
         try:

@@ -75,6 +75,13 @@ _UNICODE = {
 }
 
 
+#: What SymPy raises when an expression cannot be tidied for display (the display then keeps
+#: the expression as it is): bad input, an operation it does not implement, polynomial
+#: algebra that fails (sympy.polys.polyerrors), an arithmetic error.
+SYMPY_DISPLAY_ERRORS: tuple[type[BaseException], ...] = (ValueError, TypeError, AttributeError, NotImplementedError,
+                                                          ArithmeticError, sp.polys.polyerrors.BasePolynomialError)
+
+
 def latex_escape(text: Any) -> str:
     """``text`` safe for LaTeX text mode: the ten specials escaped, Greek and math symbols
     mapped to math mode, other non-ASCII characters shown as ``[U+XXXX]`` (never dropped)."""
@@ -239,7 +246,7 @@ def _terms_latex(expr: Any, names: dict | None) -> list[str]:
         # the printer's order, so that the split lines read like sympy.latex(expr)
         try:
             terms = expr.as_ordered_terms()
-        except Exception:
+        except SYMPY_DISPLAY_ERRORS:
             pass
     return [sp.latex(t, symbol_names=names or {}) for t in terms]
 
@@ -321,7 +328,7 @@ def _round_floats(e: Any, digits: int = 4) -> Any:
         rep = {f: sp.Float(f, digits) for f in e.atoms(sp.Float)}
         rep.update({r: sp.Float(r, digits) for r in e.atoms(sp.Rational) if abs(r.q) > 1000})
         return e.xreplace(rep)
-    except Exception:
+    except SYMPY_DISPLAY_ERRORS:
         return e
 
 
@@ -347,7 +354,7 @@ def _real_form(e: Any) -> Any:
             return e2
         if sp.count_ops(e2) <= sp.count_ops(e):
             return e2
-    except Exception:
+    except SYMPY_DISPLAY_ERRORS:
         pass
     return e
 

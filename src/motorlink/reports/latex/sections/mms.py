@@ -11,6 +11,7 @@ import sympy as sp
 from ....perturbation.resonance import relation_latex
 from ..blocks import _figure, _longtable, _notcomputed, _stage_box
 from ..format import (
+    SYMPY_DISPLAY_ERRORS,
     _fmt,
     _normalised,
     _real_form,
@@ -199,7 +200,7 @@ def _response_relation(c: Any, names: dict) -> str:
         return (r"\begin{equation}" + sp.latex(lhs, symbol_names=names) + " = "
                 + sp.latex(sp.factor(rhs), symbol_names=names) + r"\end{equation}" + "\n"
                 + r"\noindent(amplitude $a$ of mode " + str(c.modes[0]) + r" against the detuning $\sigma$).\par" + "\n")
-    except Exception:
+    except SYMPY_DISPLAY_ERRORS:  # the relation is then shown unfactored
         pass
     return math_display("0", num, names=names) + (
         r"\noindent(the amplitude $a$ of mode " + str(c.modes[0]) + r" against the detuning $\sigma$"
