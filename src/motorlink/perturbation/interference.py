@@ -31,7 +31,7 @@ from motorlink.errors import DesignError
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-    from .resonance import ModalForcing
+    from .forcing import ModalForcing
 
 
 __all__ = [

@@ -22,30 +22,37 @@ frequencies; relations equal up to sign are reported once.  The natural
 frequencies can be fixed (1D) or given over the crank cycle (2D, angles x
 modes), Note 18.  The :class:`ResonanceReport` feeds the CLI ``motorlink check``,
 the multiple-scales engine (which resonance case to solve) and the reports.
+
+The text forms of the relations and the seven types live in :mod:`.relations`, the modal
+forcing of the risk ranking in :mod:`.forcing` (both re-exported here); this module is the
+check itself, :func:`check_resonances` and its :class:`ResonanceReport` (its many views:
+summary, ranking, JSON, frame, figure) - one job, about 650 lines.
 """
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from motorlink.errors import DesignError
-from motorlink.limits import check_kmax
-from motorlink.perturbation.frequency_factors import (
-    FrequencyFactor,
-    canonical_sign,
-    frequency_factors,
+from ..errors import DesignError
+from ..limits import check_kmax
+from .forcing import ModalForcing
+from .frequency_factors import FrequencyFactor, canonical_sign, frequency_factors
+from .relations import (
+    _TYPE_ORDER,
+    RESONANCE_TYPES,
+    classify,
+    format_relation,
+    parse_combination,
+    relation_latex,
+    relation_unicode,
 )
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
-
-    from ..model.modal import ModalSystem
-
 
 __all__ = [
     "RESONANCE_TYPES",
@@ -68,18 +75,6 @@ RISK_DEFINITION = (
     "factor (every modal coordinate at its linear forced amplitude), delta_min the smallest relative detuning "
     "over the cycle and dwell the fraction of the crank cycle inside the tolerance band"
 )
-
-#: The paper's seven resonance types, in its order.
-RESONANCE_TYPES: tuple[str, ...] = (
-    "super-harmonic",
-    "primary",
-    "subharmonic-1/2",
-    "subharmonic-1/3",
-    "combination",
-    "internal",
-    "multiple",
-)
-
 
 @dataclass(frozen=True)
 class ResonanceCondition:
@@ -190,230 +185,6 @@ class ResonanceCondition:
             f"{self.excitation_hz:.3f} Hz vs {self.natural_hz:.3f} Hz, "
             f"σ = {self.detuning_hz:+.3f} Hz = {100 * self.relative_detuning:+.2f} %)"
         )
-
-
-def classify(factor: FrequencyFactor, sign: int, j: int) -> str:
-    """Resonance type of ``sign*factor ≈ omega_j`` (``j`` 0-based), items (1)-(6).
-
-    Parameters
-    ----------
-    factor : FrequencyFactor
-    sign : int
-        +1 or -1 (which sign of the factor is compared with ``omega_j``).
-    j : int
-        0-based index of the natural frequency.
-    """
-    c = np.asarray(factor.coefficients) * sign
-    a0, a1, b = int(c[0]), int(c[1]), c[2:]
-    nb = int(np.abs(b).sum())
-    if a0 == 0 and nb == 0:
-        return "super-harmonic"
-    if a0 == 0 and a1 == 0:
-        return "internal"
-    if a0 == 1 and a1 == 0 and nb == 0:
-        return "primary"
-    if a0 == 1 and a1 == 0 and nb == 1 and b[j] == -1:
-        return "subharmonic-1/2"
-    if a0 == 1 and a1 == 0 and nb == 2 and b[j] == -2:
-        return "subharmonic-1/3"
-    return "combination"
-
-
-def format_relation(coefficients: Sequence[int]) -> str:
-    """Write a relation with its positive terms first.
-
-    Examples
-    --------
-    >>> format_relation((-1, 20, -1))
-    '20*Omega1 - Omega0 - omega1'
-    >>> format_relation((0, 10, -1))
-    '10*Omega1 - omega1'
-    """
-    c = [int(x) for x in coefficients]
-    names = ["Omega0", "Omega1"] + [f"omega{r}" for r in range(1, len(c) - 1)]
-    pos = [(x, nm) for x, nm in zip(c, names) if x > 0]
-    neg = [(x, nm) for x, nm in zip(c, names) if x < 0]
-    parts: list[str] = []
-    for x, nm in pos + neg:
-        term = nm if abs(x) == 1 else f"{abs(x)}*{nm}"
-        if not parts:
-            parts.append(term if x > 0 else "-" + term)
-        else:
-            parts.append(("+ " if x > 0 else "- ") + term)
-    return " ".join(parts) if parts else "0"
-
-
-def parse_combination(expression: str, n_modes: int) -> tuple[int, ...]:
-    """Coefficient vector over ``(Omega0, Omega1, omega_1..omega_n)`` of a text
-    such as ``"Omega0 - Omega1 - omega1"`` (inverse of :func:`format_relation`)."""
-    names = {"Omega0": 0, "Omega1": 1, **{f"omega{r}": r + 1 for r in range(1, n_modes + 1)}}
-    v = [0] * (n_modes + 2)
-    text = expression.replace(" ", "")
-    if not text:
-        raise DesignError("expression: empty, expected e.g. '10*Omega1 - omega1'")
-    if text[0] not in "+-":
-        text = "+" + text
-    pos = 0
-    for m in re.finditer(r"([+-])(?:(\d+)\*)?(Omega0|Omega1|omega\d+)", text):
-        if m.start() != pos or m.group(3) not in names:
-            raise DesignError(f"expression: {expression!r} is not a combination of Omega0, Omega1, omega1..omega{n_modes}")
-        v[names[m.group(3)]] += (1 if m.group(1) == "+" else -1) * int(m.group(2) or 1)
-        pos = m.end()
-    if pos != len(text):
-        raise DesignError(f"expression: {expression!r} is not a combination of Omega0, Omega1, omega1..omega{n_modes}")
-    return tuple(v)
-
-
-_TYPE_ORDER = {t: i for i, t in enumerate(RESONANCE_TYPES)}
-
-
-_UNICODE_SUB = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
-
-
-def relation_unicode(expression: str) -> str:
-    """``"10*Omega1 - omega1"`` as ``"10Ω₁ − ω₁"`` (figure titles, terminal, HTML text)."""
-    out = re.sub(r"(\d+)\*", r"\1", expression)
-    out = re.sub(r"Omega(\d)", lambda m: "Ω" + m.group(1).translate(_UNICODE_SUB), out)
-    out = re.sub(r"omega(\d+)", lambda m: "ω" + m.group(1).translate(_UNICODE_SUB), out)
-    return out.replace(" - ", " − ").replace("-", "−")
-
-
-def relation_latex(expression: str) -> str:
-    """``"10*Omega1 - omega1"`` as ``"10\\Omega_1-\\omega_1"`` (math mode, report and HTML)."""
-    out = re.sub(r"(\d+)\*", r"\1", expression)
-    out = re.sub(r"Omega(\d)", r"\\Omega_{\1}", out)
-    out = re.sub(r"omega(\d+)", r"\\omega_{\1}", out)
-    return out.replace(" ", "")
-
-
-@dataclass(frozen=True)
-class ModalForcing:
-    """What drives the modes in Eq. (36): the numbers the risk ranking needs.
-
-    Attributes
-    ----------
-    F0D_amplitude : ndarray, shape (N, n)
-        ``|F0Dk|`` of mode r (Eq. 32), k = 1..N.
-    omega : ndarray, shape (n,)
-        Natural frequencies [rad/s] of the modal system.
-    xi : ndarray, shape (n,)
-        Modal damping ratios.
-    crank_speed : float
-        ``Omega1`` [rad/s] (the harmonics are at ``k*Omega1``).
-    K01 : ndarray, shape (3, n, n)
-        ``K011, K012, K013`` (Eq. 33, 36).
-    K0eps : ndarray, shape (3, n, n)
-        ``K0eps1..3`` (Eq. 36).
-    b : ndarray, shape (n,)
-        ``phi^T M U_eps`` (the factor of the quadratic rotor terms).
-    lines : tuple of (a, n)
-        Imposed forcing lines at ``a*omega0 + n*Omega1`` (``Omega0 = 2 omega0``; the eccentricity and
-        unbalance of the magnetic path), empty without them.
-    line_amplitudes : ndarray, shape (L, n), or None
-        Their modal amplitudes ``|F|``.
-    """
-
-    F0D_amplitude: np.ndarray
-    omega: np.ndarray
-    xi: np.ndarray
-    crank_speed: float
-    K01: np.ndarray
-    K0eps: np.ndarray
-    b: np.ndarray
-    lines: tuple = ()
-    line_amplitudes: np.ndarray | None = None
-
-    @classmethod
-    def from_modal(cls, modal: ModalSystem) -> ModalForcing:
-        """From a :class:`motorlink.model.modal.ModalSystem` (read by attribute names only)."""
-        lines = tuple(tuple(x) for x in (getattr(modal, "magnetic_lines", ()) or ()))
-        amps = getattr(modal, "magnetic_F0D", None)
-        return cls(np.abs(np.asarray(modal.F0D)), np.asarray(modal.omega, float), np.asarray(modal.xi, float),
-                   float(modal.crank_speed), np.asarray(modal.K01, float), np.asarray(modal.K0eps, float),
-                   np.asarray(modal.phiT_M_Ueps, float), lines, None if amps is None else np.abs(np.asarray(amps)))
-
-    def line_strength(self, c0: int, c1: int, j: int) -> float:
-        """``|F|`` on mode ``j`` of the imposed line at ``c0 Omega0 + c1 Omega1`` (0 if none)."""
-        if self.line_amplitudes is None:
-            return 0.0
-        want = {(2 * c0, c1), (-2 * c0, -c1)}
-        return float(sum(self.line_amplitudes[i, j] for i, ln in enumerate(self.lines) if tuple(ln) in want))
-
-    @property
-    def n_modes(self) -> int:
-        """Number of modes (length of ``omega``)."""
-        return int(self.omega.shape[0])
-
-    def forced_amplitudes(self) -> np.ndarray:
-        """``eta_rk = |F0Dk,r| / |omega_r^2 - (k Omega1)^2 + 2 i xi_r omega_r k Omega1|``, shape (n, N):
-        the linear steady response of each mode to each harmonic."""
-        k = np.arange(1, self.F0D_amplitude.shape[0] + 1)
-        w, W = self.omega[:, None], k[None, :] * self.crank_speed
-        den = np.abs(w ** 2 - W ** 2 + 2j * self.xi[:, None] * w * W)
-        return self.F0D_amplitude.T / den
-
-    def strength(self, factor_coefficients: Sequence[int], j: int) -> tuple[float, str]:
-        """Modal force ``S`` on mode ``j`` (0-based) of the term of Eq. (36) that carries the factor.
-
-        A factor ``c0 Omega0 + c1 Omega1 + sum b_r omega_r`` comes from (:mod:`.frequency_factors`)
-        the harmonic ``F0Dk`` (``c0 = 0``, no ``omega``: ``S = |F0D_{|c1|},j|``); a magnetic parametric
-        term ``K012/K013`` (``|c0| = 1``) times one modal coordinate; or a quadratic rotor term
-        ``b_j eta^T Q eta`` (``Q = K0eps1``, with ``Omega0``: ``K0eps2/3``) times two. Each
-        coordinate enters with its linear amplitude: the forced ``eta_rk`` at ``k Omega1``, or,
-        for a free oscillation at ``omega_r``, the largest forced amplitude of mode r.
-        """
-        c = [int(x) for x in factor_coefficients]
-        mag = self.line_strength(c[0], c[1], j) if not any(c[2:]) else 0.0
-        if mag > 0.0:  # a forcing line of the magnetic path at this factor (eccentricity, unbalance)
-            S, term = self._strength(c, j)
-            return (S + mag, "eccentricity/unbalance line (magnetic path)" if mag >= S else term)
-        return self._strength(c, j)
-
-    def _strength(self, c: list[int], j: int) -> tuple[float, str]:
-        c0, m, bw = abs(c[0]), abs(c[1]), c[2:]
-        n = self.n_modes
-        if len(bw) > n or j >= n:
-            raise DesignError(f"forcing: {n} modes given, the relation needs {max(len(bw), j + 1)}")
-        R = [r for r, x in enumerate(bw) for _ in range(abs(x))]
-        eta = self.forced_amplitudes()
-        N = eta.shape[1]
-        a_ref = eta.max(axis=1)
-        sym = lambda A: 0.5 * (A + A.T)  # noqa: E731
-
-        def quad(Q: np.ndarray) -> float:
-            Q = np.abs(Q)
-            if len(R) == 2 and m == 0:
-                r, i = R
-                return float(Q[r, i] * a_ref[r] * a_ref[i] * (0.5 if r == i else 1.0))
-            if len(R) == 1 and 1 <= m <= N:
-                r = R[0]
-                return float(np.sum(Q[r, :] * eta[:, m - 1]) * a_ref[r])
-            if len(R) == 0:
-                tot = 0.0
-                for k in range(1, N + 1):
-                    for p in range(1, N + 1):
-                        if k + p == m or abs(k - p) == m:
-                            tot += 0.5 * float(eta[:, k - 1] @ Q @ eta[:, p - 1])
-                return tot
-            return 0.0
-
-        if c0 == 0:
-            if not R and 1 <= m <= N:
-                return float(self.F0D_amplitude[m - 1, j]), "F0Dk (Eq. 32)"
-            qd = abs(float(self.b[j])) * quad(sym(self.K0eps[0]))
-            if not R and m > N and qd == 0.0:
-                return 0.0, f"none: k = {m} > N = {N} harmonics of Eq. (32), no quadratic term"
-            return qd, "b_j eta^T K0eps1 eta (Eq. 36)"
-        Kp = np.hypot(self.K01[1], self.K01[2])
-        lin = 0.0
-        if len(R) == 1 and m == 0:
-            lin = 0.5 * float(Kp[j, R[0]] * a_ref[R[0]])
-        elif not R and 1 <= m <= N:
-            lin = 0.5 * float(Kp[j, :] @ eta[:, m - 1])
-        Qp = np.hypot(sym(self.K0eps[1]), sym(self.K0eps[2]))
-        qd = 0.5 * abs(float(self.b[j])) * quad(Qp)
-        term = "K012/K013 cos/sin Omega0 t (Eq. 33)" if lin >= qd else "b_j eta^T K0eps2/3 eta cos/sin Omega0 t"
-        return lin + qd, term
 
 
 def _dwell_fraction(rel: np.ndarray, tol: float, angles: np.ndarray | None) -> float:

@@ -48,8 +48,8 @@ from ..numeric import (
     HarmonicBalanceOptions,
     PeriodicProblem,
 )
+from ..perturbation.forcing import ModalForcing
 from ..perturbation.frequency_factors import frequency_factors
-from ..perturbation.resonance import ModalForcing
 
 if TYPE_CHECKING:
     from ..analysis.design_modal import ModalCoefficients
