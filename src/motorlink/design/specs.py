@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 from ..errors import DesignError
@@ -802,10 +802,6 @@ def _linkage_geometry_problems(lk: Linkage) -> list[str]:
             "the loop cannot close at crank angle 0 deg (the crank cannot turn a full revolution)"
         )
     return p
-
-
-def _field_names(cls: type) -> tuple[str, ...]:
-    return tuple(f.name for f in fields(cls))
 
 
 # ------------------------------------------------------------------------- plausibility
