@@ -78,6 +78,23 @@ def test_material_text_shows_the_json_numbers(capsys):
     assert lines[1].startswith("  crank    E_x =   53.044 GPa   G_xz =  10.099 GPa   rho =  1600.0 kg/m^3")
 
 
+def test_design_materials_is_the_result_the_command_prints(capsys):
+    import dataclasses
+
+    from motorlink.design import load_design
+    from motorlink.materials import design_materials, effective_material, material_report
+
+    design = load_design("paper-2links")
+    res = design_materials(design)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        res.design_name = "x"
+    assert [n for n, _ in res.links] == list(design.links)
+    assert res.links[0][1] == effective_material(design.links["crank"].material)
+    assert res.to_dict() == material_report(design)
+    assert main(["material", "paper-2links"]) == 0
+    assert capsys.readouterr().out == res.summary() + "\n"
+
+
 def test_elements_pins_the_closed_form_entries(capsys):
     # The design's own numbers: a link of width b and thickness h (bending in the thickness) has
     # EA = E_x b h and EI = E_x b h^3 / 12; its elements are l / n long. The motor element's torsion

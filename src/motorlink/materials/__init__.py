@@ -1,11 +1,19 @@
 """motorlink.materials: fibre + matrix → UD lamina → four rotated yarns → effective C̄.
 
 Paper Section 2.2 (Eq. 9-14, Fig. 4-5) and Section 4 (3)-(4).
-:func:`effective_material` is the entry point; :func:`material_report` serves the CLI.
+:func:`effective_material` is the entry point; :func:`design_materials` the material of every link of a
+design (``motorlink material``).
 """
 from __future__ import annotations
 
-from .braided import EffectiveMaterial, average_stiffness, effective_material, material_report
+from .braided import (
+    DesignMaterials,
+    EffectiveMaterial,
+    average_stiffness,
+    design_materials,
+    effective_material,
+    material_report,
+)
 from .lamina import VOIGT_ORDER, compliance_matrix, isotropic_stiffness, stiffness_closed_form, stiffness_matrix
 from .micromechanics import (
     MICROMECHANICS,
@@ -33,6 +41,8 @@ __all__ = [
     "effective_material",
     "average_stiffness",
     "material_report",
+    "DesignMaterials",
+    "design_materials",
     "VOIGT_ORDER",
     "compliance_matrix",
     "stiffness_matrix",

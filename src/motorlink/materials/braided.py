@@ -37,7 +37,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..design.specs import Design
 
-__all__ = ["EffectiveMaterial", "effective_material", "average_stiffness", "material_report"]
+__all__ = ["EffectiveMaterial", "effective_material", "average_stiffness", "DesignMaterials", "design_materials",
+           "material_report"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -228,13 +229,47 @@ def effective_material(composite: BraidedComposite) -> EffectiveMaterial:
     return _effective_cached(composite)
 
 
+@dataclass(frozen=True)
+class DesignMaterials:
+    """The effective material of every link of a design (``motorlink material DESIGN``).
+
+    Attributes
+    ----------
+    design_name : the design's name.
+    links : ``(link name, EffectiveMaterial)`` in the design's order.
+    """
+
+    design_name: str
+    links: tuple[tuple[str, EffectiveMaterial], ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"design": name, "links": {"crank": {...}, ...}}``, each entry :meth:`EffectiveMaterial.to_dict`."""
+        return {"design": self.design_name, "links": {name: eff.to_dict() for name, eff in self.links}}
+
+    def summary(self) -> str:
+        """One line per link: E_x, G_xz [GPa], density and the rules used."""
+        lines = [f"Effective braided-composite properties of design {self.design_name!r}"]
+        for name, eff in self.links:
+            c = eff.composite
+            lines.append(
+                f"  {name:<8} E_x = {float(eff.axial_modulus) / 1e9:8.3f} GPa   "
+                f"G_xz = {float(eff.shear_modulus) / 1e9:7.3f} GPa   rho = {float(eff.density):7.1f} kg/m^3   "
+                f"({c.micromechanics}, {c.axial_modulus_rule})"
+            )
+        return "\n".join(lines)
+
+
+def design_materials(design: "Design") -> DesignMaterials:
+    """The effective material (:func:`effective_material`) of each link of ``design``."""
+    return DesignMaterials(design.name, tuple((name, effective_material(link.material))
+                                              for name, link in design.links.items()))
+
+
 def material_report(design: "Design") -> dict[str, Any]:
     """Effective material of each link, JSON-ready, for ``motorlink material DESIGN --json``.
 
     Returns ``{"design": name, "links": {"crank": {...}, "coupler": {...}, "rocker": {...}}}``
-    with each entry :meth:`EffectiveMaterial.to_dict`.
+    with each entry :meth:`EffectiveMaterial.to_dict` (:meth:`DesignMaterials.to_dict` of
+    :func:`design_materials`).
     """
-    return {
-        "design": design.name,
-        "links": {name: effective_material(link.material).to_dict() for name, link in design.links.items()},
-    }
+    return design_materials(design).to_dict()

@@ -1,6 +1,6 @@
 """The design commands: ``presets``, ``init`` and ``material``.
 
-They read designs and the effective braided composite only (:func:`motorlink.materials.material_report`),
+They read designs and the effective braided composite only (:func:`motorlink.materials.design_materials`),
 so they stay quick: no symbolic or numeric engine is imported.
 """
 from __future__ import annotations
@@ -9,7 +9,7 @@ import argparse
 import json
 
 from ...design import list_presets, write_preset
-from ...materials import material_report
+from ...materials import design_materials
 from ..common import check_csv, load, write_table
 from ..tables import material_rows, presets_rows
 
@@ -40,17 +40,9 @@ def init(args: argparse.Namespace) -> str:
 def material(args: argparse.Namespace) -> str:
     """``motorlink material DESIGN``: effective braided-composite properties per link (Section 2.2)."""
     check_csv(args)
-    report = material_report(load(args.design))
+    materials = design_materials(load(args.design))
     if args.csv:
-        written = write_table(args, material_rows(report))
+        written = write_table(args, material_rows(materials.to_dict()))
         if not args.json:
             return written
-    if args.json:
-        return json.dumps(report, indent=2)
-    lines = [f"Effective braided-composite properties of design {report['design']!r}"]
-    for link, d in report["links"].items():
-        lines.append(
-            f"  {link:<8} E_x = {d['axial_modulus_pa'] / 1e9:8.3f} GPa   G_xz = {d['shear_modulus_pa'] / 1e9:7.3f} GPa"
-            f"   rho = {d['density_kg_m3']:7.1f} kg/m^3   ({d['micromechanics']}, {d['axial_modulus_rule']})"
-        )
-    return "\n".join(lines)
+    return json.dumps(materials.to_dict(), indent=2) if args.json else materials.summary()
