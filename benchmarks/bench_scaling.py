@@ -32,18 +32,27 @@ H_STEP = 0.02  # first arclength step (adaptive up to 0.1): the same points for 
 
 
 class Meter:
-    """Wall time spent in a discretisation's Newton steps and in its multipliers."""
+    """Wall time spent in a discretisation's Newton steps and in its multipliers.
+
+    Only the outermost timed call counts: ``point_multipliers`` calls ``multipliers`` (which would
+    otherwise be counted twice, as it was before this benchmark's fix)."""
 
     def __init__(self, disc):
         self.corrector = self.stability = 0.0
+        self._depth = 0
         for name, slot in (("step", "corrector"), ("multipliers", "stability"), ("point_multipliers", "stability")):
             fn = getattr(disc, name)
 
             def timed(*a, _fn=fn, _slot=slot, **k):
+                if self._depth:
+                    return _fn(*a, **k)
+                self._depth += 1
                 t0 = time.perf_counter()
-                out = _fn(*a, **k)
-                setattr(self, _slot, getattr(self, _slot) + time.perf_counter() - t0)
-                return out
+                try:
+                    return _fn(*a, **k)
+                finally:
+                    setattr(self, _slot, getattr(self, _slot) + time.perf_counter() - t0)
+                    self._depth -= 1
             setattr(disc, name, timed)
 
     def undo(self, disc):
@@ -94,6 +103,7 @@ def main():
           f"quick={QUICK}): chain of N Duffing oscillators, FRC from Omega = 0.3, first step {H_STEP}, "
           "stability at every point unless said")
     table = {}
+    shares = {}
     print(f"{'N':>4s}  {'method':48s} {'ms/point':>9s} {'corrector':>9s} {'stability':>9s} {'levels':>6s} "
           f"{'vs previous':>11s}")
     for N in SIZES:
@@ -105,6 +115,7 @@ def main():
             repeats = 1 if slow or N >= 50 else 3
             t, (sc, ss), frc, lev = per_point(pr, method, kw, stab, points, repeats)
             table[(name, N)] = t
+            shares[(name, N)] = ss / sc if sc > 0 else np.nan  # stability time / corrector time
             base = name.replace(" previous (dense condensation)", "").replace(" previous (sparse LU + Hill)", "") \
                 .replace(" previous", "")
             ratio = ""
@@ -140,8 +151,10 @@ def main():
         d = mn.make_discretization(pr, "Omega", method=method, **kw)
         print(f"  {label:20s} unknowns {d.n:6d}  {t * 1e3:8.2f} ms/point  (corrector {100 * sc:.0f} %, stability "
               f"{100 * ss:.0f} %, levels {lev})")
-    print("\npyHarm-os: not compared in this run (see docs/validation.md: installable from PyPI, input deck for "
-          "the chain not written)")
+    print("\nstability time / corrector time at N = 50: " + ", ".join(
+        f"{name} {100 * shares[(name, 50)]:.0f} %" for name in names if (name, 50) in shares and "off" not in name)
+        + " (goal <= 20 % of the corrector)")
+    print("pyHarm-os: see benchmarks/bench_pyharm.py (same chain without the parametric term)")
 
 
 if __name__ == "__main__":

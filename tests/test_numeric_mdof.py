@@ -40,6 +40,16 @@ def test_from_second_order_matches_hand_written_rhs():
         np.testing.assert_allclose(got, np.concatenate([v, acc]), rtol=1e-13, atol=1e-14)
 
 
+def test_chain_example_single_dof_is_the_hand_written_duffing():
+    """chain_example(1) (the single-DOF case of the pyHarm benchmark) is q'' + 0.022 q' + (1 + 0.1 cos 2 W t) q
+    + 0.05 q^3 = 0.05 cos W t (it used to fail: CasADi's s[1:] of a 1 x 1 expression is not empty)."""
+    pr = mn.chain_example(1, Omega=0.7, forcing=(0.05,))
+    for t, q, v in ((0.3, 0.8, -0.2), (2.1, -1.3, 0.4)):
+        acc = 0.05 * np.cos(0.7 * t) - 0.022 * v - (1 + 0.1 * np.cos(1.4 * t)) * q - 0.05 * q**3
+        got = np.asarray(pr.rhs(t, [q, v], pr.param_vector())).ravel()
+        np.testing.assert_allclose(got, [v, acc], rtol=1e-14, atol=1e-15)
+
+
 def test_parametric_stiffness_term():
     pr = mn.PeriodicProblem.from_second_order(
         [[1.0]], [[0.0]], [[1.0]], parametric=[(2.0, [[0.3]], [[0.1]])], params={"Omega": 1.5})

@@ -20,6 +20,7 @@ import scipy.sparse as sps
 
 from motorlink.errors import ConvergenceError, NonFiniteError
 from motorlink.numeric.levels import LevelSolver, state_levels
+from motorlink.numeric.results import PeriodicOrbit
 
 __all__ = ["Discretization", "FastFunction", "raise_non_finite", "refined_error"]
 
@@ -392,7 +393,6 @@ class Discretization:
 
     def orbit(self, w: np.ndarray):
         """The :class:`~motorlink.numeric.results.PeriodicOrbit` of solution w."""
-        from motorlink.numeric.results import PeriodicOrbit
 
         t, X = self.samples(w, fine=True)
         a1, ptp = self.amplitudes(w)
@@ -441,7 +441,6 @@ def raise_non_finite(problem, t: np.ndarray, X: np.ndarray, p: np.ndarray, metho
     """Find the first sample (t_i, X_i) where ``f`` or ``df/dx`` of ``problem`` is not finite and
     raise :class:`~motorlink.errors.NonFiniteError` naming the equation, the term (when the problem
     keeps its symbolic equations, ``problem.expressions``) and the state values."""
-    import casadi as ca
 
     xs, ts, ps = ca.SX.sym("x", problem.nx), ca.SX.sym("t"), ca.SX.sym("p", len(p))
     f = problem.rhs(ts, xs, ps)

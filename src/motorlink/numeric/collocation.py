@@ -11,14 +11,18 @@ is the monodromy matrix, whose eigenvalues are the Floquet multipliers.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import scipy.sparse as sps
 
 from motorlink.errors import DesignError
-from motorlink.numeric.base import Discretization, FastFunction
+from motorlink.numeric.base import Discretization, FastFunction, _peak_to_peak
+from motorlink.numeric.floquet import eigenvalues_sorted
 from motorlink.numeric.levels import batched_block_tridiagonal_solve, state_levels
 from motorlink.numeric.options import CollocationOptions
+from motorlink.numeric.solvers import make_discretization
 
 __all__ = ["CollocationDiscretization", "collocation_coefficients"]
 
@@ -355,8 +359,6 @@ class CollocationDiscretization(Discretization):
     def point_multipliers(self, w):
         """Multipliers from the monodromy of the last condensed Newton iterate (error ~ last correction)."""
         if self.condensed and self._last is not None and self._last[0].shape == w.shape and np.array_equal(self._last[0], w):
-            from motorlink.numeric.floquet import eigenvalues_sorted
-
             return eigenvalues_sorted(self._last[1])
         return self.multipliers(w)
 
@@ -454,8 +456,6 @@ class CollocationDiscretization(Discretization):
         return Mo
 
     def multipliers(self, w) -> np.ndarray:
-        from motorlink.numeric.floquet import eigenvalues_sorted
-
         return eigenvalues_sorted(self.monodromy(w))
 
     def harmonic_maps(self):
@@ -475,7 +475,6 @@ class CollocationDiscretization(Discretization):
 
     def amplitudes_many(self, ws):
         """First-harmonic amplitudes and peak-to-peak of many solutions (rows of ws), vectorised."""
-        from motorlink.numeric.base import _peak_to_peak
 
         ws = np.atleast_2d(np.asarray(ws, dtype=float))
         u = ws[:, : self.n]
@@ -532,9 +531,6 @@ class CollocationDiscretization(Discretization):
 
     def refined(self):
         """The same problem on twice the intervals (same degree and scheme), built once (cached)."""
-        from dataclasses import replace
-
-        from motorlink.numeric.solvers import make_discretization
 
         opts = replace(self.options, intervals=2 * self.N)
         params = dict(zip(self.problem.param_names, self.p_base))

@@ -11,12 +11,16 @@ frequencies use :mod:`.quasi_periodic`.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 
-from motorlink.numeric.base import Discretization
+from motorlink.errors import ConvergenceError, DesignError
+from motorlink.numeric.base import Discretization, _peak_to_peak
 from motorlink.numeric.floquet import hill_multipliers
-from motorlink.numeric.options import HarmonicBalanceOptions
+from motorlink.numeric.options import CollocationOptions, HarmonicBalanceOptions
+from motorlink.numeric.solvers import make_discretization
 
 __all__ = ["HarmonicBalanceDiscretization", "fourier_matrices", "refine_harmonics"]
 
@@ -48,8 +52,6 @@ class HarmonicBalanceDiscretization(Discretization):
     def __init__(self, problem, parameter, params=None, options: HarmonicBalanceOptions | None = None) -> None:
         super().__init__(problem, parameter, params)
         if problem.autonomous:
-            from motorlink.errors import DesignError
-
             raise DesignError("harmonic_balance supports forced problems; use collocation for autonomous ones")
         self.options = options or HarmonicBalanceOptions()
         self.H = self.options.harmonics
@@ -163,10 +165,6 @@ class HarmonicBalanceDiscretization(Discretization):
     def variational_collocation(self):
         """The collocation (degree 4, ``stability_intervals`` intervals, default ``max(20, 8 H)``) whose monodromy at the HB
         orbit gives the multipliers of ``stability = "variational"`` (built once, cached)."""
-        from dataclasses import replace
-
-        from motorlink.numeric.options import CollocationOptions
-        from motorlink.numeric.solvers import make_discretization
 
         # the variational equations carry the orbit's harmonics (cubic terms: up to 3H): degree-4
         # collocation needs ~8 intervals per harmonic for multipliers to ~1e-6 (measured)
@@ -233,7 +231,6 @@ class HarmonicBalanceDiscretization(Discretization):
 
     def amplitudes_many(self, ws):
         """First-harmonic amplitudes and peak-to-peak of many solutions (rows of ws), vectorised."""
-        from motorlink.numeric.base import _peak_to_peak
 
         ws = np.atleast_2d(np.asarray(ws, dtype=float))
         nx = self.nx
@@ -287,9 +284,6 @@ class HarmonicBalanceDiscretization(Discretization):
 
     def refined(self):
         """The same problem with twice the harmonics (default AFT samples), built once (cached)."""
-        from dataclasses import replace
-
-        from motorlink.numeric.solvers import make_discretization
 
         H2 = 2 * self.H
         opts = replace(self.options, harmonics=H2, samples=None, max_harmonics=max(self.options.max_harmonics, H2))
@@ -325,9 +319,6 @@ def refine_harmonics(problem, *, params=None, options: HarmonicBalanceOptions | 
     (PeriodicOrbit, list of (H, error estimate))
         The orbit at the final H and the refinement history.
     """
-    from dataclasses import replace
-
-    from motorlink.errors import ConvergenceError
 
     o = options or HarmonicBalanceOptions()
     tol = tolerance if tolerance is not None else o.error_tolerance

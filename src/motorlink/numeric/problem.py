@@ -435,8 +435,7 @@ def chain_example(
         ext = ca.vertcat(0, q)  # ground, q0..q_{n-1}
         dq = ext[1:] - ext[:-1]  # spring elongations
         s = p["kappa"] * dq**3
-        out = s - ca.vertcat(s[1:], 0)
-        return out
+        return s - ca.vertcat(s[1:], 0) if n > 1 else s  # (CasADi's s[1:] of a 1 x 1 is not empty)
 
     forcing_terms = []
     for k, amp in enumerate(forcing, start=1):

@@ -29,6 +29,7 @@ import numpy as np
 import scipy.sparse as sps
 
 from motorlink.errors import ConvergenceError, DesignError
+from motorlink.numeric.qp_results import QuasiPeriodicBranch, TorusSpecialPoint
 from motorlink.numeric.qp_stability import torus_exponents
 from motorlink.numeric.quasi_periodic import TorusHarmonicBalance, solve_linear
 
@@ -238,7 +239,6 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
     -------
     QuasiPeriodicBranch
     """
-    from motorlink.numeric.qp_results import QuasiPeriodicBranch, TorusSpecialPoint
 
     o = options or TorusContinuationOptions()
     if lam_range is None or len(lam_range) != 2 or not np.all(np.isfinite(lam_range)) or lam_range[0] == lam_range[1]:

@@ -28,6 +28,8 @@ import scipy.sparse.linalg as spla
 
 from motorlink.errors import ConvergenceError, DesignError
 from motorlink.numeric.base import FastFunction
+from motorlink.numeric.qp_stability import torus_exponents
+from motorlink.numeric.spectral_lines import combination_label
 
 __all__ = ["QuasiPeriodicResponse", "TorusHarmonicBalance", "solve_quasi_periodic", "torus_indices",
            "synthesize", "DENSE_LIMIT"]
@@ -418,7 +420,6 @@ class QuasiPeriodicResponse:
         (default the problem's torus frequency names, else ``Omega0, Omega1``) by
         :func:`motorlink.numeric.spectral_lines.combination_label`.
         """
-        from motorlink.numeric.spectral_lines import combination_label
 
         if names is None:
             names = tuple(self.problem.torus_frequencies) if self.problem is not None else ("Omega0", "Omega1")
@@ -447,8 +448,6 @@ class QuasiPeriodicResponse:
     def to_frame(self):
         """One row per harmonic: k0, k1, label, frequency and the amplitude of each state."""
         import pandas as pd
-
-        from motorlink.numeric.spectral_lines import combination_label
 
         nx = self.coefficients.shape[1]
         names = tuple(self.problem.torus_frequencies) if self.problem is not None else ("Omega0", "Omega1")
@@ -489,7 +488,5 @@ def solve_quasi_periodic(problem, *, params=None, harmonics: int = 5, samples: t
     c, _ = hb.solve(None, pv, tolerance=tolerance, max_iterations=max_iterations)
     ex = None
     if stability:
-        from motorlink.numeric.qp_stability import torus_exponents
-
         ex = torus_exponents(hb, c, pv).exponents
     return hb.response(c, pv, ex)

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from motorlink.errors import DesignError
-from motorlink.numeric.floquet import is_stable, stability_label
+from motorlink.numeric.floquet import drop_trivial, is_stable, stability_label
 
 __all__ = ["PeriodicOrbit", "SpecialPoint", "FrequencyResponse", "Backbone"]
 
@@ -79,7 +79,6 @@ class PeriodicOrbit:
     @property
     def stable(self) -> bool:
         """Asymptotic stability from the multipliers (trivial multiplier removed if autonomous)."""
-        from motorlink.numeric.floquet import drop_trivial
 
         m = drop_trivial(self.multipliers) if self.autonomous else self.multipliers
         return is_stable(m)
@@ -87,7 +86,6 @@ class PeriodicOrbit:
     @property
     def stability(self) -> str:
         """Readable stability label."""
-        from motorlink.numeric.floquet import drop_trivial
 
         m = drop_trivial(self.multipliers) if self.autonomous else self.multipliers
         return stability_label(m)

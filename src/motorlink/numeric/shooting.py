@@ -6,12 +6,15 @@ CVODES forward sensitivities.  A cross-check for collocation and harmonic balanc
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 
 from motorlink.errors import DesignError
-from motorlink.numeric.base import Discretization
+from motorlink.numeric.base import Discretization, _peak_to_peak
 from motorlink.numeric.options import ShootingOptions
+from motorlink.numeric.solvers import make_discretization
 
 __all__ = ["ShootingDiscretization"]
 
@@ -65,8 +68,6 @@ class ShootingDiscretization(Discretization):
         raise DesignError("shooting has no linear harmonic map; amplitudes are computed from samples")
 
     def amplitudes(self, w):
-        from motorlink.numeric.base import _peak_to_peak
-
         t, X = self.samples(w)
         m = len(t) - 1
         F = np.fft.rfft(X[:m], axis=0) / m
@@ -83,9 +84,6 @@ class ShootingDiscretization(Discretization):
 
     def refined(self):
         """The same problem with integrator tolerances a hundred times smaller (at least 1e-14)."""
-        from dataclasses import replace
-
-        from motorlink.numeric.solvers import make_discretization
 
         o = self.options
         opts = replace(o, abstol=max(o.abstol / 100, 1e-14), reltol=max(o.reltol / 100, 1e-14))

@@ -14,8 +14,10 @@ from typing import Any, Mapping
 
 import casadi as ca
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from motorlink.errors import ConvergenceError, DesignError
+from motorlink.numeric.spectrum import amplitude_spectrum, find_peaks
 
 __all__ = ["TimeResponse", "simulate", "steady_state", "INTEGRATORS"]
 
@@ -47,7 +49,6 @@ class TimeResponse:
     def spectrum(self, state: int | str = 0, *, t_start: float | None = None, factors: Mapping[str, float] | None = None,
                  tolerance: float = 0.02, count: int = 10):
         """Hann-windowed amplitude spectrum of one state after ``t_start`` (default: second half)."""
-        from motorlink.numeric.spectrum import amplitude_spectrum, find_peaks
 
         j = self.state_names.index(state) if isinstance(state, str) else int(state)
         t0 = t_start if t_start is not None else self.t[0] + 0.5 * (self.t[-1] - self.t[0])
@@ -148,8 +149,6 @@ def simulate(problem, t_span, x0=None, *, params=None, samples: int = 2001, t_ev
                                    hint="lower the tolerances or check the model for blow-up") from None
         X = np.vstack([x0, xs])
     else:
-        from scipy.integrate import solve_ivp
-
         f = problem.rhs
 
         def fun(tt, xx):

@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import itertools
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Mapping, Sequence
 
 import numpy as np
 
 from motorlink.errors import DesignError
+from motorlink.numeric.spectrum import Peak
 
 __all__ = ["SpectralLine", "combination_label", "label_line", "label_lines", "parse_label",
            "combination_frequency", "label_spectrum_peaks"]
@@ -234,9 +235,6 @@ def label_spectrum_peaks(spectrum, bases: Mapping[str, float], **kw):
     ``atol`` defaults to the bin width of the spectrum.  Peaks that match no combination keep
     their previous label (None or a named factor).
     """
-    from dataclasses import replace
-
-    from motorlink.numeric.spectrum import Peak
 
     if "atol" not in kw and len(spectrum.frequency) > 1:
         kw["atol"] = float(spectrum.frequency[1] - spectrum.frequency[0])

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
+from scipy.signal import find_peaks as _fp
 
 from motorlink.errors import DesignError
 
@@ -96,7 +97,6 @@ def amplitude_spectrum(t: np.ndarray, y: np.ndarray, *, window: str = "hann", na
 def find_peaks(spec: Spectrum, *, min_amplitude: float | None = None, count: int = 10,
                factors: Mapping[str, float] | None = None, tolerance: float = 0.02) -> Spectrum:
     """The spectrum with its ``count`` largest peaks (refined; labelled if ``factors`` is given)."""
-    from scipy.signal import find_peaks as _fp
 
     a = spec.amplitude
     thr = min_amplitude if min_amplitude is not None else 1e-3 * np.max(a[1:])
