@@ -17,7 +17,7 @@ import pytest
 
 from motorlink.design import DesignWarning, MotorSpec, design_from_dict, estimate_mmf, load_preset, to_si
 from motorlink.design.presets import preset_text
-from motorlink.design.specs import MAX_EIGENVALUE_SPREAD, _part_scales
+from motorlink.design.plausibility import MAX_EIGENVALUE_SPREAD, _part_scales
 from motorlink.errors import DesignError, UnitError
 from motorlink import limits
 

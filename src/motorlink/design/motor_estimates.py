@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from ..errors import DesignError
-from .specs import MotorSpec
+from .motor_specs import MotorSpec
 
 __all__ = [
     "MMFEstimate",
