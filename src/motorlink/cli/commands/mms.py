@@ -5,7 +5,7 @@
   carries out its ``[[evaluate]]`` requests (:func:`motorlink.perturbation.evaluation.evaluate_request`)
   and prints their summaries or JSON; ``--verify`` adds the numeric cross-check
   (:func:`motorlink.analysis.verify.verify_file`).
-* A design: the analysis of its Eq. (36) (:func:`motorlink.reports.summary.design_mms_analysis`),
+* A design: the analysis of its Eq. (36) (:func:`motorlink.analysis.design_mms.design_mms_analysis`),
   every case the check finds or the one ``--case``; ``--latex`` writes its derivation.
 """
 from __future__ import annotations
@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ...analysis.design_mms import design_mms_analysis
 from ...analysis.verify import verify_file
 from ...equations import load_oscillator_file
 from ...errors import DerivationError, DesignError
@@ -24,7 +25,6 @@ from ...perturbation.evaluation import MMSResponse, evaluate_request, standalone
 from ...progress import Progress
 from ...reports.latex import design_mms_latex
 from ...reports.output_folder import check_new_file, write_new_file
-from ...reports.summary import design_mms_analysis
 from ..common import is_design, load
 
 __all__ = ["mms", "mms_command"]
