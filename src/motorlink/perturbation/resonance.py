@@ -318,94 +318,27 @@ def check_resonances(
     factors = frequency_factors(n, N)
     base = np.column_stack([np.full(W.shape[0], W0), np.full(W.shape[0], W1), W])  # (m, n+2)
 
+    C = np.array([f.coefficients for f in factors], dtype=float)  # (F, n+2)
+    V = base @ C.T  # (m, F)
     seen: set[tuple[int, ...]] = set()
     found: list[ResonanceCondition] = []
     masks: list[np.ndarray] = []
-    # vectorised pre-screen: which (factor, sign, j) hold at some sample or are
-    # crossed between two samples; only those are examined one by one below
-    C = np.array([f.coefficients for f in factors], dtype=float)  # (F, n+2)
-    V = base @ C.T  # (m, F)
-    candidates: list[tuple[int, int, int]] = []
-    for si, sign in enumerate((1, -1)):
-        for j in range(n):
-            sig = sign * V - W[:, j : j + 1]
-            ok = np.any(np.abs(sig) <= tol * W[:, j : j + 1], axis=0)
-            if cycle:
-                ok |= np.any(sig[:-1] * sig[1:] < 0, axis=0)
-            ok &= sign * C[:, 2 + j] != 1.0  # omega_j cancels
-            candidates.extend((int(fi), si, j) for fi in np.nonzero(ok)[0])
-    candidates.sort()
-    for fi, si, j in candidates:
+    for fi, si, j in _prescreen(V, C, W, tol, cycle):
         f = factors[fi]
         sign = (1, -1)[si]
-        cf = np.asarray(f.coefficients)
-        exc = sign * V[:, fi]
-        rel_vec = sign * cf.copy()
+        rel_vec = sign * np.asarray(f.coefficients)
         rel_vec[2 + j] -= 1
         if rel_vec[2 + j] == 0:
             continue  # omega_j cancels: "omega_i ≈ 0", not a resonance
-        key = canonical_sign(rel_vec)
-        nat = W[:, j]
-        sigma = exc - nat
-        rel = sigma / nat
-        hold = np.abs(rel) <= tol
-        hold_angles: list[float] = []
-        best = int(np.argmin(np.abs(rel)))
-        best_vals = (float(exc[best]), float(nat[best]), float(sigma[best]), float(rel[best]))
-        if cycle:
-            hold_angles = [float(a) for a in angles[hold]]
-            s = np.sign(sigma)
-            cross = np.nonzero(s[:-1] * s[1:] < 0)[0]
-            for q in cross:
-                t = sigma[q] / (sigma[q] - sigma[q + 1])
-                a = float(angles[q] + t * (angles[q + 1] - angles[q]))
-                hold_angles.append(a)
-                ex = float(exc[q] + t * (exc[q + 1] - exc[q]))
-                if abs(best_vals[3]) > 0.0:
-                    best_vals = (ex, ex, 0.0, 0.0)
-            hold_angles = sorted(set(hold_angles))
-            if not hold_angles:
-                continue
-            mask = hold.copy()
-            mask[cross] = True
-            mask[cross + 1] = True
-        elif not hold[0]:
+        held = _where_it_holds(sign * V[:, fi], W[:, j], tol, angles, cycle)
+        if held is None:
             continue
-        else:
-            mask = hold.copy()
+        key = canonical_sign(rel_vec)
         if key in seen:
             continue
         seen.add(key)
-        masks.append(mask)
-        modes = tuple(sorted(set(f.modes) | {j + 1}))
-        dwell = _dwell_fraction(rel, tol, angles if cycle else None)
-        S, term, a_pk, risk = float("nan"), "", float("nan"), float("nan")
-        if forcing is not None:
-            S, term = forcing.strength(sign * cf, j)
-            w_j, xi_j = float(forcing.omega[j]), float(forcing.xi[j])
-            a_pk = S / (2 * w_j ** 2 * float(np.hypot(best_vals[3], xi_j)))
-            risk = a_pk * dwell
-        found.append(
-            ResonanceCondition(
-                type=classify(f, sign, j),
-                expression=format_relation(rel_vec),
-                modes=modes,
-                excitation_hz=best_vals[0],
-                natural_hz=best_vals[1],
-                detuning_hz=best_vals[2],
-                relative_detuning=best_vals[3],
-                factor=f,
-                factor_sign=sign,
-                mode_j=j + 1,
-                relation=tuple(int(x) for x in rel_vec),
-                crank_angles_deg=tuple(hold_angles) if cycle else None,
-                dwell_fraction=dwell,
-                forcing=S,
-                forcing_term=term,
-                peak_amplitude=a_pk,
-                risk=risk,
-            )
-        )
+        masks.append(held.mask)
+        found.append(_condition(f, sign, j, rel_vec, held, tol, angles if cycle else None, forcing))
     order = sorted(
         range(len(found)),
         key=lambda i: (abs(found[i].relative_detuning), _TYPE_ORDER[found[i].type], found[i].expression),
@@ -423,6 +356,101 @@ def check_resonances(
         conditions=tuple(found),
         multiple=tuple(tuple(g) for g in multiple),
         forcing=forcing,
+    )
+
+
+def _prescreen(V: np.ndarray, C: np.ndarray, W: np.ndarray, tol: float, cycle: bool) -> list[tuple[int, int, int]]:
+    """Vectorised pre-screen of :func:`check_resonances`: the sorted ``(factor, sign, j)`` that
+    hold at some sample (``|sign*factor - omega_j| <= tol*omega_j``) or, over the cycle, are
+    crossed between two samples; ``omega_j`` must not cancel. Only these are examined one by one."""
+    candidates: list[tuple[int, int, int]] = []
+    for si, sign in enumerate((1, -1)):
+        for j in range(W.shape[1]):
+            sig = sign * V - W[:, j : j + 1]
+            ok = np.any(np.abs(sig) <= tol * W[:, j : j + 1], axis=0)
+            if cycle:
+                ok |= np.any(sig[:-1] * sig[1:] < 0, axis=0)
+            ok &= sign * C[:, 2 + j] != 1.0  # omega_j cancels
+            candidates.extend((int(fi), si, j) for fi in np.nonzero(ok)[0])
+    candidates.sort()
+    return candidates
+
+
+@dataclass(frozen=True)
+class _Held:
+    """Where one relation ``excitation ≈ natural`` holds: the closest values, the angles, the mask."""
+
+    excitation: float
+    natural: float
+    detuning: float
+    relative: float
+    angles: tuple[float, ...]
+    mask: np.ndarray
+    rel: np.ndarray
+
+
+def _where_it_holds(exc: np.ndarray, nat: np.ndarray, tol: float, angles: np.ndarray | None,
+                    cycle: bool) -> _Held | None:
+    """The samples where ``|exc - nat| <= tol*nat`` and, over the cycle, the crossings
+    (angle interpolated linearly, detuning 0); None where the relation never holds."""
+    sigma = exc - nat
+    rel = sigma / nat
+    hold = np.abs(rel) <= tol
+    best = int(np.argmin(np.abs(rel)))
+    best_vals = (float(exc[best]), float(nat[best]), float(sigma[best]), float(rel[best]))
+    hold_angles: list[float] = []
+    if cycle:
+        hold_angles = [float(a) for a in angles[hold]]
+        s = np.sign(sigma)
+        cross = np.nonzero(s[:-1] * s[1:] < 0)[0]
+        for q in cross:
+            t = sigma[q] / (sigma[q] - sigma[q + 1])
+            hold_angles.append(float(angles[q] + t * (angles[q + 1] - angles[q])))
+            ex = float(exc[q] + t * (exc[q + 1] - exc[q]))
+            if abs(best_vals[3]) > 0.0:
+                best_vals = (ex, ex, 0.0, 0.0)
+        hold_angles = sorted(set(hold_angles))
+        if not hold_angles:
+            return None
+        mask = hold.copy()
+        mask[cross] = True
+        mask[cross + 1] = True
+    elif not hold[0]:
+        return None
+    else:
+        mask = hold.copy()
+    return _Held(*best_vals, tuple(hold_angles), mask, rel)
+
+
+def _condition(f: FrequencyFactor, sign: int, j: int, rel_vec: np.ndarray, held: _Held, tol: float,
+               angles: np.ndarray | None, forcing: ModalForcing | None) -> ResonanceCondition:
+    """The :class:`ResonanceCondition` of ``sign*f ≈ omega_j`` where it holds; with ``forcing``
+    its modal force, resonant amplitude and risk (:data:`RISK_DEFINITION`)."""
+    dwell = _dwell_fraction(held.rel, tol, angles)
+    S, term, a_pk, risk = float("nan"), "", float("nan"), float("nan")
+    if forcing is not None:
+        S, term = forcing.strength(sign * np.asarray(f.coefficients), j)
+        w_j, xi_j = float(forcing.omega[j]), float(forcing.xi[j])
+        a_pk = S / (2 * w_j ** 2 * float(np.hypot(held.relative, xi_j)))
+        risk = a_pk * dwell
+    return ResonanceCondition(
+        type=classify(f, sign, j),
+        expression=format_relation(rel_vec),
+        modes=tuple(sorted(set(f.modes) | {j + 1})),
+        excitation_hz=held.excitation,
+        natural_hz=held.natural,
+        detuning_hz=held.detuning,
+        relative_detuning=held.relative,
+        factor=f,
+        factor_sign=sign,
+        mode_j=j + 1,
+        relation=tuple(int(x) for x in rel_vec),
+        crank_angles_deg=held.angles if angles is not None else None,
+        dwell_fraction=dwell,
+        forcing=S,
+        forcing_term=term,
+        peak_amplitude=a_pk,
+        risk=risk,
     )
 
 
