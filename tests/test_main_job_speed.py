@@ -167,3 +167,28 @@ def test_numeric_harmonics_write_what_simplify_writes():
     F = sp.Symbol("F", real=True)
     assert _numeric_harmonics(F * W1 + F / W1, fast, slow, eps) is None
     assert _numeric_harmonics(sp.I * W1 + sp.I / W1, fast, slow, eps) is None
+
+
+def test_symbolic_harmonics_write_what_simplify_writes():
+    """The same for symbolic amplitudes and phases, F cos(k Omega1 t + phi) (the report's cases)."""
+    import sympy as sp
+
+    from motorlink.equations import TIME
+    from motorlink.perturbation.oscillators import _numeric_harmonics
+
+    eps, sig = sp.Symbol("eps", real=True), sp.Symbol("sigma", real=True)
+    om1, om2 = sp.symbols("omega1 omega2", real=True)
+    F, G, phi, psi = sp.symbols("F1_10 G2 phi1_10 psi", real=True)
+    W0, W1, E0 = sp.symbols("W0 W1 E0", positive=True)
+    fast, slow = {om1: W0, 3 * om2 / 7: W1}, {sig: E0}
+    pair = E0 * F * W0 * sp.exp(sp.I * phi) / 2 + F * sp.exp(-sp.I * phi) / (2 * E0 * W0)
+    other = G * W1 * sp.exp(sp.I * psi) / 2 + G * sp.exp(-sp.I * psi) / (2 * W1)
+    rep = {w: sp.exp(sp.I * nu * TIME) for nu, w in fast.items()}
+    rep.update({e_: sp.exp(sp.I * s * eps * TIME) for s, e_ in slow.items()})
+    for e in (pair, pair + other, F * G * W1 * sp.exp(sp.I * (phi + sp.pi / 3))
+              + F * G * sp.exp(-sp.I * (phi + sp.pi / 3)) / W1):
+        ref = sp.simplify(e.xreplace(rep).rewrite(sp.cos))
+        assert sp.sstr(_numeric_harmonics(e, fast, slow, eps)) == sp.sstr(ref)
+    # not a conjugate pair: left to simplify
+    assert _numeric_harmonics(E0 * F * W0 * sp.exp(sp.I * phi) / 2 + F * sp.exp(sp.I * phi) / (2 * E0 * W0),
+                              fast, slow, eps) is None

@@ -110,8 +110,9 @@ def exact_numbers(expr: Any) -> sp.Expr:
 
 def _numeric_harmonics(expr: sp.Expr, fast: dict, slow: dict, eps: sp.Symbol) -> sp.Expr | None:
     """``expr`` (numeric coefficients times products of fast ``W`` and slow ``E`` exponential
-    symbols) as the real sum ``sum_th A cos(t*th) + B sin(t*th)``, or None when it is not of that
-    form (a symbolic coefficient, an imaginary remainder): then ``simplify`` writes it.
+    symbols) as the real sum ``sum_th A cos(t*th) + B sin(t*th)``; symbolic coefficients in
+    conjugate pairs through :func:`_symbolic_harmonics`; None when it is of neither form (an
+    imaginary remainder, ...): then ``simplify`` writes it.
 
     ``c exp(i th t) + conj(c) exp(-i th t) = 2 Re(c) cos(th t) - 2 Im(c) sin(th t)`` term by term,
     with ``th = nu + eps s`` of ``W = exp(i nu t)``, ``E = exp(i s eps t)``: what ``simplify``
@@ -119,7 +120,7 @@ def _numeric_harmonics(expr: sp.Expr, fast: dict, slow: dict, eps: sp.Symbol) ->
     """
     freq = {w: nu for nu, w in fast.items()}
     freq.update({e_: eps * s for s, e_ in slow.items()})
-    parts: dict[sp.Expr, list] = {}
+    terms = []
     for term in sp.Add.make_args(sp.expand(expr)):
         coef, theta = sp.Integer(1), sp.Integer(0)
         for base, power in term.as_powers_dict().items():
@@ -127,10 +128,13 @@ def _numeric_harmonics(expr: sp.Expr, fast: dict, slow: dict, eps: sp.Symbol) ->
                 if not power.is_Integer:
                     return None
                 theta += power * freq[base]
-            elif base.is_number:
-                coef *= base ** power
             else:
-                return None
+                coef *= base ** power
+        terms.append((coef, sp.expand(theta)))
+    if not all(c.is_number for c, _ in terms):
+        return _symbolic_harmonics(terms)
+    parts: dict[sp.Expr, list] = {}
+    for coef, theta in terms:
         re_, im_ = coef.as_real_imag()
         theta = sp.expand(theta)
         sign = -1 if theta.could_extract_minus_sign() else 1
@@ -152,6 +156,37 @@ def _numeric_harmonics(expr: sp.Expr, fast: dict, slow: dict, eps: sp.Symbol) ->
             return None  # not real
         arg = sp.Mul(TIME, theta)
         out += cos_re * sp.cos(arg) + sin_re * sp.sin(arg)
+    return out
+
+
+def _symbolic_harmonics(terms: list) -> sp.Expr | None:
+    """``[(coefficient, th), ...]`` in conjugate pairs ``R exp(i phi) e^{i th t} + R exp(-i phi)
+    e^{-i th t}`` (``R``, ``phi`` real symbolic) as ``sum 2 R cos(th t + phi)``, the text
+    ``simplify`` gives for them (a symbolic forcing ``F cos(k Omega1 t + phi)``); None otherwise."""
+    if len(terms) % 2:
+        return None
+    by_theta: dict[sp.Expr, dict[int, tuple]] = {}
+    for coef, theta in terms:
+        if theta == 0:
+            return None
+        sign = -1 if theta.could_extract_minus_sign() else 1
+        exps = [f for f in sp.Mul.make_args(coef) if isinstance(f, sp.exp)]
+        if len(exps) != 1:
+            return None
+        phase = sp.expand(exps[0].args[0] / sp.I)
+        rest = sp.Mul(*[f for f in sp.Mul.make_args(coef) if f is not exps[0]])
+        if not (phase.is_real and rest.is_real) or rest.has(sp.I) or phase.has(sp.I):
+            return None
+        slot = by_theta.setdefault(sign * theta, {})
+        if sign in slot:
+            return None
+        slot[sign] = (rest, sign * phase)
+    out = sp.Integer(0)
+    for theta, slot in by_theta.items():
+        if len(slot) != 2 or slot[1] != slot[-1]:
+            return None
+        rest, phase = slot[1]
+        out += 2 * rest * sp.cos(sp.expand(TIME * theta) + phase)
     return out
 
 
