@@ -1,7 +1,8 @@
 """Run every benchmark script in this folder, one after the other, single-threaded.
 
 Usage: ``OPENBLAS_NUM_THREADS=1 python benchmarks/run_all.py [name ...]``
-(names without ``bench_`` and ``.py``, e.g. ``symbolic modes``).
+(names without ``bench_`` and ``.py``, e.g. ``symbolic modes``).  ``bench_pyharm`` needs
+``PYHARM_PYTHON`` (a python with pyHarm-os installed, see its docstring) and is skipped without it.
 """
 from __future__ import annotations
 
