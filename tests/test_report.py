@@ -44,9 +44,10 @@ def test_quick_run_writes_report_figures_tables_and_summary(quick):
     out = quick.out_dir
     assert (out / "report.tex").is_file()
     assert quick.figures, "no figure was written"
-    for name, stem in quick.figures.items():
-        assert stem.with_suffix(".pdf").stat().st_size > 1000, name
-        assert stem.with_suffix(".png").stat().st_size > 1000, name
+    for name, stem in quick.figures.items():  # real files of each format, not placeholders
+        assert stem.with_suffix(".pdf").read_bytes()[:5] == b"%PDF-", name
+        assert stem.with_suffix(".png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert b"<svg" in stem.with_suffix(".svg").read_bytes()[:400], name
     for name, path in quick.tables.items():
         frame = pd.read_csv(path)
         assert len(frame) > 0 or name == "resonance_multiple", name
@@ -70,14 +71,16 @@ def test_summary_json_has_the_headline_numbers(quick):
                 "paper_frequencies_hz", "outputs"):
         assert key in d, key
     assert set(d["material"]) == {"crank", "coupler", "rocker"}
-    assert all(v["E_x_gpa"] > 0 for v in d["material"].values())
+    for v in d["material"].values():  # Chamis E_x, G_xz of the 1-links braid (docs/validation.md)
+        assert v["E_x_gpa"] == pytest.approx(53.04, abs=0.005) and v["G_xz_gpa"] == pytest.approx(10.10, abs=0.005)
     for kind in ("with_motor", "without_motor"):
         modes = d["frequencies_hz"][kind]
         assert {"mode1", "mode2", "mode3"} <= set(modes)
         for m in modes.values():
             assert 0 < m["min"] <= m["at_0_deg"] <= m["max"]
     assert d["paper_frequencies_hz"] == [47.0, 153.0, 269.0]  # paper Section 4, 1-links
-    assert d["resonance"]["count"] == len(d["resonance"]["conditions"]) > 0
+    assert d["resonance"]["count"] == len(d["resonance"]["conditions"]) == 114  # as `motorlink check` (validation)
+    assert d["resonance"]["by_type"] == {"super-harmonic": 13, "primary": 1, "combination": 97, "internal": 3}
     assert set(d["stages_run"]) == {n for n, _ in A.STAGES}
     assert d["timings_s"]["total"] > 0
     exprs = [c["expression"] for c in d["cases"]]
@@ -113,7 +116,9 @@ def test_report_carries_the_paper_equation_numbers_and_sections(quick):
                     "Natural frequencies over the crank cycle", "Modal equations", "Frequency factors",
                     "Multiple scales", "Time response", "The paper's numbers beside ours", "Assumptions"):
         assert section in tex, section
-    assert "47" in tex and "153" in tex and "269" in tex  # the published 1-links frequencies, side by side
+    # the published 1-links frequencies beside ours at crank angle 0 and over the cycle (Table tab:paper)
+    assert r"$\omega_1$ & 47 & 31.7 & 25.7--33.5 &" in tex
+    assert r"$\omega_2$ & 153 &" in tex and r"$\omega_3$ & 269 &" in tex
 
 
 def test_report_compiles_with_pdflatex_without_errors_or_wide_overfull_boxes(quick):
