@@ -241,6 +241,72 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
     """
 
     o = options or TorusContinuationOptions()
+    hb, tr, w, t, (a, b), tied_idx = _torus_start(problem, parameter, lam_range, params, o, start, tied)
+    lo, hi = min(a, b), max(a, b)
+    pts: list[dict] = []
+    specials: list = []
+
+    def stab(wv):
+        return torus_exponents(hb, wv[:-1], tr.params(wv[-1]), harmonics=o.stability_harmonics) if o.stability else None
+
+    def record(wv, tv, ex):
+        pts.append({"w": wv, "t": tv, "ex": ex})
+
+    record(w, t, stab(w))
+    h = o.step
+    status, message = "success", "reached the end of the parameter range"
+    first = True
+    while True:
+        if len(pts) >= o.max_points:
+            status, message = "max_points", f"stopped at max_points = {o.max_points}"
+            break
+        wa, ta, exa = pts[-1]["w"], pts[-1]["t"], pts[-1]["ex"]
+        wn, tn, it, why = tr.correct(wa + h * ta, ta)
+        if wn is not None and not first and float(np.dot(ta, tn)) < 0.97 and h > 4 * o.min_step:
+            why = f"tangent turned by {np.degrees(np.arccos(np.clip(np.dot(ta, tn), -1, 1))):.1f} deg"
+            wn = None
+        if wn is None:
+            h *= 0.5
+            if h < o.min_step:
+                status = "failed"
+                message = f"step below minimum ({o.min_step:g}) at {parameter} = {wa[-1]:.10g}: {why}"
+                break
+            continue
+        first = False
+        exn = stab(wn)
+        located = _torus_events(tr, stab, o, wa, ta, exa, tn, exn, h)
+        end = None
+        if not (lo <= wn[-1] <= hi):
+            end = _torus_end(hb, tr, o, wa, ta, wn, h, lo, hi)
+            if end is None:
+                bound = hi if wn[-1] > hi else lo
+                status, message = "failed", f"no torus on the parameter bound {parameter} = {bound:.10g}"
+        stop_s = end[0] if end is not None else np.inf
+        for s, kind, wv, tv in located:
+            if s > stop_s or not (lo - 1e-12 <= wv[-1] <= hi + 1e-12):
+                continue
+            exv = stab(wv)
+            record(wv, tv, exv)
+            mech = ""
+            if kind == "stability_change":
+                mech = "single" if abs(exa.unstable_count - exn.unstable_count) == 1 else "pair"
+            specials.append(TorusSpecialPoint(kind, float(wv[-1]), len(pts) - 1,
+                                              None if exv is None else exv.exponents, mech))
+        if end is not None or status == "failed":
+            if end is not None:
+                record(end[1], end[2], stab(end[1]))
+            break
+        record(wn, tn, exn)
+        if it <= 3:
+            h = min(h * 1.5, o.max_step)
+        elif it >= 6:
+            h = max(h * 0.6, o.min_step)
+    return _torus_result(hb, tr, parameter, pts, specials, status, message, tied_idx, (a, b), o, raise_on_failure)
+
+
+def _torus_start(problem, parameter, lam_range, params, o, start, tied):
+    """Checks, the torus HB and tracer, the first torus and its tangent:
+    ``(hb, tracer, w, t, (a, b), tied_idx)``."""
     if lam_range is None or len(lam_range) != 2 or not np.all(np.isfinite(lam_range)) or lam_range[0] == lam_range[1]:
         raise DesignError(f"lam_range = {lam_range!r}: need (start, end) with finite start != end")
     a, b = map(float, lam_range)
@@ -272,103 +338,62 @@ def continue_torus(problem, parameter: str, lam_range: tuple[float, float], *, p
                                hint="start at a parameter value away from a fold")
     if t[-1] * (b - a) < 0:
         t = -t
-    lo, hi = min(a, b), max(a, b)
-    pts: list[dict] = []
-    specials: list = []
+    return hb, tr, w, t, (a, b), tied_idx
 
-    def stab(wv):
-        return torus_exponents(hb, wv[:-1], tr.params(wv[-1]), harmonics=o.stability_harmonics) if o.stability else None
 
-    def record(wv, tv, ex):
-        pts.append({"w": wv, "t": tv, "ex": ex})
+def _torus_events(tr, stab, o, wa, ta, exa, tn, exn, h) -> list[tuple]:
+    """Folds and stability changes over the step from (wa, ta, exponents exa) to (tn, exn), located:
+    ``[(s, kind, w, t), ...]`` sorted by arclength."""
+    found = []
+    if o.detect:
+        if np.sign(tn[-1]) != np.sign(ta[-1]) and ta[-1] != 0:
+            found.append("fold")
+        if (exa is not None and exn is not None and exa.unstable_count != exn.unstable_count
+                and "fold" not in found):  # at a fold a real exponent crosses 0: the fold is that point
+            found.append("stability_change")
+    located = []
+    for kind in found:
+        if kind == "fold":
+            ga, gb = ta[-1], tn[-1]
 
-    ex = stab(w)
-    record(w, t, ex)
-    h = o.step
-    status, message = "success", "reached the end of the parameter range"
-    first = True
-    while True:
-        if len(pts) >= o.max_points:
-            status, message = "max_points", f"stopped at max_points = {o.max_points}"
-            break
-        wa, ta, exa = pts[-1]["w"], pts[-1]["t"], pts[-1]["ex"]
-        wn, tn, it, why = tr.correct(wa + h * ta, ta)
-        if wn is not None and not first and float(np.dot(ta, tn)) < 0.97 and h > 4 * o.min_step:
-            why = f"tangent turned by {np.degrees(np.arccos(np.clip(np.dot(ta, tn), -1, 1))):.1f} deg"
-            wn = None
-        if wn is None:
-            h *= 0.5
-            if h < o.min_step:
-                status = "failed"
-                message = f"step below minimum ({o.min_step:g}) at {parameter} = {wa[-1]:.10g}: {why}"
-                break
+            def g(s):
+                wv, tv, _, _ = tr.correct(wa + s * ta, ta)
+                return (tv[-1], (wv, tv)) if wv is not None else (0.0, None)
+        else:
+            rank = min(exa.unstable_count, exn.unstable_count)
+            ga, gb = float(exa.exponents.real[rank]), float(exn.exponents.real[rank])
+
+            def g(s, rank=rank):
+                wv, tv, _, _ = tr.correct(wa + s * ta, ta)
+                if wv is None:
+                    return 0.0, None
+                return float(stab(wv).exponents.real[rank]), (wv, tv)
+        if np.sign(ga) == np.sign(gb):
             continue
-        first = False
-        exn = stab(wn)
-        found = []
-        if o.detect:
-            if np.sign(tn[-1]) != np.sign(ta[-1]) and ta[-1] != 0:
-                found.append("fold")
-            if (exa is not None and exn is not None and exa.unstable_count != exn.unstable_count
-                    and "fold" not in found):  # at a fold a real exponent crosses 0: the fold is that point
-                found.append("stability_change")
-        located = []
-        for kind in found:
-            if kind == "fold":
-                ga, gb = ta[-1], tn[-1]
+        res = _illinois(g, ga, gb, h, o.locate_tolerance)
+        if res is not None:
+            located.append((res[0], kind, res[1][0], res[1][1]))
+    located.sort(key=lambda r: r[0])
+    return located
 
-                def g(s, kind=kind):
-                    wv, tv, _, _ = tr.correct(wa + s * ta, ta)
-                    return (tv[-1], (wv, tv)) if wv is not None else (0.0, None)
-            else:
-                rank = min(exa.unstable_count, exn.unstable_count)
-                ga, gb = float(exa.exponents.real[rank]), float(exn.exponents.real[rank])
 
-                def g(s, rank=rank):
-                    wv, tv, _, _ = tr.correct(wa + s * ta, ta)
-                    if wv is None:
-                        return 0.0, None
-                    return float(stab(wv).exponents.real[rank]), (wv, tv)
-            if np.sign(ga) == np.sign(gb):
-                continue
-            res = _illinois(g, ga, gb, h, o.locate_tolerance)
-            if res is not None:
-                located.append((res[0], kind, res[1][0], res[1][1]))
-        end = None
-        if not (lo <= wn[-1] <= hi):
-            bound = hi if wn[-1] > hi else lo
-            frac = (bound - wa[-1]) / (wn[-1] - wa[-1])
-            try:
-                cb, _ = hb.solve(wa[:-1] + frac * (wn[:-1] - wa[:-1]), tr.params(bound), tolerance=o.tolerance)
-                we = np.append(cb, bound)
-                te = tr.tangent(we, ta)
-                end = (frac * h, we, te if te is not None else ta)
-            except ConvergenceError:
-                end = None
-                status, message = "failed", f"no torus on the parameter bound {parameter} = {bound:.10g}"
-        located.sort(key=lambda r: r[0])
-        stop_s = end[0] if end is not None else np.inf
-        for s, kind, wv, tv in located:
-            if s > stop_s or not (lo - 1e-12 <= wv[-1] <= hi + 1e-12):
-                continue
-            exv = stab(wv)
-            record(wv, tv, exv)
-            mech = ""
-            if kind == "stability_change":
-                mech = "single" if abs(exa.unstable_count - exn.unstable_count) == 1 else "pair"
-            specials.append(TorusSpecialPoint(kind, float(wv[-1]), len(pts) - 1,
-                                              None if exv is None else exv.exponents, mech))
-        if end is not None or status == "failed":
-            if end is not None:
-                record(end[1], end[2], stab(end[1]))
-            break
-        record(wn, tn, exn)
-        if it <= 3:
-            h = min(h * 1.5, o.max_step)
-        elif it >= 6:
-            h = max(h * 0.6, o.min_step)
+def _torus_end(hb, tr, o, wa, ta, wn, h, lo, hi):
+    """The torus on the parameter bound the step crossed, ``(s, w, t)``; None when it has none."""
+    bound = hi if wn[-1] > hi else lo
+    frac = (bound - wa[-1]) / (wn[-1] - wa[-1])
+    try:
+        cb, _ = hb.solve(wa[:-1] + frac * (wn[:-1] - wa[:-1]), tr.params(bound), tolerance=o.tolerance)
+    except ConvergenceError:
+        return None
+    we = np.append(cb, bound)
+    te = tr.tangent(we, ta)
+    return frac * h, we, te if te is not None else ta
+
+
+def _torus_result(hb, tr, parameter, pts, specials, status, message, tied_idx, ab, o, raise_on_failure):
+    """The branch with its status (``inaccurate`` above the error tolerance), or the raised failure."""
     branch = QuasiPeriodicBranch.from_points(hb, parameter, pts, specials, status, message, tr.p0, tied_idx)
-    branch = replace(branch, requested_range=(a, b), error_tolerance=o.error_tolerance,
+    branch = replace(branch, requested_range=ab, error_tolerance=o.error_tolerance,
                      stop_reason={"success": "reached_end"}.get(status, status))
     worst = float(np.max(branch.error_estimate))
     if status == "success" and worst > o.error_tolerance:
