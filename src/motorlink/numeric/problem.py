@@ -263,92 +263,115 @@ class PeriodicProblem:
             among them (or a float multiple of ``frequency``, itself one of them), and the hypertime
             form ``torus_rhs(theta, x, p)`` is built for quasi-periodic harmonic balance.
         """
-        Mm, Cm, Km = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (M, C, K))
+        Mm, Cm, Km, Minv = _checked_matrices(M, C, K)
         n = Mm.shape[0]
-        probs = []
-        for nm, a in (("M", Mm), ("C", Cm), ("K", Km)):
-            if a.shape != (n, n):
-                probs.append(f"from_second_order: {nm} has shape {a.shape}; need ({n}, {n})")
-            elif not np.all(np.isfinite(a)):
-                probs.append(f"from_second_order: {nm} has non-finite entries")
-        if probs:
-            raise DesignError(probs)
-        try:
-            Minv = np.linalg.inv(Mm)
-        except np.linalg.LinAlgError:
-            raise DesignError("from_second_order: M is singular; need an invertible mass matrix") from None
         params = dict(params or {})
         if frequency is not None and frequency not in params:
             raise DesignError(f"from_second_order: params lacks the frequency parameter {frequency!r}")
         names = tuple(params)
-        t = ca.SX.sym("t")
-        x = ca.SX.sym("x", 2 * n)
-        p = ca.SX.sym("p", len(names))
-        psym = {k: p[i] for i, k in enumerate(names)}
-        q, v = x[:n], x[n:]
-
-        def freq(nu: Any) -> Any:
-            if isinstance(nu, str):
-                if nu not in psym:
-                    raise DesignError(f"from_second_order: frequency {nu!r} is not a parameter; allowed {names!r}")
-                return psym[nu]
-            if isinstance(nu, tuple):
-                return float(nu[0]) * freq(nu[1])
-            if frequency is None:
-                raise DesignError("from_second_order: a numeric nu needs a frequency parameter")
-            return float(nu) * psym[frequency]
-
-        def scaled(a: Any, shape: tuple[int, ...]) -> Any:
-            if isinstance(a, tuple):
-                nm, arr = a
-                if nm not in psym:
-                    raise DesignError(f"from_second_order: scale {nm!r} is not a parameter; allowed {names!r}")
-                return psym[nm] * ca.DM(np.asarray(arr, dtype=float).reshape(shape))
-            return ca.DM(np.asarray(a, dtype=float).reshape(shape))
-
         torus = tuple(torus)
-        th = ca.SX.sym("theta", 2)
-
-        def phase(nu: Any, hyper: bool) -> Any:
-            if not hyper:
-                return freq(nu) * t
-            if isinstance(nu, str):
-                nu = (1.0, nu)
-            elif not isinstance(nu, tuple):
-                nu = (float(nu), frequency)
-            fac, nm = float(nu[0]), nu[1]
-            if nm not in torus:
-                raise DesignError(f"from_second_order: frequency {nm!r} is not one of torus = {torus!r}")
-            return fac * th[torus.index(nm)]
-
-        def build(hyper: bool):
-            Ft = ca.SX.zeros(n)
-            for nu, Fc, Fs in forcing:
-                ph = phase(nu, hyper)
-                Ft += scaled(Fc, (n, 1)) * ca.cos(ph) + scaled(Fs, (n, 1)) * ca.sin(ph)
-            Kt = ca.SX(ca.DM(Km))
-            for nu, Kc, Ks in parametric:
-                ph = phase(nu, hyper)
-                Kt += scaled(Kc, (n, n)) * ca.cos(ph) + scaled(Ks, (n, n)) * ca.sin(ph)
-            force = Ft - ca.mtimes(ca.DM(Cm), v) - ca.mtimes(Kt, q)
-            if nonlinear is not None:
-                raw = nonlinear(q, v, t, psym)
-                fnl = ca.vec(ca.vertcat(*raw) if isinstance(raw, (list, tuple)) else ca.SX(raw))
-                if fnl.numel() != n:
-                    raise DesignError(f"from_second_order: nonlinear returned {fnl.numel()} entries; need {n}")
-                if hyper and ca.depends_on(fnl, t):
-                    raise DesignError("from_second_order: with torus=, nonlinear terms must not depend on t")
-                force -= fnl
-            return ca.vertcat(v, ca.mtimes(ca.DM(Minv), force))
-
-        if torus and (len(torus) != 2 or any(f not in psym for f in torus)):
+        sym = _SecondOrderTerms(n, names, frequency, torus)
+        if torus and (len(torus) != 2 or any(f not in sym.psym for f in torus)):
             raise DesignError(f"from_second_order: torus = {torus!r}: need two parameter names of {names!r}")
-        rhs = ca.Function("rhs", [t, x, p], [build(False)], ["t", "x", "p"], ["xdot"])
-        trhs = ca.Function("torus_rhs", [th, x, p], [build(True)], ["theta", "x", "p"], ["xdot"]) if torus else None
-        unf = ca.Function("unfolding", [x], [ca.vertcat(ca.SX.zeros(n), v)], ["x"], ["g"])
+        terms = (Mm, Cm, Km, Minv, forcing, parametric, nonlinear)
+        t, x, p, th = sym.t, sym.x, sym.p, sym.th
+        rhs = ca.Function("rhs", [t, x, p], [sym.build(False, *terms)], ["t", "x", "p"], ["xdot"])
+        trhs = (ca.Function("torus_rhs", [th, x, p], [sym.build(True, *terms)], ["theta", "x", "p"], ["xdot"])
+                if torus else None)
+        unf = ca.Function("unfolding", [x], [ca.vertcat(ca.SX.zeros(n), sym.v)], ["x"], ["g"])
         cn = tuple(coordinate_names) or tuple(f"q{i}" for i in range(n))
         states = cn + tuple(f"{c}_dot" for c in cn)
         return cls(rhs, 2 * n, names, params, frequency, subharmonic, states, unf, n, name, trhs, torus)
+
+
+def _checked_matrices(M, C, K):
+    """M, C, K as float (n, n) arrays (shapes and finiteness checked) and M^-1."""
+    Mm, Cm, Km = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (M, C, K))
+    n = Mm.shape[0]
+    probs = []
+    for nm, a in (("M", Mm), ("C", Cm), ("K", Km)):
+        if a.shape != (n, n):
+            probs.append(f"from_second_order: {nm} has shape {a.shape}; need ({n}, {n})")
+        elif not np.all(np.isfinite(a)):
+            probs.append(f"from_second_order: {nm} has non-finite entries")
+    if probs:
+        raise DesignError(probs)
+    try:
+        Minv = np.linalg.inv(Mm)
+    except np.linalg.LinAlgError:
+        raise DesignError("from_second_order: M is singular; need an invertible mass matrix") from None
+    return Mm, Cm, Km, Minv
+
+
+class _SecondOrderTerms:
+    """Symbols of :meth:`PeriodicProblem.from_second_order` (t, x = [q; v], p by name, the hypertime
+    phases theta) and the first-order right-hand side built from them."""
+
+    def __init__(self, n: int, names: tuple[str, ...], frequency: str | None, torus: tuple[str, ...]) -> None:
+        self.n, self.names, self.frequency, self.torus = n, names, frequency, torus
+        self.t = ca.SX.sym("t")
+        self.x = ca.SX.sym("x", 2 * n)
+        self.p = ca.SX.sym("p", len(names))
+        self.th = ca.SX.sym("theta", 2)
+        self.psym = {k: self.p[i] for i, k in enumerate(names)}
+        self.q, self.v = self.x[:n], self.x[n:]
+
+    def freq(self, nu: Any) -> Any:
+        """The frequency symbol of ``nu`` (a parameter name, ``(factor, name)`` or a multiple of the
+        frequency parameter)."""
+        if isinstance(nu, str):
+            if nu not in self.psym:
+                raise DesignError(f"from_second_order: frequency {nu!r} is not a parameter; allowed {self.names!r}")
+            return self.psym[nu]
+        if isinstance(nu, tuple):
+            return float(nu[0]) * self.freq(nu[1])
+        if self.frequency is None:
+            raise DesignError("from_second_order: a numeric nu needs a frequency parameter")
+        return float(nu) * self.psym[self.frequency]
+
+    def scaled(self, a: Any, shape: tuple[int, ...]) -> Any:
+        """A constant vector / matrix, or ``(name, array)`` scaled by that parameter."""
+        if isinstance(a, tuple):
+            nm, arr = a
+            if nm not in self.psym:
+                raise DesignError(f"from_second_order: scale {nm!r} is not a parameter; allowed {self.names!r}")
+            return self.psym[nm] * ca.DM(np.asarray(arr, dtype=float).reshape(shape))
+        return ca.DM(np.asarray(a, dtype=float).reshape(shape))
+
+    def phase(self, nu: Any, hyper: bool) -> Any:
+        """``nu t``, or on the torus ``k theta_j`` (``nu = (k, name)`` with name the j-th torus frequency)."""
+        if not hyper:
+            return self.freq(nu) * self.t
+        if isinstance(nu, str):
+            nu = (1.0, nu)
+        elif not isinstance(nu, tuple):
+            nu = (float(nu), self.frequency)
+        fac, nm = float(nu[0]), nu[1]
+        if nm not in self.torus:
+            raise DesignError(f"from_second_order: frequency {nm!r} is not one of torus = {self.torus!r}")
+        return fac * self.th[self.torus.index(nm)]
+
+    def build(self, hyper: bool, Mm, Cm, Km, Minv, forcing, parametric, nonlinear) -> Any:
+        """``[v; M^-1 (F(t) - C v - K(t) q - f_nl)]`` (in hypertime when ``hyper``)."""
+        n, q, v = self.n, self.q, self.v
+        Ft = ca.SX.zeros(n)
+        for nu, Fc, Fs in forcing:
+            ph = self.phase(nu, hyper)
+            Ft += self.scaled(Fc, (n, 1)) * ca.cos(ph) + self.scaled(Fs, (n, 1)) * ca.sin(ph)
+        Kt = ca.SX(ca.DM(Km))
+        for nu, Kc, Ks in parametric:
+            ph = self.phase(nu, hyper)
+            Kt += self.scaled(Kc, (n, n)) * ca.cos(ph) + self.scaled(Ks, (n, n)) * ca.sin(ph)
+        force = Ft - ca.mtimes(ca.DM(Cm), v) - ca.mtimes(Kt, q)
+        if nonlinear is not None:
+            raw = nonlinear(q, v, self.t, self.psym)
+            fnl = ca.vec(ca.vertcat(*raw) if isinstance(raw, (list, tuple)) else ca.SX(raw))
+            if fnl.numel() != n:
+                raise DesignError(f"from_second_order: nonlinear returned {fnl.numel()} entries; need {n}")
+            if hyper and ca.depends_on(fnl, self.t):
+                raise DesignError("from_second_order: with torus=, nonlinear terms must not depend on t")
+            force -= fnl
+        return ca.vertcat(v, ca.mtimes(ca.DM(Minv), force))
 
 
 def duffing_example(
