@@ -190,3 +190,44 @@ def test_peaks_of_every_requested_coordinate(capsys):
     assert rc == 0 and {p["state"] for p in d["special_points"] if p["kind"] == "peak"} == {"q", "q_dot"}
     assert main(["frc", "duffing", "--parameter", "Omega", "--range", "0.5:1.6", "--coordinate", "z"]) == 1
     assert "not a state" in capsys.readouterr().err
+
+
+def _grid_problem(rows=3, cols=4):
+    """Masses on a rows x cols grid, springs to the four neighbours (and the ground at one corner),
+    cubic spring to the ground at every mass: the state levels (anti-diagonals of the grid) have
+    1, 2, 3, 3, 2, 1 coordinates, so the padded level gathering of the transfer matrices is used."""
+    n = rows * cols
+    K = np.zeros((n, n))
+    for r in range(rows):
+        for c in range(cols):
+            i = r * cols + c
+            for j in ([i + 1] if c + 1 < cols else []) + ([i + cols] if r + 1 < rows else []):
+                K[i, i] += 1.0
+                K[j, j] += 1.0
+                K[i, j] -= 1.0
+                K[j, i] -= 1.0
+    K[0, 0] += 1.0
+    F = np.zeros(n)
+    F[-1] = 0.05
+    return mn.PeriodicProblem.from_second_order(
+        np.eye(n), 0.02 * K + 0.01 * np.eye(n), K, nonlinear=lambda q, v, t, p: [p["kappa"] * q[i] ** 3 for i in range(n)],
+        forcing=[(1.0, F, np.zeros(n))], parametric=[(2.0, 0.1 * K, np.zeros((n, n)))],
+        params={"Omega": 0.7, "kappa": 0.2}, frequency="Omega")
+
+
+@pytest.mark.parametrize("make", [lambda: mn.chain_example(8, Omega=0.8), _grid_problem])
+def test_level_transfer_matrices_equal_the_dense_interval_solves(make):
+    """Monodromy and stage sensitivities by the (padded, gathered) level elimination of the interval
+    matrices against dense solves of the same d nx systems (linear_solver = "condensed")."""
+    pr = make()
+    lev = mn.make_discretization(pr, "Omega", collocation=mn.CollocationOptions(intervals=6))
+    dense = mn.make_discretization(pr, "Omega", collocation=mn.CollocationOptions(intervals=6, linear_solver="condensed"))
+    assert lev._interval_levels is not None and dense._interval_levels is None
+    if make is _grid_problem:
+        assert [g.size for g in lev._interval_levels] == [2, 4, 6, 6, 4, 2]  # padded to 6
+    w, _ = dense.solve_fixed(dense.initial_guess(0.7))
+    Y1, P1 = lev.transfer_matrices(w)
+    Y2, P2 = dense.transfer_matrices(w)
+    np.testing.assert_allclose(Y1, Y2, rtol=0, atol=1e-12 * np.max(np.abs(Y2)))
+    np.testing.assert_allclose(P1, P2, rtol=0, atol=1e-12 * np.max(np.abs(P2)))
+    np.testing.assert_allclose(np.sort_complex(lev.multipliers(w)), np.sort_complex(dense.multipliers(w)), atol=1e-11)
