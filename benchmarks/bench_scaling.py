@@ -9,7 +9,7 @@ this same run (collocation: the condensation, ``linear_solver="condensed"``; har
 CasADi's sparse LU and Hill's method, ``linear_solver="sparse", stability="hill"``).  Then the fitted
 exponents ``t ~ N^p`` and a table against harmonics and intervals.
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_scaling.py [--quick]``.
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_scaling.py [--quick] [--sizes 10,24]``.
 """
 from __future__ import annotations
 
@@ -28,6 +28,8 @@ from _timing import median_time_and_result  # noqa: E402
 
 QUICK = "--quick" in sys.argv
 SIZES = (10, 24, 50) if QUICK else (10, 24, 50, 100)
+if "--sizes" in sys.argv[:-1]:
+    SIZES = tuple(int(v) for v in sys.argv[sys.argv.index("--sizes") + 1].split(","))
 H_STEP = 0.02  # first arclength step (adaptive up to 0.1): the same points for every method
 
 
@@ -132,9 +134,10 @@ def main():
             dl = float(np.max(np.abs(fa.parameter[:k] - fb.parameter[:k])))
             same = bool(np.array_equal(fa.stable[:k], fb.stable[:k]))
             print(f"      {a}: first {k} points vs previous: max |d Omega| {dl:.1e}, same stability verdicts: {same}")
-    print("\nfitted exponents t/point ~ N^p (least squares over N = " + ", ".join(map(str, SIZES)) + "):")
     names = [c[0] for c in configs()]
-    for name in names:
+    if len(SIZES) > 1:
+        print("\nfitted exponents t/point ~ N^p (least squares over N = " + ", ".join(map(str, SIZES)) + "):")
+    for name in names if len(SIZES) > 1 else ():
         ts = np.array([table[(name, N)] for N in SIZES])
         p = np.polyfit(np.log(SIZES), np.log(ts), 1)[0]
         p_hi = np.polyfit(np.log(SIZES[-2:]), np.log(ts[-2:]), 1)[0]
