@@ -350,6 +350,55 @@ def _parse_targets(target_hz: ArrayLike | str) -> np.ndarray:
     return t
 
 
+def _fit(prob: _Problem, x0: np.ndarray, target: np.ndarray, max_nfev: int) -> tuple[np.ndarray, bool, str, int]:
+    """Least squares on the relative residuals f/target − 1 with the exact Jacobian, within the
+    bounds; returns ``(x, success, message, evaluations)``."""
+    # scipy.optimize costs ~0.3 s to import: only for a fit
+    from scipy.optimize import least_squares
+
+    lo, hi = prob.bounds()
+    sol = least_squares(lambda x: prob.frequencies(x)[0] / target - 1.0, x0,
+                        jac=lambda x: prob.frequencies(x, jac=True)[1] / target[:, None], bounds=(lo, hi),
+                        x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=max_nfev)
+    return sol.x, bool(sol.success), str(sol.message), int(sol.nfev)
+
+
+def _identifiability(prob: _Problem, x: np.ndarray, J: np.ndarray, target: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, int, float, np.ndarray]:
+    """Identifiability on relative parameters, d(f/target)/d(ln x) (log already for the
+    stiffness): ``(scaled Jacobian, singular values, rank, condition, correlation)``."""
+    if not prob.continuous:
+        return np.zeros((target.size, 0)), np.zeros(0), 0, 1.0, np.zeros((0, 0))
+    scale = np.array([1.0 if c == "crank_root_stiffness" else (abs(v) if abs(v) > 1e-12 else 1.0)
+                      for c, v in zip(prob.continuous, x)])
+    Js = (J / target[:, None]) * scale[None, :]
+    sv = np.linalg.svd(Js, compute_uv=False)
+    rank = int(np.sum(sv > 1e-8 * sv.max())) if sv.max() > 0 else 0
+    cond = float(sv.max() / sv.min()) if sv.min() > 0 else float("inf")
+    cov = np.linalg.pinv(Js.T @ Js)
+    dsd = np.sqrt(np.abs(np.diag(cov)))
+    dsd[dsd == 0] = 1.0
+    return Js, sv, rank, cond, cov / np.outer(dsd, dsd)
+
+
+def _on_a_bound(prob: _Problem, x: np.ndarray, f: np.ndarray, target: np.ndarray) -> str | None:
+    """A fit that ended on a bound with residuals left (above 0.1 %): the message naming the
+    bound (the targets are out of reach within the bounds); None otherwise."""
+    if np.abs(f / target - 1).max() <= 1e-3:
+        return None
+    lo, hi = prob.bounds()
+    span = np.maximum(hi - lo, 1e-300)
+    at = [(c, "lower" if abs(v - a) <= 1e-6 * s_ else "upper", a if abs(v - a) <= 1e-6 * s_ else b)
+          for c, v, a, b, s_ in zip(prob.continuous, x, lo, hi, span)
+          if abs(v - a) <= 1e-6 * s_ or abs(v - b) <= 1e-6 * s_]
+    if not at:
+        return None
+    named = ", ".join(f"{c} at its {side} bound {math.exp(b) if c == 'crank_root_stiffness' else b:.6g}"
+                      for c, side, b in at)
+    return (f"the target is unreachable within the bounds: {named}; largest residual "
+            f"{100 * np.abs(f / target - 1).max():.3g} %")
+
+
 def calibrate(
     design: Design | str | Path,
     target_hz: ArrayLike | str,
@@ -374,8 +423,6 @@ def calibrate(
     include_motor : override the design's ``options.include_motor``.
     raise_on_failure : raise :class:`ConvergenceError` if the optimiser fails.
     """
-    from scipy.optimize import least_squares
-
 
     design = load_any_design(design)
     target = _parse_targets(target_hz)
@@ -397,52 +444,23 @@ def calibrate(
         prob = _Problem(design, free_t, side, modes_t, angle, include_motor, element_models)
         x0 = prob.initial_x()
         f0, _ = prob.frequencies(x0)
-        if n_cont:
-            lo, hi = prob.bounds()
-            sol = least_squares(lambda x: prob.frequencies(x)[0] / target - 1.0, x0,
-                                jac=lambda x: prob.frequencies(x, jac=True)[1] / target[:, None], bounds=(lo, hi),
-                                x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=max_nfev)
-            x, ok, msg, nfev = sol.x, bool(sol.success), str(sol.message), int(sol.nfev)
-        else:
-            x, ok, msg, nfev = x0, True, "only the discrete bending side was free", 1
+        x, ok, msg, nfev = _fit(prob, x0, target, max_nfev) if n_cont else (
+            x0, True, "only the discrete bending side was free", 1)
         f, J = prob.frequencies(x, jac=True)
         cost = 0.5 * float(np.sum((f / target - 1) ** 2))
         side_costs[side] = cost
         if best is None or cost < best[0]:
             best = (cost, prob, x, x0, f, f0, J, ok, msg, nfev)
     cost, prob, x, x0, f, f0, J, ok, msg, nfev = best
-    # identifiability on relative parameters: d(f/target)/d(ln x) (log already for stiffness)
-    scale = np.array([1.0 if c == "crank_root_stiffness" else (abs(v) if abs(v) > 1e-12 else 1.0)
-                      for c, v in zip(prob.continuous, x)])
-    Js = (J / target[:, None]) * scale[None, :] if n_cont else np.zeros((target.size, 0))
-    if n_cont:
-        sv = np.linalg.svd(Js, compute_uv=False)
-        rank = int(np.sum(sv > 1e-8 * sv.max())) if sv.max() > 0 else 0
-        cond = float(sv.max() / sv.min()) if sv.min() > 0 else float("inf")
-        cov = np.linalg.pinv(Js.T @ Js)
-        dsd = np.sqrt(np.abs(np.diag(cov)))
-        dsd[dsd == 0] = 1.0
-        corr = cov / np.outer(dsd, dsd)
-    else:
-        sv, rank, cond, corr = np.zeros(0), 0, 1.0, np.zeros((0, 0))
+    Js, sv, rank, cond, corr = _identifiability(prob, x, J, target)
     values: dict[str, Any] = prob.values(x)
     initial: dict[str, Any] = prob.values(x0)
     if "bending_side" in free_t:
         values["bending_side"] = prob.side
         initial["bending_side"] = design.linkage.crank.bending_side
-    if n_cont and np.abs(f / target - 1).max() > 1e-3:
-        # converged on a bound with residuals left: the targets are out of reach within the bounds
-        lo, hi = prob.bounds()
-        span = np.maximum(hi - lo, 1e-300)
-        at = [(c, "lower" if abs(v - a) <= 1e-6 * s_ else "upper", a if abs(v - a) <= 1e-6 * s_ else b)
-              for c, v, a, b, s_ in zip(prob.continuous, x, lo, hi, span)
-              if abs(v - a) <= 1e-6 * s_ or abs(v - b) <= 1e-6 * s_]
-        if at:
-            named = ", ".join(f"{c} at its {side} bound {math.exp(b) if c == 'crank_root_stiffness' else b:.6g}"
-                              for c, side, b in at)
-            ok = False
-            msg = (f"the target is unreachable within the bounds: {named}; largest residual "
-                   f"{100 * np.abs(f / target - 1).max():.3g} %")
+    unreachable = _on_a_bound(prob, x, f, target) if n_cont else None
+    if unreachable:
+        ok, msg = False, unreachable
     if not ok and raise_on_failure:
         raise ConvergenceError(f"calibration did not converge: {msg}", reason=msg, residual=math.sqrt(2 * cost),
                                hint="fix fewer parameters, give more target frequencies, or check the mode numbers")

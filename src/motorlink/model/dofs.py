@@ -203,33 +203,53 @@ def build_dofmap(
             b.add("torsion", "motor", 0.0, "shaft torsion at the right bearing", "shaft_bearing_torsion"),
             b.add("torsion", "motor", 0.0, "shaft torsion at the output", "shaft_output_torsion"),
         )
-    # nodes of each link: lists of dicts kind -> index (−1 absent)
+    nodes, pin_a, pin_b = _link_nodes(b, counts, free_roots)
+    elements = _beam_elements(nodes, counts, lengths)
+    T, independent, spring = _constraints(b, include_motor, crank_root, rocker_root_curvature)
+    return DofMap(
+        dofs=tuple(b.dofs),
+        elements=tuple(elements),
+        motor=motor,
+        T=T,
+        independent=independent,
+        named=dict(b.named),
+        crank_root_spring=spring,
+        pin_translations=(pin_a, pin_b),
+    )
+
+
+def _interior_nodes(b: _Builder, link: str, n: int) -> list[dict[str, int]]:
+    """The n - 1 interior nodes of a link of n elements (X, Y, slope, curvature each)."""
+    out = []
+    for j in range(1, n):
+        s = j / n
+        tag = f"{link} node {j}/{n}"
+        if link in ("coupler", "rocker") and n == 2:
+            tag = f"{link} mid-node"
+        out.append(
+            {
+                "x": b.add("x", link, s, f"{tag} X", f"{link}_node{j}_x"),
+                "y": b.add("y", link, s, f"{tag} Y", f"{link}_node{j}_y"),
+                "slope": b.add("slope", link, s, f"{tag} slope", f"{link}_node{j}_slope"),
+                "curvature": b.add("curvature", link, s, f"{tag} curvature", f"{link}_node{j}_curvature"),
+            }
+        )
+    return out
+
+
+def _link_nodes(b: _Builder, counts: dict[str, int], free_roots: bool
+                ) -> tuple[dict[str, list[dict[str, int]]], tuple[int, int], tuple[int, int]]:
+    """The nodes of each link in the paper's DOF order (dicts kind -> index, −1 absent): crank
+    root, crank interior, pin A, coupler interior, pin B, rocker interior, rocker root; the
+    pins A and B share their translations between the links they join."""
     nodes: dict[str, list[dict[str, int]]] = {}
-
-    def interior(link: str, n: int) -> list[dict[str, int]]:
-        out = []
-        for j in range(1, n):
-            s = j / n
-            tag = f"{link} node {j}/{n}"
-            if link in ("coupler", "rocker") and n == 2:
-                tag = f"{link} mid-node"
-            out.append(
-                {
-                    "x": b.add("x", link, s, f"{tag} X", f"{link}_node{j}_x"),
-                    "y": b.add("y", link, s, f"{tag} Y", f"{link}_node{j}_y"),
-                    "slope": b.add("slope", link, s, f"{tag} slope", f"{link}_node{j}_slope"),
-                    "curvature": b.add("curvature", link, s, f"{tag} curvature", f"{link}_node{j}_curvature"),
-                }
-            )
-        return out
-
     root = {
         "x": -1,
         "y": -1,
         "slope": b.add("slope", "crank", 0.0, "crank-root slope (rotation)", "crank_root_slope"),
         "curvature": b.add("curvature", "crank", 0.0, "crank-root curvature", "crank_root_curvature"),
     }
-    crank_int = interior("crank", counts["crank"])
+    crank_int = _interior_nodes(b, "crank", counts["crank"])
     ax = b.add("x", "crank", 1.0, "pin A, X", "pin_A_x")
     ay = b.add("y", "crank", 1.0, "pin A, Y", "pin_A_y")
     tip = {"x": ax, "y": ay, "slope": b.add("slope", "crank", 1.0, "crank-tip slope (at A)", "crank_tip_slope"),
@@ -237,7 +257,7 @@ def build_dofmap(
     nodes["crank"] = [root] + crank_int + [tip]
     cstart = {"x": ax, "y": ay, "slope": b.add("slope", "coupler", 0.0, "coupler-start slope (at A)",
                                                  "coupler_start_slope"), "curvature": -1}
-    coupler_int = interior("coupler", counts["coupler"])
+    coupler_int = _interior_nodes(b, "coupler", counts["coupler"])
     bx = b.add("x", "coupler", 1.0, "pin B, X", "pin_B_x")
     by = b.add("y", "coupler", 1.0, "pin B, Y", "pin_B_y")
     cend = {"x": bx, "y": by, "slope": b.add("slope", "coupler", 1.0, "coupler-end slope (at B)", "coupler_end_slope"),
@@ -245,7 +265,7 @@ def build_dofmap(
     nodes["coupler"] = [cstart] + coupler_int + [cend]
     rstart = {"x": bx, "y": by, "slope": b.add("slope", "rocker", 0.0, "rocker slope at B", "rocker_B_slope"),
               "curvature": -1}
-    rocker_int = interior("rocker", counts["rocker"])
+    rocker_int = _interior_nodes(b, "rocker", counts["rocker"])
     rroot = {
         "x": -1,
         "y": -1,
@@ -258,7 +278,12 @@ def build_dofmap(
         root["y"] = b.add("y", "crank", 0.0, "O2 Y (free-roots check only)", "O2_y")
         rroot["x"] = b.add("x", "rocker", 1.0, "O4 X (free-roots check only)", "O4_x")
         rroot["y"] = b.add("y", "rocker", 1.0, "O4 Y (free-roots check only)", "O4_y")
+    return nodes, (ax, ay), (bx, by)
 
+
+def _beam_elements(nodes: dict[str, list[dict[str, int]]], counts: dict[str, int],
+                   lengths: tuple[float, float, float]) -> list[BeamElementDofs]:
+    """The beam elements of the links: their 8 local DOFs (Eq. 17-18) as global indices."""
     elements = []
     for link, L in zip(LINKS, lengths):
         n = counts[link]
@@ -266,8 +291,14 @@ def build_dofmap(
             na, nb = nodes[link][j], nodes[link][j + 1]
             idx = tuple(nd[k] for nd in (na, nb) for k in ("x", "y", "slope", "curvature"))
             elements.append(BeamElementDofs(link, j + 1, j / n, (j + 1) / n, L / n, idx))
+    return elements
 
-    # constraints U = T q
+
+def _constraints(b: _Builder, include_motor: bool, crank_root: str, rocker_root_curvature: str
+                 ) -> tuple[np.ndarray, tuple[int, ...], tuple[int, int] | None]:
+    """The constraint transformation U = T q: the clamped crank root follows the shaft output
+    torsion (or is 0 without the motor), a zero rocker-root curvature is eliminated; returns
+    ``(T, independent, crank_root_spring)``."""
     n = len(b.dofs)
     dependent: dict[int, tuple[int, float] | None] = {}  # index -> (master, factor) or None (zero)
     i5 = b.named["crank_root_slope"]
@@ -287,16 +318,7 @@ def build_dofmap(
         elif dependent[i] is not None:
             m, f = dependent[i]
             T[i, col[m]] = f
-    return DofMap(
-        dofs=tuple(b.dofs),
-        elements=tuple(elements),
-        motor=motor,
-        T=T,
-        independent=independent,
-        named=dict(b.named),
-        crank_root_spring=spring,
-        pin_translations=((ax, ay), (bx, by)),
-    )
+    return T, independent, spring
 
 
 def straight_beam_dofmap(n_elements: int, length: float, *, root: str = "clamped", tip: str = "free") -> DofMap:

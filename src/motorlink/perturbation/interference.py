@@ -322,6 +322,34 @@ def interference_diagram(
     -------
     InterferenceDiagram
     """
+    x, tol, w0 = _checked_speeds(crank_rpm, omega0_hz, kmax, tolerance, operating_rpm)
+    if bands:
+        b = np.asarray(natural_hz, dtype=float)
+        if b.ndim != 2 or b.shape[1] != 2 or not np.all(np.isfinite(b)) or np.any(b <= 0) or np.any(b[:, 1] < b[:, 0]):
+            raise DesignError("natural_hz: with bands=True, need (n_modes, 2) of 0 < min <= max Hz")
+        band = b.copy()
+    else:
+        band = _bands(natural_hz)
+    lines = excitation_lines(int(kmax), with_omega0=w0 is not None)
+    lines, unforced = _forced_lines(lines, forcing, band.shape[0])
+    ivs = _speed_intervals(lines, band, x, w0, tol)
+    return InterferenceDiagram(
+        crank_rpm=x,
+        omega0_hz=w0,
+        bands_hz=band,
+        tolerance=tol,
+        kmax=int(kmax),
+        lines=tuple(lines),
+        intervals=tuple(ivs),
+        operating_rpm=None if operating_rpm is None else float(operating_rpm),
+        unforced=tuple(unforced),
+    )
+
+
+def _checked_speeds(crank_rpm: ArrayLike, omega0_hz: ArrayLike | None, kmax: int, tolerance: float,
+                    operating_rpm: float | None) -> tuple[np.ndarray, float, np.ndarray | None]:
+    """The speeds, tolerance and ``Omega0`` per speed of :func:`interference_diagram`, every
+    problem reported at once (one :class:`~motorlink.errors.DesignError`)."""
     problems = []
     x = np.asarray(crank_rpm, dtype=float)
     if x.ndim != 1 or x.size < 2 or not np.all(np.isfinite(x)) or np.any(np.diff(x) <= 0) or np.any(x < 0):
@@ -346,24 +374,27 @@ def interference_diagram(
             problems.append("omega0_hz: must be finite and > 0 Hz")
     if problems:
         raise DesignError(problems)
-    if bands:
-        b = np.asarray(natural_hz, dtype=float)
-        if b.ndim != 2 or b.shape[1] != 2 or not np.all(np.isfinite(b)) or np.any(b <= 0) or np.any(b[:, 1] < b[:, 0]):
-            raise DesignError("natural_hz: with bands=True, need (n_modes, 2) of 0 < min <= max Hz")
-        band = b.copy()
-    else:
-        band = _bands(natural_hz)
-    lines = excitation_lines(int(kmax), with_omega0=w0 is not None)
-    unforced: list[str] = []
-    if forcing is not None:
-        n = forcing.n_modes
-        kept = []
-        for ln in lines:
-            if any(forcing.strength((ln.a0, ln.k) + (0,) * n, j)[0] > 0 for j in range(min(n, band.shape[0]))):
-                kept.append(ln)
-            else:
-                unforced.append(ln.name)
-        lines = kept
+    return x, tol, w0
+
+
+def _forced_lines(lines: list[ExcitationLine], forcing: ModalForcing | None, n_bands: int
+                  ) -> tuple[list[ExcitationLine], list[str]]:
+    """The lines that force some mode (modal force S > 0), and the names of the others."""
+    if forcing is None:
+        return lines, []
+    n = forcing.n_modes
+    kept, unforced = [], []
+    for ln in lines:
+        if any(forcing.strength((ln.a0, ln.k) + (0,) * n, j)[0] > 0 for j in range(min(n, n_bands))):
+            kept.append(ln)
+        else:
+            unforced.append(ln.name)
+    return kept, unforced
+
+
+def _speed_intervals(lines: list[ExcitationLine], band: np.ndarray, x: np.ndarray, w0: np.ndarray | None,
+                     tol: float) -> list[SpeedInterval]:
+    """The crank-speed intervals where a line lies inside a band widened by the tolerance."""
     f1 = x / 60.0
     w0_arr = w0 if w0 is not None else np.zeros_like(x)
     ivs = []
@@ -374,14 +405,4 @@ def interference_diagram(
             for a, bnd in _intervals(x, f - lo_w, hi_w - f):
                 ivs.append(SpeedInterval(ln.name, ln.type, m, a, bnd, float(lo_w), float(hi_w)))
     ivs.sort(key=lambda i: (i.rpm_low, i.mode, i.line))
-    return InterferenceDiagram(
-        crank_rpm=x,
-        omega0_hz=w0,
-        bands_hz=band,
-        tolerance=tol,
-        kmax=int(kmax),
-        lines=tuple(lines),
-        intervals=tuple(ivs),
-        operating_rpm=None if operating_rpm is None else float(operating_rpm),
-        unforced=tuple(unforced),
-    )
+    return ivs

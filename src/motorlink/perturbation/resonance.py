@@ -26,7 +26,7 @@ the multiple-scales engine (which resonance case to solve) and the reports.
 The text forms of the relations and the seven types live in :mod:`.relations`, the modal
 forcing of the risk ranking in :mod:`.forcing` (both re-exported here); this module is the
 check itself, :func:`check_resonances` and its :class:`ResonanceReport` (its many views:
-summary, ranking, JSON, frame, figure) - one job, about 650 lines.
+summary, ranking, JSON, frame, figure) - one job, about 700 lines.
 """
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ One-mode relations (frequency response, backbone, folds) are in :mod:`.response`
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import sympy as sp
@@ -163,25 +163,8 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
         raise DerivationError("the trivial solution p = q = 0 is not a steady state of this case (forced)")
     J0 = res.cartesian_jacobian().subs(z0)
     eps = res.ordered.eps
-    det = sp.factor(sp.expand(J0.det()))
     notes: list[str] = []
-    roots = sp.solve(det, sig) if det.has(sig) else []
-    # simplified for display when small (simplify of a large quartic root costs seconds, adds nothing)
-    roots = [sp.simplify(r) if sp.count_ops(r) <= 60 else r for r in roots]
-    if res.order == 2:
-        # reconstitution gives extra roots of size 1/eps, outside the validity of the expansion
-        kept = []
-        for r in roots:
-            lim = sp.limit(r, eps, 0, "+")
-            if lim.is_finite is False or lim.has(sp.oo, sp.zoo, -sp.oo):
-                notes.append(f"root {sp.sstr(r)} dropped: it grows like 1/eps (outside the expansion)")
-                continue
-            kept.append(r)
-        roots = kept
-        trunc = [_truncate_in_eps(r, eps, res.order) for r in roots]
-        if any(sp.expand(t - r) != 0 for t, r in zip(trunc, roots)):
-            notes.append(f"roots truncated to O({eps}**{res.order - 1}) in the detuning (the order solved)")
-        roots = trunc
+    det, roots = _determinant_roots(J0, sig, eps, res.order, notes)
     vals = _values(res, parameters)
     exact = {k: to_exact(v) for k, v in vals.items() if k != sig}
     exc_sym, exc = _excitation(res, sig, vals)
@@ -193,6 +176,45 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
     cp = sp.Poly(sp.expand((lam * sp.eye(n) - (Jnum if not left else J0)).det(method="berkowitz")), lam)
     coeffs = cp.all_coeffs()
     hurwitz = _hurwitz(coeffs, n - 1) if n >= 2 else sp.Integer(1)
+    candidates = _crossing_candidates(coeffs, hurwitz, sig, left, notes)
+    Jf = sp.lambdify(sig, Jnum, "numpy", dummify=True) if not left else None
+    found, degenerate = _checked_crossings(candidates, Jf, n, sig, exc, res.order, abs(float(vals.get(eps, 0.0))),
+                                           notes)
+    kept_roots = _reported_roots(roots, vals, sig, found, order=res.order, left=bool(left), exc=exc, eps=eps)
+    return {"detuning": sig, "determinant": det, "roots": kept_roots, "values": found,
+            "excitation_symbol": exc_sym, "notes": notes, "hurwitz": hurwitz, "degenerate": degenerate,
+            "order": res.order}
+
+
+def _determinant_roots(J0: sp.Matrix, sig: sp.Symbol, eps: sp.Symbol, order: int,
+                       notes: list[str]) -> tuple[sp.Expr, list[sp.Expr]]:
+    """``det J`` of the trivial state and its roots in the detuning (real crossings); at second
+    order without the 1/eps roots of reconstitution and truncated to the order solved."""
+    det = sp.factor(sp.expand(J0.det()))
+    roots = sp.solve(det, sig) if det.has(sig) else []
+    # simplified for display when small (simplify of a large quartic root costs seconds, adds nothing)
+    roots = [sp.simplify(r) if sp.count_ops(r) <= 60 else r for r in roots]
+    if order == 2:
+        # reconstitution gives extra roots of size 1/eps, outside the validity of the expansion
+        kept = []
+        for r in roots:
+            lim = sp.limit(r, eps, 0, "+")
+            if lim.is_finite is False or lim.has(sp.oo, sp.zoo, -sp.oo):
+                notes.append(f"root {sp.sstr(r)} dropped: it grows like 1/eps (outside the expansion)")
+                continue
+            kept.append(r)
+        roots = kept
+        trunc = [_truncate_in_eps(r, eps, order) for r in roots]
+        if any(sp.expand(t - r) != 0 for t, r in zip(trunc, roots)):
+            notes.append(f"roots truncated to O({eps}**{order - 1}) in the detuning (the order solved)")
+        roots = trunc
+    return det, roots
+
+
+def _crossing_candidates(coeffs: list[sp.Expr], hurwitz: sp.Expr, sig: sp.Symbol, left: set[sp.Symbol],
+                         notes: list[str]) -> list[tuple[float, str, sp.Expr | None]]:
+    """Real detunings where ``c_n = 0`` (a real eigenvalue through 0) or ``Delta_(n-1) = 0``
+    (a complex pair through the imaginary axis), from the polynomials at the parameter values."""
     candidates: list[tuple[float, str, sp.Expr | None]] = []
     if not left:
         for kind, poly_expr in (("real", sp.numer(sp.together(coeffs[-1]))),
@@ -211,21 +233,25 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
                     candidates.append((rc.real, kind, None))
     else:
         notes.append(f"no value for {sorted(z.name for z in left)}: boundaries not evaluated")
-    Jf = sp.lambdify(sig, Jnum, "numpy", dummify=True) if not left else None
+    return candidates
 
+
+def _checked_crossings(candidates: list[tuple[float, str, sp.Expr | None]], Jf: Callable | None, n: int,
+                       sig: sp.Symbol, exc: Callable | None, order: int, eps_val: float,
+                       notes: list[str]) -> tuple[list[dict], bool]:
+    """The candidates that are crossings at the parameter values: the largest real part of the
+    eigenvalues ~0 there, and whether it changes sign across (``changes_stability``)."""
     def max_re(x: float) -> tuple[float, np.ndarray]:
         ev = np.linalg.eigvals(np.asarray(Jf(x), dtype=float).reshape(n, n))
         return float(ev.real.max()), ev
 
-    numeric: list[dict | None] = []
     found: list[dict] = []
     degenerate = False
     scale = 1.0 + float(np.abs(np.asarray(Jf(0.0), dtype=float)).max()) if Jf else 1.0
-    eps_val = abs(float(vals.get(eps, 0.0)))
     for x, kind, _ in sorted(candidates, key=lambda c: c[0]):
         if any(abs(x - f[sig.name]) <= 1e-9 * (1 + abs(x)) for f in found):
             continue
-        if res.order >= 2 and eps_val > 0 and abs(x) * eps_val > 0.5:
+        if order >= 2 and eps_val > 0 and abs(x) * eps_val > 0.5:
             notes.append(f"{sig.name} = {x:.6g} dropped: eps*{sig.name} = {eps_val * x:.3g} is O(1), outside the "
                          "expansion (an artefact of reconstitution)")
             continue
@@ -246,18 +272,25 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
             degenerate = True
             notes.append(f"{sig.name} = {x:.6g}: a {kind} crossing where the stability of the trivial state does not "
                          f"change (a double root: the first order is degenerate here; use order=2)"
-                         if res.order == 1 else f"{sig.name} = {x:.6g}: no change of stability")
+                         if order == 1 else f"{sig.name} = {x:.6g}: no change of stability")
         found.append(entry)
+    return found, degenerate
+
+
+def _reported_roots(roots: list[sp.Expr], vals: dict, sig: sp.Symbol, found: list[dict], *, order: int, left: bool,
+                    exc: Callable | None, eps: sp.Symbol) -> list[sp.Expr]:
+    """The symbolic roots of ``det J`` that are crossings found (or cannot be evaluated); at
+    second order the real crossings take the truncated root's value (``found`` is updated)."""
     # symbolic roots of det J that are crossings, with their values in order
     sym_vals = []
     for r in roots:
         rv = r.subs({k: v for k, v in vals.items() if k != sig})
         c = complex(rv) if not rv.free_symbols else None
         sym_vals.append(c)
-    if res.order >= 2 and not left:
+    if order >= 2 and not left:
         # report the truncated symbolic root's value (the reconstituted J carries higher-order junk)
         ev_eps = abs(float(vals.get(eps, 0.0)))
-        tol = max(1e-7, 10 * ev_eps ** res.order)
+        tol = max(1e-7, 10 * ev_eps ** order)
         for f in found:
             near = [c.real for c in sym_vals if c is not None and abs(c.imag) <= 1e-9
                     and abs(c.real - f[sig.name]) <= tol * (1 + abs(f[sig.name]))]
@@ -271,10 +304,7 @@ def stability_boundaries(res: SolvabilityResult, *, detuning: str | None = None,
         if c is None or left or any(f["kind"] == "real" and abs(f[sig.name] - c.real) <= 1e-7 * (1 + abs(c.real))
                                     and abs(c.imag) <= 1e-9 for f in found):
             kept_roots.append(r)
-    numeric = found
-    return {"detuning": sig, "determinant": det, "roots": kept_roots, "values": numeric,
-            "excitation_symbol": exc_sym, "notes": notes, "hurwitz": hurwitz, "degenerate": degenerate,
-            "order": res.order}
+    return kept_roots
 
 
 def slow_flow_eigenvalues(res: SolvabilityResult, detuning_values: Sequence[float], *, state: str = "steady",
