@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from ...perturbation.response import FrequencyResponseRelation
     from ..design_modal import CaseAnalysis
     from ..design_response import PaperFrequencyResponse
+    from ..amplitude_relation import AmplitudeRelation
 
 __all__ = ["ResonanceCaseResult", "main_cases", "classify_relation"]
 
@@ -52,6 +53,7 @@ class ResonanceCaseResult:
     symbols : ``[(name, latex, value, meaning)]`` of the coefficients of the modal model.
     symbolic_backbone : omega_nl(a) of the free oscillation of the first mode (closed form), or None;
         ``backbone_note`` says why not when it failed.
+    amplitude_relation : the closed-form amplitude-frequency relation of a one-mode case, or None.
     paper : the design's analysis of the case (:class:`~motorlink.analysis.design_modal.CaseAnalysis`).
     frequency_relation : its amplitude-frequency relation, or None.
     numbers_only : a case only the design's analysis has (its equations carry the design's numbers).
@@ -80,6 +82,7 @@ class ResonanceCaseResult:
     solvability: SolvabilityResult | None = None
     symbols: tuple[tuple[str, str, float, str], ...] = ()
     symbolic_backbone: sp.Expr | None = None
+    amplitude_relation: AmplitudeRelation | None = None
     backbone_note: str = ""
     paper: CaseAnalysis | None = None
     frequency_relation: FrequencyResponseRelation | None = None

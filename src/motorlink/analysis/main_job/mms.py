@@ -20,6 +20,7 @@ import sympy as sp
 from ...errors import DerivationError, MotorlinkError
 from ...perturbation.frequency_factors import canonical_sign
 from ...perturbation.mms import solvability_conditions
+from ..amplitude_relation import SYMPY_ERRORS, amplitude_relation
 from ..design_modal import (
     analyse_case,
     case_relation,
@@ -122,6 +123,10 @@ def _derive(c: ResonanceCaseResult, modal: ModalSystem) -> ResonanceCaseResult:
         changes["symbolic_backbone"] = sol.backbone(0)
     except (MotorlinkError, ValueError, NotImplementedError, ArithmeticError) as exc:
         changes["backbone_note"] = f"backbone: {exc}"
+    try:
+        changes["amplitude_relation"] = amplitude_relation(sol)
+    except SYMPY_ERRORS:  # no closed-form relation in the report
+        pass
     return replace(c, **changes)
 
 

@@ -4,8 +4,9 @@
 sets the Markdown of ``docs/assumptions.md``; :func:`math_display` and :func:`fit_math`
 lay out long expressions (split over aligned lines, or scaled to the line width, never cut
 off); :func:`visible_width` estimates their width. ``_fmt`` is the one number format of every
-table and matrix; ``_round_floats``, ``_normalised`` and ``_real_form`` tidy SymPy results
-for display only. It computes nothing and imports no engine.
+table and matrix; ``_round_floats`` and ``_normalised`` tidy SymPy results
+for display only (SymPy's display failures: :data:`motorlink.analysis.amplitude_relation.SYMPY_ERRORS`).
+It computes nothing and imports no engine.
 """
 from __future__ import annotations
 
@@ -19,6 +20,8 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
+
+from ...analysis.amplitude_relation import SYMPY_ERRORS as SYMPY_DISPLAY_ERRORS
 
 __all__ = [
     "LINE_WIDTH",
@@ -73,13 +76,6 @@ _UNICODE = {
     "⊗": r"$\otimes$", "∆": r"$\Delta$", "µ": r"$\mu$", "†": r"\dag{}", "✓": "ok",
     "÷": r"$\div$", "½": r"$\tfrac12$", "¼": r"$\tfrac14$", "⁺": r"\textsuperscript{+}", "ʹ": "'", "\u00a0": "~",
 }
-
-
-#: What SymPy raises when an expression cannot be tidied for display (the display then keeps
-#: the expression as it is): bad input, an operation it does not implement, polynomial
-#: algebra that fails (sympy.polys.polyerrors), an arithmetic error.
-SYMPY_DISPLAY_ERRORS: tuple[type[BaseException], ...] = (ValueError, TypeError, AttributeError, NotImplementedError,
-                                                          ArithmeticError, sp.polys.polyerrors.BasePolynomialError)
 
 
 def latex_escape(text: Any) -> str:
@@ -344,19 +340,6 @@ def _normalised(e: Any) -> Any:
             pass
     big = max(coeffs, default=0.0)
     return sp.expand(e / sp.Float(big)) if big > 0 else e
-
-
-def _real_form(e: Any) -> Any:
-    """A modulation equation with ``exp(±i phi)`` pairs combined into cos/sin (real form)."""
-    try:
-        e2 = sp.expand(sp.expand_complex(sp.expand(e)))
-        if not e2.has(sp.I):
-            return e2
-        if sp.count_ops(e2) <= sp.count_ops(e):
-            return e2
-    except SYMPY_DISPLAY_ERRORS:
-        pass
-    return e
 
 
 def family_latex(family: str) -> str:

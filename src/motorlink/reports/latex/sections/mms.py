@@ -8,13 +8,12 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from ....analysis.amplitude_relation import real_form as _real_form
 from ....perturbation.resonance import relation_latex
 from ..blocks import _figure, _longtable, _notcomputed, _stage_box
 from ..format import (
-    SYMPY_DISPLAY_ERRORS,
     _fmt,
     _normalised,
-    _real_form,
     _round_floats,
     case_title_latex,
     latex_escape,
@@ -161,50 +160,24 @@ def _case_results(result: Any, n: int, c: Any) -> list[str]:
 
 
 def _response_relation(c: Any, names: dict) -> str:
-    """Closed-form amplitude-frequency relation of a one-mode case: the steady state is linear in
-    (sin gamma, cos gamma); eliminate them with sin^2 + cos^2 = 1."""
-    sol = c.solvability
+    """The amplitude-frequency relation of a case: the design analysis's (numbers only) or the
+    closed form the multiple-scales stage derived (:mod:`motorlink.analysis.main_job.relations`)."""
     if getattr(c, "numbers_only", False):
         rel = getattr(c, "frequency_relation", None)
         if rel is None:
             return ""
         return math_display("0", _round_floats(_normalised(rel.relation)), names=names) + (
             rf"\noindent(amplitude ${sp.latex(rel.amplitude)}$ against the detuning ${sp.latex(rel.detuning)}$).\par" + "\n")
-    if len(sol.a) != 1 or len(sol.gamma) != 1 or not sol.autonomous:
+    rel = c.amplitude_relation
+    if rel is None:
         return ""
-    a, g = sol.a[0], sol.gamma[0]
-    eqs = [sp.expand(_real_form(sol.polar[0])), sp.expand(_real_form(sol.polar[1]) * a)]
-    S, C = sp.symbols("S_, C_")
-    lin = [sp.expand(e.subs({sp.sin(g): S, sp.cos(g): C})) for e in eqs]
-    if any(x.has(g) or x.has(sp.I) for x in lin):
-        return ""
-    Amat, bvec = sp.linear_eq_to_matrix(lin, [S, C])
-    det = sp.expand(Amat.det())
-    if det == 0:
-        return ""
-    s_num = sp.expand((bvec[0] * Amat[1, 1] - Amat[0, 1] * bvec[1]))
-    c_num = sp.expand((Amat[0, 0] * bvec[1] - bvec[0] * Amat[1, 0]))
-    num = sp.expand(s_num ** 2 + c_num ** 2 - det ** 2)
-    sigma = sp.Symbol("sigma", real=True)
-    try:
-        parts = sp.collect(num, a, evaluate=False)
-        parts = {k: sp.factor(sp.trigsimp(v)) for k, v in parts.items()}
-        common = sp.Integer(1)
-        vals = [v for v in parts.values() if v != 0]
-        if vals:
-            common = vals[0]
-            for v in vals[1:]:
-                common = sp.gcd(common, v)
-        rhs = -parts.pop(sp.Integer(1), sp.Integer(0)) / common
-        lhs = sum((k * sp.factor(v / common) for k, v in parts.items()), sp.Integer(0))
-        return (r"\begin{equation}" + sp.latex(lhs, symbol_names=names) + " = "
-                + sp.latex(sp.factor(rhs), symbol_names=names) + r"\end{equation}" + "\n"
+    if rel.factored:
+        return (r"\begin{equation}" + sp.latex(rel.lhs, symbol_names=names) + " = "
+                + sp.latex(rel.rhs, symbol_names=names) + r"\end{equation}" + "\n"
                 + r"\noindent(amplitude $a$ of mode " + str(c.modes[0]) + r" against the detuning $\sigma$).\par" + "\n")
-    except SYMPY_DISPLAY_ERRORS:  # the relation is then shown unfactored
-        pass
-    return math_display("0", num, names=names) + (
+    return math_display("0", rel.raw, names=names) + (
         r"\noindent(the amplitude $a$ of mode " + str(c.modes[0]) + r" against the detuning $\sigma$"
-        + (")" if num.has(sigma) else r"; $\sigma$ enters through the phase)") + ".\n")
+        + (")" if rel.has_sigma else r"; $\sigma$ enters through the phase)") + ".\n")
 
 
 def _compare_peaks(c: Any) -> str:
