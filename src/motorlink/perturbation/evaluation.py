@@ -224,6 +224,49 @@ def _check_overrides(res: SolvabilityResult, params: dict) -> None:
 def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
     """Carry out one ``[[evaluate]]`` request (vocabulary in the module docstring and in
     ``docs/oscillator_files.md``)."""
+    what, params, mode, sweep_key, a_max, search_points, search = _checked_request(res, request)
+    rel = None
+    if what in ("frequency_response", "peak", "folds") or (what == "backbone" and res.gamma):
+        rel = FrequencyResponseRelation.from_solvability(res, mode=mode)
+    if what in _SWEEPS and sweep_key is None:
+        dets = [d.name for d in res.detunings]
+        example = dets[0] if dets else "sigma"
+        raise DesignError(f"evaluate: {what} needs a sweep of the detuning {dets}, e.g. "
+                          f"{example} = {{from = -1, to = 1, points = 201}} (or a list of values)")
+    data: dict[str, Any] = {}
+    if what == "frequency_response":
+        data = _frequency_response_data(rel, _grid(request[sweep_key], sweep_key), params, search_points, a_max)
+    elif what == "steady_states":
+        grid = _grid(request[sweep_key], sweep_key)
+        data = {"states": steady_states(res, grid, detuning=sweep_key, parameters=params, **search), "sigma_grid": grid}
+    elif what == "eigenvalues":
+        grid = _grid(request[sweep_key], sweep_key)
+        data = {"states": slow_flow_eigenvalues(res, grid, state=request.get("state", "steady"), detuning=sweep_key,
+                                                parameters=params, **search),
+                "detuning": sweep_key, "time_unit": f"growth_rate per unit t; eigenvalues per unit {res.T1} = "
+                                                   f"{res.ordered.eps}*t"}
+    elif what == "backbone":
+        data = _backbone_data(res, request, params, mode, rel)
+    elif what == "peak":
+        data = rel.peak(params)
+        if a_max is not None and data["a"] > a_max:
+            raise DerivationError(f"the peak amplitude {data['a']:.6g} is above a_max = {a_max:g}")
+    elif what == "folds":
+        data = {"folds": rel.folds(params, points=search_points, a_max=a_max)}
+    elif what == "stability_boundaries":
+        data = _stability_boundaries_data(res, request.get("detuning"), params)
+    elif what == "first_order_solution":
+        data = res.first_order_solution(parameters=params)
+    out = MMSResponse(res, what, dict(request), data, rel)
+    if "plot" in request:
+        out.plot(request["plot"])
+    return out
+
+
+def _checked_request(res: SolvabilityResult, request: dict
+                     ) -> tuple[str, dict, int | None, str | None, float | None, int, dict[str, Any]]:
+    """The checked keys of one request: ``(what, parameters, mode, swept detuning, a_max,
+    search_points, steady-state search options)``; every wrong key raises a DesignError."""
     what = request.get("what")
     if what not in _KNOWN:
         raise DesignError(f"evaluate.what = {what!r}; allowed are {sorted(_KNOWN)}")
@@ -252,75 +295,62 @@ def evaluate_request(res: SolvabilityResult, request: dict) -> MMSResponse:
         search["radius"] = _positive_number(request, "radius")
     if "seed" in request:
         search["seed"] = _positive_number(request, "seed", True, -1, 2**32)
-    rel = None
-    if what in ("frequency_response", "peak", "folds") or (what == "backbone" and res.gamma):
-        rel = FrequencyResponseRelation.from_solvability(res, mode=mode)
-    if what in _SWEEPS and sweep_key is None:
-        example = dets[0] if dets else "sigma"
-        raise DesignError(f"evaluate: {what} needs a sweep of the detuning {dets}, e.g. "
-                          f"{example} = {{from = -1, to = 1, points = 201}} (or a list of values)")
-    data: dict[str, Any] = {}
-    if what == "frequency_response":
-        grid = _grid(request[sweep_key], sweep_key)
-        data = rel.amplitudes(grid, params)
-        data["sigma_grid"] = grid
+    return what, params, mode, sweep_key, a_max, search_points, search
+
+
+def _frequency_response_data(rel: FrequencyResponseRelation, grid: np.ndarray, params: dict, search_points: int,
+                             a_max: float | None) -> dict[str, Any]:
+    """Amplitudes with stability over the sweep, the backbone (where it exists) and, for two
+    branches, the folds and the peak."""
+    data = rel.amplitudes(grid, params)
+    data["sigma_grid"] = grid
+    try:
+        data["backbone_a"] = np.linspace(0, max(float(np.max(data["a"])) if data["a"].size else 1.0, 1e-12), 100)
+        data["backbone_sigma"] = rel.backbone_sigma(data["backbone_a"], params)
+    except (DerivationError, ValueError, ArithmeticError, TypeError):  # backbone not available: not plotted
+        pass
+    if len(rel.branches) == 2:
         try:
-            data["backbone_a"] = np.linspace(0, max(float(np.max(data["a"])) if data["a"].size else 1.0, 1e-12), 100)
-            data["backbone_sigma"] = rel.backbone_sigma(data["backbone_a"], params)
-        except (DerivationError, ValueError, ArithmeticError, TypeError):  # backbone not available: not plotted
+            data["fold_points"] = rel.folds(params, points=search_points, a_max=a_max)
+            data["peak"] = rel.peak(params)
+        except DerivationError:
             pass
-        if len(rel.branches) == 2:
-            try:
-                data["fold_points"] = rel.folds(params, points=search_points, a_max=a_max)
-                data["peak"] = rel.peak(params)
-            except DerivationError:
-                pass
-    elif what == "steady_states":
-        grid = _grid(request[sweep_key], sweep_key)
-        data = {"states": steady_states(res, grid, detuning=sweep_key, parameters=params, **search), "sigma_grid": grid}
-    elif what == "eigenvalues":
-        grid = _grid(request[sweep_key], sweep_key)
-        data = {"states": slow_flow_eigenvalues(res, grid, state=request.get("state", "steady"), detuning=sweep_key,
-                                                parameters=params, **search),
-                "detuning": sweep_key, "time_unit": f"growth_rate per unit t; eigenvalues per unit {res.T1} = "
-                                                   f"{res.ordered.eps}*t"}
-    elif what == "backbone":
-        if "a" in request:
-            a = _grid(request["a"], "a")
-        elif "amplitudes" in request:
-            a = _grid(request["amplitudes"], "amplitudes")
-        else:
-            raise DesignError("evaluate: backbone needs amplitudes: a = {from, to, points} or amplitudes = [...]")
-        vals = _values(res, params)
-        r = mode or 0
-        expr = res.backbone(r).subs({k: v for k, v in vals.items()})
-        left = expr.free_symbols - {res.a[r]}
-        if left:
-            raise DesignError(f"backbone: no value for {sorted(s.name for s in left)}")
-        f = sp.lambdify(res.a[r], expr, "numpy", dummify=True)
-        data = {"a": a, "frequency": np.asarray(f(a), float) * np.ones_like(a)}
-        if rel is not None:
-            data["sigma"] = rel.backbone_sigma(a, params)
-    elif what == "peak":
-        data = rel.peak(params)
-        if a_max is not None and data["a"] > a_max:
-            raise DerivationError(f"the peak amplitude {data['a']:.6g} is above a_max = {a_max:g}")
-    elif what == "folds":
-        data = {"folds": rel.folds(params, points=search_points, a_max=a_max)}
-    elif what == "stability_boundaries":
-        data = stability_boundaries(res, detuning=request.get("detuning"), parameters=params)
-        if data["degenerate"] and res.order == 1 and res.requested_order is None:
-            # automatic order met a double root where stability does not change: go to second order
-            res2 = solvability_conditions(res.system, res.case, order=2, hard_excitation=res.hard_excitation)
-            data = stability_boundaries(res2, detuning=request.get("detuning"), parameters=params)
-            data["notes"].insert(0, "first order degenerate (a double root where the stability does not change): "
-                                    "derived again at second order")
-    elif what == "first_order_solution":
-        data = res.first_order_solution(parameters=params)
-    out = MMSResponse(res, what, dict(request), data, rel)
-    if "plot" in request:
-        out.plot(request["plot"])
-    return out
+    return data
+
+
+def _backbone_data(res: SolvabilityResult, request: dict, params: dict, mode: int | None,
+                   rel: FrequencyResponseRelation | None) -> dict[str, Any]:
+    """Free-oscillation frequency at the requested amplitudes (and the detuning with a phase)."""
+    if "a" in request:
+        a = _grid(request["a"], "a")
+    elif "amplitudes" in request:
+        a = _grid(request["amplitudes"], "amplitudes")
+    else:
+        raise DesignError("evaluate: backbone needs amplitudes: a = {from, to, points} or amplitudes = [...]")
+    vals = _values(res, params)
+    r = mode or 0
+    expr = res.backbone(r).subs({k: v for k, v in vals.items()})
+    left = expr.free_symbols - {res.a[r]}
+    if left:
+        raise DesignError(f"backbone: no value for {sorted(s.name for s in left)}")
+    f = sp.lambdify(res.a[r], expr, "numpy", dummify=True)
+    data = {"a": a, "frequency": np.asarray(f(a), float) * np.ones_like(a)}
+    if rel is not None:
+        data["sigma"] = rel.backbone_sigma(a, params)
+    return data
+
+
+def _stability_boundaries_data(res: SolvabilityResult, detuning: str | None, params: dict) -> dict[str, Any]:
+    """:func:`stability_boundaries`; a degenerate first order chosen automatically is derived
+    again at second order."""
+    data = stability_boundaries(res, detuning=detuning, parameters=params)
+    if data["degenerate"] and res.order == 1 and res.requested_order is None:
+        # automatic order met a double root where stability does not change: go to second order
+        res2 = solvability_conditions(res.system, res.case, order=2, hard_excitation=res.hard_excitation)
+        data = stability_boundaries(res2, detuning=detuning, parameters=params)
+        data["notes"].insert(0, "first order degenerate (a double root where the stability does not change): "
+                                "derived again at second order")
+    return data
 
 
 def standalone_latex(body: str, title: str) -> str:
