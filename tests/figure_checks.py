@@ -47,12 +47,13 @@ def assert_axis_labels(ax: Any, x_unit: str | None, y_unit: str | None) -> None:
 
 def assert_has_line(ax: Any, x: Sequence[float], y: Sequence[float], *, label: str | None = None,
                     rtol: float = 1e-12) -> Any:
-    """``ax`` holds a line with exactly these data (and this legend label, if given); returns it."""
+    """``ax`` holds a line with exactly these data (NaN gaps included; and this legend label, if given)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     lines = [labelled_lines(ax)[label]] if label is not None else ax.get_lines()
     for ln in lines:
         lx, ly = np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float)
-        if lx.shape == x.shape and np.allclose(lx, x, rtol=rtol, atol=0) and np.allclose(ly, y, rtol=rtol, atol=0):
+        if (lx.shape == x.shape and np.allclose(lx, x, rtol=rtol, atol=0, equal_nan=True)
+                and np.allclose(ly, y, rtol=rtol, atol=0, equal_nan=True)):
             return ln
     shown = [(ln.get_label(), np.shape(ln.get_xdata())) for ln in ax.get_lines()]
     raise AssertionError(f"no line with these data{f' labelled {label!r}' if label else ''}; the axes hold {shown}")

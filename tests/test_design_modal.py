@@ -31,6 +31,8 @@ from motorlink.analysis.design_modal import (
     paper_resonance_analysis,
 )
 
+from figure_checks import assert_axis_labels, assert_has_line, assert_png, axes_of
+
 
 @pytest.fixture(scope="module")
 def sys1():
@@ -175,8 +177,22 @@ def test_analysis_coefficients_and_cases(analysis1, modal1):
 
 
 def test_analysis_plot(analysis1, tmp_path):
+    """One panel per excited case: its multiple-scales curve against the crank speed [Hz], the peak marked."""
+    curves = [c for c in analysis1.cases if c.curve is not None and len(c.curve["a"])]
+    axes = axes_of(analysis1.plot())
+    assert curves and len(axes) == len(curves)
+    for ax, c in zip(axes, curves):
+        x = c.curve["excitation"] / (2 * np.pi)
+        o = np.argsort(x)
+        a = np.where(c.curve["stable"][o], c.curve["a"][o], np.nan)
+        assert_has_line(ax, x[o], a, label="multiple scales (stable)", rtol=1e-12)
+        if c.peak is not None:
+            assert any(np.allclose(ln.get_xdata(), [c.peak["excitation"] / (2 * np.pi)], rtol=1e-12)
+                       and np.allclose(ln.get_ydata(), [c.peak["a"]], rtol=1e-12) for ln in ax.get_lines())
+        assert_axis_labels(ax, "Hz", None)
+        assert c.case.name in ax.get_title()
     analysis1.plot(tmp_path / "frc")
-    assert (tmp_path / "frc.png").stat().st_size > 1000
+    assert_png(tmp_path / "frc.png")
 
 
 def test_mms_against_harmonic_balance():

@@ -15,6 +15,7 @@ import sympy as sp
 from motorlink.errors import DerivationError
 from motorlink.symbolic import clear_memory_cache, element_models, matrix_entries_latex, sympy_to_casadi
 from motorlink.symbolic import cache as mcache
+from motorlink.symbolic import models as symbolic_models
 from motorlink.symbolic.beam_element import beam_symbols
 from motorlink.symbolic.motor_element import motor_symbols
 
@@ -139,6 +140,16 @@ def test_cache_key_depends_on_inputs_versions_and_sources(monkeypatch):
 def test_cache_roundtrip_and_corrupt_entry_is_rebuilt(monkeypatch, tmp_path):
     monkeypatch.setenv("MOTORLINK_CACHE_DIR", str(tmp_path))
     clear_memory_cache()
+    # the cache logic is under test, not SymPy: the rebuild below gets the first (real) derivation again
+    # instead of a second one (about 15 s each on two slow cores)
+    derive, made = symbolic_models.derive_element_models, []
+
+    def derive_once(order: int, pole_pairs: int):
+        if not made:
+            made.append(derive(order, pole_pairs))
+        return made[0]
+
+    monkeypatch.setattr(symbolic_models, "derive_element_models", derive_once)
     cold = element_models(eccentricity_order=0)
     assert cold.source == "derived"
     files = list(tmp_path.iterdir())
@@ -154,7 +165,7 @@ def test_cache_roundtrip_and_corrupt_entry_is_rebuilt(monkeypatch, tmp_path):
     clear_memory_cache()
     with pytest.warns(RuntimeWarning, match="unreadable"):
         rebuilt = element_models(eccentricity_order=0)
-    assert rebuilt.source == "derived"
+    assert rebuilt.source == "derived" and len(made) == 1
     json.loads(files[0].read_text())  # the entry was rewritten and is valid again
     np.testing.assert_array_equal(np.array(rebuilt.beam.stiffness(*x)), np.array(cold.beam.stiffness(*x)))
     # a tampered payload (valid JSON, wrong checksum) is also refused (load_entry is what element_models
