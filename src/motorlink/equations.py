@@ -428,7 +428,28 @@ def parse_oscillator_text(text: str, *, source: Path | None = None) -> Oscillato
     extra = sorted(set(system) - {"coordinates", "equations"})
     if extra:
         raise DesignError(f"[system]: unknown key(s) {extra}; allowed are ['coordinates', 'equations']")
-    params_raw = data.get("parameters", {})
+    params = _checked_parameters(data.get("parameters", {}), coords)
+    names = set(params)
+    resonance = data.get("resonance", {})
+    related, rels, texts, keys = _resonance_relations(resonance, coords, names)
+    # a symbol defined by a resonance relation (e.g. Omega) may appear in the equations without a value
+    equations = tuple(_equation(e, f"system.equations[{i}]", list(coords), names | set(related))
+                      for i, e in enumerate(eqs))
+    _check_relations_used(rels, texts, keys, equations)
+    evaluate = _checked_evaluate(data.get("evaluate", []))
+    return OscillatorFile(
+        coordinates=tuple(coords),
+        equations=equations,
+        parameters=params,
+        resonance=dict(resonance),
+        evaluate=tuple(dict(e) for e in evaluate),
+        source=source,
+        related=tuple(related),
+    )
+
+def _checked_parameters(params_raw: object, coords: list[str]) -> dict[str, float]:
+    """``[parameters]``: finite numbers under names that are neither coordinates nor their
+    state symbols (``<c>_dot``, ``<c>_ddot``)."""
     if not isinstance(params_raw, dict):
         raise DesignError("[parameters] must be a table of name = number")
     params: dict[str, float] = {}
@@ -448,8 +469,13 @@ def parse_oscillator_text(text: str, *, source: Path | None = None) -> Oscillato
         if fv != fv or fv in (float("inf"), float("-inf")):
             raise DesignError(f"parameters.{k} = {v!r} must be finite")
         params[k] = fv
-    names = set(params)
-    resonance = data.get("resonance", {})
+    return params
+
+
+def _resonance_relations(resonance: object, coords: list[str], names: set[str]
+                         ) -> tuple[list[str], list[tuple[sp.Symbol, sp.Expr]], list[str], list[str]]:
+    """``[resonance]``: the relations ``symbol = expression`` (``detuning`` or ``detunings``),
+    resolved and checked; returns ``(related names, relations, their texts, their keys)``."""
     if not isinstance(resonance, dict):
         raise DesignError("[resonance] must be a table")
     related: list[str] = []
@@ -478,31 +504,31 @@ def parse_oscillator_text(text: str, *, source: Path | None = None) -> Oscillato
         eps_sym = _symbol("eps")
         check_relation_names(resolved, eps_sym, names | set(related),
                              labels=[f"{k_} = {t_!r}" for t_, k_ in zip(texts, keys)])
-    # a symbol defined by a resonance relation (e.g. Omega) may appear in the equations without a value
-    equations = tuple(_equation(e, f"system.equations[{i}]", list(coords), names | set(related))
-                      for i, e in enumerate(eqs))
-    if rels:
-        used = set().union(*(e.free_symbols for e in equations))
-        used |= set().union(*(e_.free_symbols for _, e_ in rels))
-        for (s, _), t_, k_ in zip(rels, texts, keys):
-            if s not in used:
-                raise DesignError(f"{k_} = {t_!r} defines {s.name!r}, which appears in no equation and no other "
-                                  "relation: the resonance would not apply; correct the name")
-    evaluate = data.get("evaluate", [])
+    return related, rels, texts, keys
+
+
+def _check_relations_used(rels: list[tuple[sp.Symbol, sp.Expr]], texts: list[str], keys: list[str],
+                          equations: tuple[sp.Expr, ...]) -> None:
+    """Every symbol a relation defines appears in an equation or another relation."""
+    if not rels:
+        return
+    used = set().union(*(e.free_symbols for e in equations))
+    used |= set().union(*(e_.free_symbols for _, e_ in rels))
+    for (s, _), t_, k_ in zip(rels, texts, keys):
+        if s not in used:
+            raise DesignError(f"{k_} = {t_!r} defines {s.name!r}, which appears in no equation and no other "
+                              "relation: the resonance would not apply; correct the name")
+
+
+def _checked_evaluate(evaluate: object) -> list[dict]:
+    """``[[evaluate]]``: an array of tables, each with a string ``what``."""
     if not isinstance(evaluate, list) or not all(isinstance(e, dict) for e in evaluate):
         raise DesignError("[[evaluate]] must be an array of tables")
     for j, e in enumerate(evaluate):
         if "what" not in e or not isinstance(e["what"], str):
             raise DesignError(f"evaluate[{j}] needs a string key 'what' (e.g. what = \"frequency_response\")")
-    return OscillatorFile(
-        coordinates=tuple(coords),
-        equations=equations,
-        parameters=params,
-        resonance=dict(resonance),
-        evaluate=tuple(dict(e) for e in evaluate),
-        source=source,
-        related=tuple(related),
-    )
+    return evaluate
+
 
 
 def load_oscillator_file(path: str | Path) -> OscillatorFile:
