@@ -15,9 +15,12 @@ import pytest
 import xarray as xr
 
 from motorlink.errors import DesignError
+from motorlink.reports.plotting.study import plot_frequency_bands
 from motorlink.study import STATUS, evaluate_design, evaluate_point, load_study, open_results, run, study_from_dict
 from motorlink.study import to_netcdf
 from motorlink.study.quantities import QuantityOptions, _factor_table, _margins, forcing_filter
+
+from figure_checks import assert_axis_labels, assert_has_line, assert_png, axes_of
 
 FAST = {"modes": 2, "crank_angles": 8}
 
@@ -272,7 +275,19 @@ def test_figures_of_a_map_and_a_sampled_study(tmp_path):
     names = sorted(p.name for p in paths)
     assert names == ["frequency_bands.png", "histograms.png", "in_band_map_mode1.png", "in_band_map_mode2.png",
                      "margin_map_mode1.png", "margin_map_mode2.png", "percentile_bands.png"]
-    assert all(p.stat().st_size > 10_000 for p in paths)
+    for p in paths:
+        assert_png(p)
+    # the frequency-band figure shows the study's numbers: per mode the cycle mean against the first grid
+    # axis (pooled over the other axis and the samples by their mean), and the crank harmonics k Omega1
+    (ax,) = axes_of(plot_frequency_bands(ds))
+    x = [d for d in ds["frequency_mean"].dims if d in ("braid_angle", "length")][0]
+    pooled = [d for d in ds["frequency_mean"].dims if d not in (x, "mode")]
+    mean = ds["frequency_mean"].mean(dim=pooled, skipna=True)
+    xv = ds[x].values.astype(float)
+    for m in ds["mode"].values:
+        assert_has_line(ax, xv, mean.sel(mode=m).values, label=f"mode {m} (band over the crank cycle, mean)")
+    assert_has_line(ax, xv, np.full(xv.shape, ds.attrs["crank_speed"] / (2 * math.pi)))  # Omega1 [Hz]
+    assert_axis_labels(ax, None, "Hz")
     with pytest.raises(FileExistsError):
         ds.study.plot_all(tmp_path)
     with pytest.raises(DesignError, match="two distinct grid axes"):
