@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import casadi as ca
 import numpy as np
 
 from ..errors import DesignError
@@ -87,8 +88,6 @@ def coupled_equations_of_motion(
     ``damping`` is the structural C (n_q + 1 square, :func:`coupled_damping`); ``tau`` = 0
     makes the electromechanical torque instantaneous (T_d = −c_e δ̇ algebraically).
     """
-    import casadi as ca
-
     if kind not in ("frozen", "configuration"):
         raise ValueError(f"kind = {kind!r}: must be 'frozen' or 'configuration'")
     T = np.asarray(dofmap.T)
@@ -108,50 +107,13 @@ def coupled_equations_of_motion(
     K01 = ca.DM(coupling.K1[0]) + ca.DM(coupling.K1[1]) * ca.cos(w0) + ca.DM(coupling.K1[2]) * ca.sin(w0)
     F_air = None
     if magnetic is not None:
-        mot = magnetic["motor"]
-        e = mot.eccentricity
-        th_r = theta0 + crank_speed * t + dl
-        i1, i2 = dofmap.motor[0], dofmap.motor[1]
-        Ex = e.static * np.cos(e.static_angle) + e.dynamic * ca.cos(th_r + e.dynamic_angle) + U[i1]
-        Ey = e.static * np.sin(e.static_angle) + e.dynamic * ca.sin(th_r + e.dynamic_angle) + U[i2]
-        extra = list(magnetic["args"]) + [magnetic["omega0"], magnetic["slip"]]
-        fxy = magnetic["force"](t, Ex, Ey, *extra)
-        unb = mot.unbalance * (crank_speed + ddl) ** 2
-        F_air = sym.zeros(n, 1)
-        F_air[i1] = fxy[0] + unb * ca.cos(th_r)
-        F_air[i2] = fxy[1] + unb * ca.sin(th_r)
-        Tm = (1.0 - magnetic["slip"]) * (magnetic["torque"](t, Ex, Ey, *extra) - magnetic["g1"])
+        F_air, Tm = _air_gap_terms(magnetic, sym, t, U, dofmap, n, theta0 + crank_speed * t + dl, crank_speed + ddl)
         K01 = ca.DM.zeros(n, n)  # the air-gap force is in F_air
     if kind == "frozen":
-        if op is None or force is None or rotor_torque is None:
-            raise ValueError("kind='frozen' needs op, force and rotor_torque")
-        Mc = ca.DM(op.full_mass())
-        Kq = ca.DM(op.Kq)
-        FU = force.casadi(t)
-        Fth = rotor_torque.casadi(t)[0]
-        if include_mean_force:
-            FU = FU + ca.DM(force.mean)
-            Fth = Fth + float(rotor_torque.mean[0])
+        Mc, Kq, FU, Fth = _frozen_terms(op, force, rotor_torque, t, include_mean_force)
     else:
-        if assembly is None or p is None or fourbar is None or b is None:
-            raise ValueError("kind='configuration' needs assembly, p, fourbar and b")
-        theta = theta0 + crank_speed * t + dl
-        rate = crank_speed + ddl
-        M, K = assembly.MK(theta, ca.DM(p))
-        th = ca.SX.sym("th")
-        Uw_sx, Ue_sx = kinematic_coefficients_sx(fourbar, dofmap, th)
-        if dofmap.motor is not None:  # the shaft twist is measured from the rotor angle
-            for i in dofmap.motor:
-                Ue_sx[i] = 0.0
-                Uw_sx[i] = 0.0
-        Uw, Ue = ca.Function("kin", [th], [Uw_sx, Ue_sx])(theta)
-        MUe = M @ Ue
-        mq = TD.T @ (MUe + ca.DM(b))
-        J = coupling.J0 + ca.dot(Ue, MUe)
-        Kq = TD.T @ K @ TD
-        Mc = ca.vertcat(ca.horzcat(TD.T @ M @ TD, mq), ca.horzcat(mq.T, J))
-        FU = -(M @ Uw) * rate**2
-        Fth = -ca.dot(Ue, M @ Uw) * rate**2
+        Mc, Kq, FU, Fth = _configuration_terms(assembly, p, fourbar, b, dofmap, coupling, TD,
+                                               theta0 + crank_speed * t + dl, crank_speed + ddl)
     rhs_q = TD.T @ (FU - K01 @ U + (F_air if F_air is not None else 0)) - Kq @ q
     Te = Td if tau > 0 else -c_e * ddl
     rhs = ca.vertcat(rhs_q, Fth + Te + Tm) - ca.DM(damping) @ ca.vertcat(dq, ddl)
@@ -162,3 +124,61 @@ def coupled_equations_of_motion(
     dTd = (-c_e * ddl - Td) / tau if tau > 0 else -Td * 0.0
     xdot = ca.vertcat(dq, ddl, acc, dTd)
     return ca.Function(f"eq34_coupled_{kind}", [t, x], [xdot], ["t", "x"], ["xdot"])
+
+
+def _air_gap_terms(magnetic: dict, sym: type, t: ca.SX, U: ca.SX, dofmap: DofMap, n: int, th_r: ca.SX,
+                   rate: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The air-gap force on U1, U2 and torque of the motor element evaluated exactly at
+    E = E0(θ) + (U1, U2), with the unbalance m_u r_u θ̇² (Eq. 34 with ``magnetic``)."""
+    mot = magnetic["motor"]
+    e = mot.eccentricity
+    i1, i2 = dofmap.motor[0], dofmap.motor[1]
+    Ex = e.static * np.cos(e.static_angle) + e.dynamic * ca.cos(th_r + e.dynamic_angle) + U[i1]
+    Ey = e.static * np.sin(e.static_angle) + e.dynamic * ca.sin(th_r + e.dynamic_angle) + U[i2]
+    extra = list(magnetic["args"]) + [magnetic["omega0"], magnetic["slip"]]
+    fxy = magnetic["force"](t, Ex, Ey, *extra)
+    unb = mot.unbalance * rate ** 2
+    F_air = sym.zeros(n, 1)
+    F_air[i1] = fxy[0] + unb * ca.cos(th_r)
+    F_air[i2] = fxy[1] + unb * ca.sin(th_r)
+    Tm = (1.0 - magnetic["slip"]) * (magnetic["torque"](t, Ex, Ey, *extra) - magnetic["g1"])
+    return F_air, Tm
+
+
+def _frozen_terms(op: CoupledOperator | None, force: FourierForce | None, rotor_torque: FourierForce | None,
+                  t: ca.SX, include_mean_force: bool) -> tuple[ca.DM, ca.DM, ca.SX, ca.SX]:
+    """Mass, stiffness and the linkage load and rotor-row torque of the frozen configuration."""
+    if op is None or force is None or rotor_torque is None:
+        raise ValueError("kind='frozen' needs op, force and rotor_torque")
+    Mc = ca.DM(op.full_mass())
+    Kq = ca.DM(op.Kq)
+    FU = force.casadi(t)
+    Fth = rotor_torque.casadi(t)[0]
+    if include_mean_force:
+        FU = FU + ca.DM(force.mean)
+        Fth = Fth + float(rotor_torque.mean[0])
+    return Mc, Kq, FU, Fth
+
+
+def _configuration_terms(assembly: Assembly | None, p: np.ndarray | None, fourbar: FourBar | None,
+                         b: np.ndarray | None, dofmap: DofMap, coupling: RotorCoupling, TD: ca.DM, theta: ca.MX,
+                         rate: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX]:
+    """Mass, stiffness, load and torque at the current configuration θ = θ0 + Ω1 t + δ."""
+    if assembly is None or p is None or fourbar is None or b is None:
+        raise ValueError("kind='configuration' needs assembly, p, fourbar and b")
+    M, K = assembly.MK(theta, ca.DM(p))
+    th = ca.SX.sym("th")
+    Uw_sx, Ue_sx = kinematic_coefficients_sx(fourbar, dofmap, th)
+    if dofmap.motor is not None:  # the shaft twist is measured from the rotor angle
+        for i in dofmap.motor:
+            Ue_sx[i] = 0.0
+            Uw_sx[i] = 0.0
+    Uw, Ue = ca.Function("kin", [th], [Uw_sx, Ue_sx])(theta)
+    MUe = M @ Ue
+    mq = TD.T @ (MUe + ca.DM(b))
+    J = coupling.J0 + ca.dot(Ue, MUe)
+    Kq = TD.T @ K @ TD
+    Mc = ca.vertcat(ca.horzcat(TD.T @ M @ TD, mq), ca.horzcat(mq.T, J))
+    FU = -(M @ Uw) * rate**2
+    Fth = -ca.dot(Ue, M @ Uw) * rate**2
+    return Mc, Kq, FU, Fth
