@@ -193,6 +193,91 @@ class FrequencyFactor:
         return f"{self.expression}  [{self.family}]"
 
 
+class _Factors:
+    """The distinct factors found so far (coefficient vector up to sign -> families, sources)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.found: dict[tuple[int, ...], tuple[list[str], list[str]]] = {}
+
+    def vec(self, a0: int = 0, a1: int = 0, modes: Sequence[tuple[int, int]] = ()) -> list[int]:
+        """The coefficient vector a0*Omega0 + a1*Omega1 + sum c*omega_r."""
+        v = [a0, a1] + [0] * self.n
+        for r, c in modes:
+            v[2 + r] += c
+        return v
+
+    def add(self, v: list[int], family: str, sources: Sequence[str]) -> None:
+        """Record ``v`` (merging the family and sources of an equal factor up to sign)."""
+        if all(x == 0 for x in v):
+            return  # the zero frequency (omega_r - omega_r, (k - k)*Omega1)
+        key = canonical_sign(v)
+        fams, srcs = self.found.setdefault(key, ([], []))
+        if family not in fams:
+            fams.append(family)
+        for s in sources:
+            if s not in srcs:
+                srcs.append(s)
+
+
+_PM = (1, -1)
+
+
+def _row1(c: _Factors, ks: range, modes: range) -> None:
+    """Row 1 of Eq. (37): k*Omega1, (k±p)*Omega1, k*Omega1 ± omega_r, omega_r ± omega_i."""
+    S, pm = SOURCES, _PM
+    lin = [S["F0Dk"], S["Ue1"], S["K011"], S["C0"]]
+    for k in ks:
+        c.add(c.vec(a1=k), "k*Omega1", lin)
+    for k in ks:
+        for p in ks:
+            for s in pm:
+                c.add(c.vec(a1=k + s * p), "(k±p)*Omega1", [S["K0e1"]])
+    for k in ks:
+        for r in modes:
+            for s in pm:
+                c.add(c.vec(a1=k, modes=[(r, s)]), "k*Omega1±omega_r", [S["K0e1"]])
+    for r in modes:
+        for i in modes:
+            for s in pm:
+                c.add(c.vec(modes=[(r, 1), (i, s)]), "omega_r±omega_i", [S["K0e1"]])
+
+
+def _row2(c: _Factors, ks: range, modes: range) -> None:
+    """Row 2 of Eq. (37): Omega0, Omega0 ± omega_r, Omega0 ± k*Omega1, Omega0 ± (k±p)*Omega1."""
+    S, pm = SOURCES, _PM
+    c.add(c.vec(a0=1), "Omega0", [S["K0e23"]])
+    for r in modes:
+        for s in pm:
+            c.add(c.vec(a0=1, modes=[(r, s)]), "Omega0±omega_r", [S["K01213"]])
+    for k in ks:
+        for s in pm:
+            c.add(c.vec(a0=1, a1=s * k), "Omega0±k*Omega1", [S["K01213"]])
+    for k in ks:
+        for p in ks:
+            for s in pm:
+                for t in pm:
+                    c.add(c.vec(a0=1, a1=t * (k + s * p)), "Omega0±(k±p)*Omega1", [S["K0e23"]])
+
+
+def _row3(c: _Factors, ks: range, modes: range) -> None:
+    """Row 3 of Eq. (37): Omega0 ± 2*omega_r, Omega0 ± (omega_r ± omega_i), Omega0 ± (omega_r ± k*Omega1)."""
+    S, pm = SOURCES, _PM
+    for r in modes:
+        for s in pm:
+            c.add(c.vec(a0=1, modes=[(r, 2 * s)]), "Omega0±2*omega_r", [S["K0e23"]])
+    for r in modes:
+        for i in modes:
+            for s in pm:
+                for t in pm:
+                    c.add(c.vec(a0=1, modes=[(r, t), (i, t * s)]), "Omega0±(omega_r±omega_i)", [S["K0e23"]])
+    for r in modes:
+        for k in ks:
+            for s in pm:
+                for t in pm:
+                    c.add(c.vec(a0=1, a1=t * s * k, modes=[(r, t)]), "Omega0±(omega_r±k*Omega1)", [S["K0e23"]])
+
+
 def frequency_factors(n_modes: int, kmax: int) -> list[FrequencyFactor]:
     """Enumerate the frequency factors of Eq. (37).
 
@@ -220,73 +305,12 @@ def frequency_factors(n_modes: int, kmax: int) -> list[FrequencyFactor]:
     if not isinstance(kmax, (int, np.integer)) or isinstance(kmax, bool) or kmax < 1:
         raise DesignError(f"kmax: {kmax!r}, must be an integer >= 1 (N of Eq. 31)")
     n, N = int(n_modes), int(kmax)
-    S = SOURCES
-    found: dict[tuple[int, ...], tuple[list[str], list[str]]] = {}
-
-    def vec(a0: int = 0, a1: int = 0, modes: Sequence[tuple[int, int]] = ()) -> list[int]:
-        v = [a0, a1] + [0] * n
-        for r, c in modes:
-            v[2 + r] += c
-        return v
-
-    def add(v: list[int], family: str, sources: Sequence[str]) -> None:
-        if all(x == 0 for x in v):
-            return  # the zero frequency (omega_r - omega_r, (k - k)*Omega1)
-        key = canonical_sign(v)
-        fams, srcs = found.setdefault(key, ([], []))
-        if family not in fams:
-            fams.append(family)
-        for s in sources:
-            if s not in srcs:
-                srcs.append(s)
-
-    ks = range(1, N + 1)
-    modes = range(n)
-    pm = (1, -1)
-    lin = [S["F0Dk"], S["Ue1"], S["K011"], S["C0"]]
-    # row 1
-    for k in ks:
-        add(vec(a1=k), "k*Omega1", lin)
-    for k in ks:
-        for p in ks:
-            for s in pm:
-                add(vec(a1=k + s * p), "(k±p)*Omega1", [S["K0e1"]])
-    for k in ks:
-        for r in modes:
-            for s in pm:
-                add(vec(a1=k, modes=[(r, s)]), "k*Omega1±omega_r", [S["K0e1"]])
-    for r in modes:
-        for i in modes:
-            for s in pm:
-                add(vec(modes=[(r, 1), (i, s)]), "omega_r±omega_i", [S["K0e1"]])
-    # row 2
-    add(vec(a0=1), "Omega0", [S["K0e23"]])
-    for r in modes:
-        for s in pm:
-            add(vec(a0=1, modes=[(r, s)]), "Omega0±omega_r", [S["K01213"]])
-    for k in ks:
-        for s in pm:
-            add(vec(a0=1, a1=s * k), "Omega0±k*Omega1", [S["K01213"]])
-    for k in ks:
-        for p in ks:
-            for s in pm:
-                for t in pm:
-                    add(vec(a0=1, a1=t * (k + s * p)), "Omega0±(k±p)*Omega1", [S["K0e23"]])
-    # row 3
-    for r in modes:
-        for s in pm:
-            add(vec(a0=1, modes=[(r, 2 * s)]), "Omega0±2*omega_r", [S["K0e23"]])
-    for r in modes:
-        for i in modes:
-            for s in pm:
-                for t in pm:
-                    add(vec(a0=1, modes=[(r, t), (i, t * s)]), "Omega0±(omega_r±omega_i)", [S["K0e23"]])
-    for r in modes:
-        for k in ks:
-            for s in pm:
-                for t in pm:
-                    add(vec(a0=1, a1=t * s * k, modes=[(r, t)]), "Omega0±(omega_r±k*Omega1)", [S["K0e23"]])
-
+    c = _Factors(n)
+    ks, modes = range(1, N + 1), range(n)
+    _row1(c, ks, modes)
+    _row2(c, ks, modes)
+    _row3(c, ks, modes)
+    found = c.found
     return [
         FrequencyFactor(
             coefficients=key,
