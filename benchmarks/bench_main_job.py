@@ -133,6 +133,9 @@ def bench(kind: str, repeats: int, baseline_src: Path | None, tmp: Path) -> None
             p = med["previous"].get(k, float("nan"))
             line += f" {p:13.2f} {p / med['now'][k] if med['now'][k] > 0 else float('nan'):13.2f}"
         print(line)
+    if "previous" in med:
+        print("  (a stage's work may sit elsewhere in the other version, e.g. figures drawn in the report phase:"
+              " compare the totals)")
     total = med["now"]["total (wall)"]
     goal = GOALS[kind]
     print(f"  goal: {kind} run <= {goal:g} s: {'met' if total <= goal else f'MISSED by {total - goal:.1f} s'}")
