@@ -136,11 +136,11 @@ def test_effective_frequencies_match_linearised_eq34(sys1, modal1):
 def test_textbook_linear_resonance_damping_only(modal1):
     """Damping as the only ε-term: the MMS peak of kΩ1 ≈ ω1 is the textbook f/(2 ω μ) at σ = 0
     (Nayfeh & Mook 1979, Sec. 4.1.1), μ = ξ ω, f = |F0D_k| (Ω1,case/Ω1)²."""
-    from motorlink.analysis.design_modal import design_case, analyse_case
+    from motorlink.analysis.design_modal import design_case, analyze_case
 
     co = modal_coefficients(modal1, (1, 2, 3))
     case = design_case("6*Omega1 - omega1", [(0, 6, -1, 0, 0)], "test", "super-harmonic")
-    an = analyse_case(co, case, epsilon_terms=("damping",))
+    an = analyze_case(co, case, epsilon_terms=("damping",))
     assert an.excited and an.relation is not None
     w, xi = co.omega[0], co.xi[0]
     f = abs(co.F0D[5, 0]) * (w / 6 / co.crank_speed) ** 2

@@ -67,14 +67,14 @@ def test_integration_falls_back_to_mx_for_an_mx_only_rhs():
 
 # ----------------------------------------------------------------- case-analysis memo
 def test_case_analysis_memo_returns_the_derived_result(coefficients):
-    """A repeated analyse_case gives the uncached numbers exactly, as an independent copy."""
+    """A repeated analyze_case gives the uncached numbers exactly, as an independent copy."""
     _, co = coefficients
     case = dm.design_case("10*Omega1 ≈ omega1", [(0, 10, -1)], "paper", "super-harmonic")
     dm.clear_analysis_memo()
-    first = dm.analyse_case(co, case)
+    first = dm.analyze_case(co, case)
     assert len(dm._ANALYSIS_MEMO) >= 1
-    again = dm.analyse_case(co, case)
-    fresh = dm.analyse_case(co, case, cache=False)
+    again = dm.analyze_case(co, case)
+    fresh = dm.analyze_case(co, case, cache=False)
     for other in (again, fresh):
         assert other is not first
         assert other.notes == first.notes
@@ -85,7 +85,7 @@ def test_case_analysis_memo_returns_the_derived_result(coefficients):
                 np.testing.assert_array_equal(other.curve[k], first.curve[k])
         assert other.peak == first.peak
     again.notes.append("changed by the caller")
-    assert dm.analyse_case(co, case).notes == first.notes
+    assert dm.analyze_case(co, case).notes == first.notes
 
 
 def test_case_analysis_memo_is_bounded(coefficients, monkeypatch):
@@ -93,8 +93,8 @@ def test_case_analysis_memo_is_bounded(coefficients, monkeypatch):
     monkeypatch.setattr(dm, "ANALYSIS_MEMO_SIZE", 1)
     dm.clear_analysis_memo()
     case = dm.design_case("10*Omega1 ≈ omega1", [(0, 10, -1)], "paper", "super-harmonic")
-    dm.analyse_case(co, case, force_scale=1.0)
-    dm.analyse_case(co, case, force_scale=1.0, span=0.05)
+    dm.analyze_case(co, case, force_scale=1.0)
+    dm.analyze_case(co, case, force_scale=1.0, span=0.05)
     assert len(dm._ANALYSIS_MEMO) == 1
     dm.clear_analysis_memo()
     assert not dm._ANALYSIS_MEMO

@@ -266,7 +266,7 @@ def test_super_harmonic_response_matches_the_linear_oscillator_textbook_result()
     assert sol.autonomous  # the report's symbolic derivation of the same case
     # the curve of the one Eq. (36) mapping (analysis.design_modal), force held at its value
     case = DM.design_case(f"{k}*Omega1 - omega1 ≈ 0", [(0, k, -1)], "test", "super-harmonic")
-    out = DM.analyse_case(DM.modal_coefficients(modal), case, force_scale=1.0, span=0.03)
+    out = DM.analyze_case(DM.modal_coefficients(modal), case, force_scale=1.0, span=0.03)
     sigma, amp = np.asarray(out.curve["sigma"], float), np.asarray(out.curve["a"], float)
     mu = xi * w
     textbook = (F / (2 * w)) / np.sqrt(mu ** 2 + sigma ** 2)

@@ -64,7 +64,7 @@ __all__ = [
     "PaperCase",
     "paper_cases",
     "CaseAnalysis",
-    "analyse_case",
+    "analyze_case",
     "PaperResonanceAnalysis",
     "paper_resonance_analysis",
     "design_case",
@@ -867,7 +867,7 @@ def _resonant_mode(vector: Sequence[int]) -> int:
     raise DesignError(f"relation {tuple(vector)}: no natural frequency in it")
 
 
-def analyse_case(
+def analyze_case(
     coefficients: ModalCoefficients,
     case: PaperCase,
     *,
@@ -892,20 +892,20 @@ def analyse_case(
     terms = _check_terms(epsilon_terms)
     c = coefficients
     if force_scale is not None:
-        return _analyse(c, case, terms, tolerance, span, points, float(force_scale), [], cache=cache)
+        return _analyze(c, case, terms, tolerance, span, points, float(force_scale), [], cache=cache)
     scale = 1.0
     params = {f"omega{m}": float(w) for m, w in zip(c.modes, c.omega)}
     params.update({"Omega1": c.crank_speed, "Omega0": c.magnetic_frequency})
     if case.variable != "Omega1":
-        return _analyse(c, case, terms, tolerance, span, points, 1.0, [], cache=cache)
+        return _analyze(c, case, terms, tolerance, span, points, 1.0, [], cache=cache)
     w1 = _case_variable_value(case, params)
     scale = (w1 / c.crank_speed) ** 2
-    out = _analyse(c, case, terms, tolerance, span, points, scale, [], cache=cache)
+    out = _analyze(c, case, terms, tolerance, span, points, scale, [], cache=cache)
     if out.relation is not None and out.centre != 0.0:
         w1c = _case_variable_value(case, params, out.centre)
         sc = (w1c / c.crank_speed) ** 2
         if abs(sc / scale - 1) > 1e-3:
-            out = _analyse(c, case, terms, tolerance, span, points, sc, [], cache=cache)
+            out = _analyze(c, case, terms, tolerance, span, points, sc, [], cache=cache)
             w1 = w1c
             scale = sc
     if abs(scale - 1) > 1e-12:
@@ -914,7 +914,7 @@ def analyse_case(
     return out
 
 
-#: Per-process memo of :func:`_analyse` (the multiple-scales derivation of one case with the
+#: Per-process memo of :func:`_analyze` (the multiple-scales derivation of one case with the
 #: design's numbers, its frequency-response relation and curve), keyed by the content of the
 #: coefficients and every argument; bounded (least recently used dropped past
 #: :data:`ANALYSIS_MEMO_SIZE`). The main job derives a case in the multiple-scales stage and
@@ -950,16 +950,16 @@ def _copy_analysis(a: CaseAnalysis) -> CaseAnalysis:
                    peak=None if a.peak is None else dict(a.peak))
 
 
-def _analyse(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: float, span: float, points: int,
+def _analyze(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: float, span: float, points: int,
              scale: float, notes: list, *, cache: bool = True) -> CaseAnalysis:
-    """:func:`_analyse_uncached` through the memo (``cache=False``: derive again, store nothing)."""
+    """:func:`_analyze_uncached` through the memo (``cache=False``: derive again, store nothing)."""
     if not cache:
-        return _analyse_uncached(c, case, terms, tolerance, span, points, scale, notes)
+        return _analyze_uncached(c, case, terms, tolerance, span, points, scale, notes)
     key = (_coefficients_digest(c), case, tuple(terms), float(tolerance), float(span), int(points), float(scale),
            tuple(notes))
     hit = _ANALYSIS_MEMO.get(key)
     if hit is None:
-        hit = _analyse_uncached(c, case, terms, tolerance, span, points, scale, list(notes))
+        hit = _analyze_uncached(c, case, terms, tolerance, span, points, scale, list(notes))
         _ANALYSIS_MEMO[key] = hit
         while len(_ANALYSIS_MEMO) > ANALYSIS_MEMO_SIZE:
             _ANALYSIS_MEMO.popitem(last=False)
@@ -968,7 +968,7 @@ def _analyse(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: flo
     return _copy_analysis(hit)
 
 
-def _analyse_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: float, span: float,
+def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: float, span: float,
                       points: int, scale: float, notes: list) -> CaseAnalysis:
     from ..perturbation.mms import solvability_conditions
     from ..perturbation.response import FrequencyResponseRelation
@@ -1074,7 +1074,7 @@ def paper_resonance_analysis(
     Parameters
     ----------
     design : Design, preset name or path.
-    cases : the cases to analyse (default: :func:`paper_cases` of the design plus up to
+    cases : the cases to analyze (default: :func:`paper_cases` of the design plus up to
         ``max_check_cases`` cases found by the check near the nominal speeds).
     include_motor : override ``design.options.include_motor``.
     modes : 1-based modes retained in the multiple-scales analysis (lowest linkage modes).
@@ -1127,7 +1127,7 @@ def paper_resonance_analysis(
         cs += _check_cases(frozen, coeffs.modes, n_check, max_check_cases, known)
     else:
         cs = list(cases)
-    analyses = [analyse_case(coeffs, pc, epsilon_terms=terms, tolerance=tolerance, span=span) for pc in cs]
+    analyses = [analyze_case(coeffs, pc, epsilon_terms=terms, tolerance=tolerance, span=span) for pc in cs]
     return PaperResonanceAnalysis(d, system.include_motor, ms, coeffs, report, analyses, full, rot, tolerance, terms,
                                   frozen)
 

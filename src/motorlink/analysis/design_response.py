@@ -702,7 +702,7 @@ def paper_frequency_response(
     """
     from ..model import build_system
     from .design_modal import (
-        EPSILON_TERMS, PaperCase, design_case, analyse_case, modal_coefficients, modal_problem)
+        EPSILON_TERMS, PaperCase, design_case, analyze_case, modal_coefficients, modal_problem)
     from ..perturbation.resonance import parse_combination
     from ..numeric.continuation import frequency_response
     from ..numeric.options import ContinuationOptions, HarmonicBalanceOptions
@@ -716,7 +716,7 @@ def paper_frequency_response(
         case = design_case(case, [v], "user", "super-harmonic")
     if not isinstance(case, PaperCase) or len(case.vectors) != 1 or case.vectors[0][0] != 0 or case.vectors[0][1] == 0:
         raise DesignError(f"case = {getattr(case, 'name', case)!r}: need one relation k*Omega1 - omega_j (no Omega0)")
-    an = analyse_case(co, case, epsilon_terms=terms, span=span)
+    an = analyze_case(co, case, epsilon_terms=terms, span=span)
     if an.relation is None:
         raise DesignError(f"case {case.name!r}: no multiple-scales frequency response ({'; '.join(an.notes)})")
     v = case.vectors[0]

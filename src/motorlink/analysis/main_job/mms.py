@@ -22,7 +22,7 @@ from ...perturbation.frequency_factors import canonical_sign
 from ...perturbation.mms import solvability_conditions
 from ..amplitude_relation import SYMPY_ERRORS, amplitude_relation
 from ..design_modal import (
-    analyse_case,
+    analyze_case,
     case_relation,
     design_case,
     modal_coefficients,
@@ -168,13 +168,13 @@ def _with_analysis(c: ResonanceCaseResult, ca_: CaseAnalysis, vecs: list[tuple[i
 
 def _remaining(c: ResonanceCaseResult, modal: ModalSystem, coefficients: ModalCoefficients) -> ResonanceCaseResult:
     """A case the design analysis did not cover gets its curve from the same Eq. (36) mapping
-    (:func:`motorlink.analysis.design_modal.analyse_case`)."""
+    (:func:`motorlink.analysis.design_modal.analyze_case`)."""
     if c.paper is not None or not c.coefficients or c.solvability is None:
         return c
     n = modal.count
     v = tuple(c.coefficients) + (0,) * (2 + n - len(c.coefficients))
     try:
-        pc = analyse_case(coefficients, design_case(f"{c.expression} ≈ 0", [v[: 2 + n]], c.origin,
+        pc = analyze_case(coefficients, design_case(f"{c.expression} ≈ 0", [v[: 2 + n]], c.origin,
                                                                   c.type))
     except (MotorlinkError, ValueError, ArithmeticError) as exc:
         return replace(c, notes=c.notes + (f"multiple-scales curve (analysis.design_modal) not computed: "
