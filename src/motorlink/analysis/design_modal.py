@@ -508,11 +508,6 @@ class PaperCase:
     source: str
     type: str
 
-    def nominal_detunings(self, omega0: float, omega1: float, omegas: Sequence[float]) -> tuple[float, ...]:
-        """σ of each relation at the nominal speeds and the model's frequencies (rad/s)."""
-        base = np.concatenate([[omega0, omega1], np.asarray(omegas, float)])
-        return tuple(float(np.dot(v, base[: len(v)])) for v in self.vectors)
-
 
 def _vector(c0: int, c1: int, modes: dict[int, int], n: int) -> tuple[int, ...]:
     v = [c0, c1] + [0] * n

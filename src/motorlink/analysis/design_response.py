@@ -156,11 +156,6 @@ class DesignSpectrum:
         near = [p for p in self.peaks if abs(p.frequency_hz - frequency_hz) <= tol]
         return min(near, key=lambda p: abs(p.frequency_hz - frequency_hz)) if near else None
 
-    def amplitude_at(self, frequency_hz: float) -> float:
-        """Largest spectrum value within one bin of ``frequency_hz``."""
-        m = np.abs(self.frequency_hz - frequency_hz) <= self.resolution_hz
-        return float(self.amplitude[m].max()) if np.any(m) else 0.0
-
     def summary(self) -> str:
         """Resolution and the labelled peaks, as text."""
         lines = [f"Spectrum of {self.name}: resolution {self.resolution_hz:.4g} Hz, {len(self.peaks)} peaks"]

@@ -507,6 +507,7 @@ def coupled_modal_reduction(
     :class:`~motorlink.model.magnetic_path.MagneticForcing` (on U1, U2 = ``motor_dofs`` and the
     rotor angle), or None.
     """
+    # rotor uses this module's generalized_modes: imported at call time (a cycle otherwise)
     from .rotor import coupled_modes
 
     n_q = op.Mq.shape[-1]

@@ -17,8 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from ..design import load_design
 from ..errors import DesignError
 from ..limits import check_angle_text, check_mesh
+from ..symbolic import element_models
 from .assembly import PARAMETER_NAMES, Assembly, SectionProperties, build_assembly, link_properties, parameter_vector
 from .coupling import (
     FourierForce,
@@ -60,8 +62,6 @@ __all__ = ["MotorLinkageSystem", "build_system", "parse_angles", "load_any_desig
 
 @lru_cache(maxsize=8)
 def _element_models(order: int, mmf_pole_pairs: int) -> Any:
-    from ..symbolic import element_models
-
     return element_models(eccentricity_order=order, mmf_pole_pairs=mmf_pole_pairs)
 
 
@@ -475,8 +475,6 @@ def load_any_design(design: Any) -> Any:
     """A Design as is, or :func:`motorlink.design.load_design` of a preset name / path."""
     if hasattr(design, "linkage") and hasattr(design, "motor"):
         return design
-    from ..design import load_design
-
     return load_design(str(design))
 
 

@@ -18,7 +18,8 @@ from typing import Any
 import sympy as sp
 
 from ..errors import DesignError
-from .oscillators import WeaklyNonlinearSystem
+from .mms import _ep_add, _ep_d0, _evaluate, _key, _monomials, _Series, _to_ep
+from .oscillators import WeaklyNonlinearSystem, to_exact
 
 __all__ = ["ResonanceCase", "near_resonances"]
 
@@ -82,8 +83,6 @@ class ResonanceCase:
             system with numeric frequencies; default names ``omega1 ..``).
         excitations : names of ``Omega0`` and ``Omega1`` in the system.
         """
-        from .oscillators import to_exact
-
         coeffs = tuple(getattr(condition, "relation", condition))
         if len(coeffs) < 3 or not all(float(c).is_integer() for c in coeffs):
             raise DesignError(f"ResonanceCase.from_condition: relation {coeffs!r} must be integers over "
@@ -164,8 +163,6 @@ def near_resonances(system: WeaklyNonlinearSystem, values: dict | None = None, *
     """
     if not (0 < tolerance < 1):
         raise DesignError(f"near_resonances: tolerance = {tolerance} must be in (0, 1)")
-    from .mms import _ep_add, _ep_d0, _evaluate, _key, _monomials, _Series, _to_ep
-
     vals = {**system.parameters, **{(sp.Symbol(k, real=True) if isinstance(k, str) else k): v
                                     for k, v in (values or {}).items()}}
     o = system.ordered([])

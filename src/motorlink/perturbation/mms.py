@@ -30,8 +30,15 @@ from typing import Any
 
 import sympy as sp
 
+from ..equations import TIME
 from ..errors import DerivationError, DesignError, UnsupportedTermError
-from .oscillators import OrderedSystem, WeaklyNonlinearSystem, equal_in_value, fresh_name
+from .oscillators import (
+    OrderedSystem,
+    WeaklyNonlinearSystem,
+    equal_in_value,
+    fresh_name,
+    to_exact,
+)
 
 __all__ = ["SolvabilityResult", "solvability_conditions", "T1"]
 
@@ -306,8 +313,6 @@ class SolvabilityResult:
         Expr}, "form": text}``, in ``a``, ``beta``, ``t`` (and the parameters, or their values with
         ``parameters`` given as overrides, ``{}`` for the file's values; None keeps them symbolic).
         """
-        from ..equations import TIME
-
         o = self.ordered
         key = ("u1", self.hard_excitation)
         if key not in self._cache:
@@ -340,8 +345,6 @@ class SolvabilityResult:
             self._cache[key] = (exprs, means)
         exprs, means = self._cache[key]
         if parameters is not None:
-            from .oscillators import to_exact
-
             vals = dict(self.system.parameters)
             vals.update({sp.Symbol(k, real=True): float(v) for k, v in parameters.items()})
             vals.pop(o.eps, None)
@@ -356,6 +359,7 @@ class SolvabilityResult:
 
     def frequency_response(self, mode: int | None = None):
         """The steady-state amplitude-frequency relation (see :mod:`.response`)."""
+        # response builds on this module's SolvabilityResult: imported at call time (a cycle otherwise)
         from .response import FrequencyResponseRelation
 
         return FrequencyResponseRelation.from_solvability(self, mode=mode)

@@ -371,10 +371,6 @@ class WeaklyNonlinearSystem:
         """The accelerations as real SymPy symbols (``<coordinate>_ddot``)."""
         return tuple(sp.Symbol(c + "_ddot", real=True) for c in self.coordinates)
 
-    def symbol(self, name: str) -> sp.Symbol:
-        """The real symbol ``name`` as used in the equations."""
-        return sp.Symbol(name, real=True)
-
     # ---------------------------------------------------------- constructors
     @classmethod
     def from_file(cls, source: str | Path | OscillatorFile, *, eps: str = "eps") -> "WeaklyNonlinearSystem":
@@ -692,7 +688,7 @@ class WeaklyNonlinearSystem:
         # solve for the accelerations
         try:
             M, b = sp.linear_eq_to_matrix(eqs, list(acc))
-        except Exception as exc:
+        except ValueError as exc:  # SymPy's NonlinearError
             raise UnsupportedTermError(f"equations are not linear in the accelerations: {exc}") from exc
         if any(M[i, j].has(*states) for i in range(self.n_dof) for j in range(self.n_dof)):
             raise UnsupportedTermError("the inertia terms depend on the coordinates (not supported)")
@@ -792,7 +788,7 @@ class WeaklyNonlinearSystem:
         rep.update({e_: sp.exp(sp.I * s * self.eps * TIME) for s, e_ in slow.items()})
         try:
             return sp.simplify(sp.sympify(expr).xreplace(rep).rewrite(sp.cos))
-        except Exception:  # pragma: no cover - only used for messages
+        except (ValueError, TypeError, AttributeError, sp.SympifyError):  # pragma: no cover - only used for messages
             return expr
 
     @property
