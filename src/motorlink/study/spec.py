@@ -463,17 +463,7 @@ def study_from_dict(data: Mapping[str, Any], *, name: str = "study", base_dir: s
     for k in data:
         if k not in _TOP:
             problems.append(_unknown(str(k), _TOP, ""))
-    base = None
-    spec = data.get("design")
-    if not isinstance(spec, str):
-        problems.append(f"design = {spec!r}: missing or not a string; name a preset (e.g. \"paper-1links\") "
-                        "or a design TOML file")
-    else:
-        p = Path(base_dir) / spec
-        try:
-            base = load_design(p if (not Path(spec).is_absolute() and p.is_file()) else spec)
-        except DesignError as exc:
-            problems.extend(f"design {spec!r}: {x}" for x in exc.problems)
+    base = _base_design(data.get("design"), base_dir, problems)
     q = data.get("quantities", list(QuantityOptions().quantities))
     if not isinstance(q, list) or not q or any(x not in QUANTITIES for x in q) or len(set(q)) != len(q):
         problems.append(f"quantities = {q!r}: must be a list of distinct names from {list(QUANTITIES)}")
@@ -486,6 +476,38 @@ def study_from_dict(data: Mapping[str, Any], *, name: str = "study", base_dir: s
         grid_t = []
     grid = [_grid_axis(t, i, problems) for i, t in enumerate(grid_t)]
     samp = data.get("samples")
+    sampled, count, seed = _samples(samp, problems)
+    if not grid_t and samp is None:
+        problems.append("nothing varies: give [[grid]] tables and/or a [samples] table")
+    options = _options(data.get("options", {}), quantities, problems)
+    _check_varied(grid, sampled, count, problems)
+    nm = data.get("name", name)
+    if not isinstance(nm, str) or not nm:
+        problems.append(f"name = {nm!r}: must be a non-empty string")
+    if problems:
+        raise DesignError(problems, hint=_HINT)
+    base_si = _si_table(design_to_dict(base), SCHEMA)
+    return Study(nm, str(data.get("description", "")), base, base_si, tuple(grid), tuple(sampled), int(count),
+                 seed, options, source)
+
+
+def _base_design(spec: object, base_dir: str | Path, problems: list[str]) -> Design | None:
+    """The study's base design: a preset name or a design file (relative to ``base_dir``)."""
+    base = None
+    if not isinstance(spec, str):
+        problems.append(f"design = {spec!r}: missing or not a string; name a preset (e.g. \"paper-1links\") "
+                        "or a design TOML file")
+    else:
+        p = Path(base_dir) / spec
+        try:
+            base = load_design(p if (not Path(spec).is_absolute() and p.is_file()) else spec)
+        except DesignError as exc:
+            problems.extend(f"design {spec!r}: {x}" for x in exc.problems)
+    return base
+
+
+def _samples(samp: object, problems: list[str]) -> tuple[list[SampledField | None], int, int | None]:
+    """``[samples]``: the sampled fields, their count and the seed."""
     sampled: list[SampledField | None] = []
     count, seed = 0, None
     if samp is not None:
@@ -507,9 +529,12 @@ def study_from_dict(data: Mapping[str, Any], *, name: str = "study", base_dir: s
                 problems.append("samples.field: missing; give one or more [[samples.field]] tables")
                 fl = []
             sampled = [_sampled_field(t, i, problems) for i, t in enumerate(fl)]
-    if not grid_t and samp is None:
-        problems.append("nothing varies: give [[grid]] tables and/or a [samples] table")
-    options = _options(data.get("options", {}), quantities, problems)
+    return sampled, count, seed
+
+
+def _check_varied(grid: list[GridAxis | None], sampled: list[SampledField | None], count: int,
+                  problems: list[str]) -> None:
+    """Each varied field and name once, ``sample`` reserved, at most :data:`MAX_DESIGNS` designs."""
     names = [a.name for a in grid if a] + [s.name for s in sampled if s]
     fields = [a.field for a in grid if a] + [s.field for s in sampled if s]
     for n in sorted({n for n in names if names.count(n) > 1}):
@@ -522,14 +547,6 @@ def study_from_dict(data: Mapping[str, Any], *, name: str = "study", base_dir: s
     if size > MAX_DESIGNS:
         problems.append(f"the study has {size} designs; at most {MAX_DESIGNS} in one study (the runner keeps "
                         "about 2 kB per design in memory); split it into several studies")
-    nm = data.get("name", name)
-    if not isinstance(nm, str) or not nm:
-        problems.append(f"name = {nm!r}: must be a non-empty string")
-    if problems:
-        raise DesignError(problems, hint=_HINT)
-    base_si = _si_table(design_to_dict(base), SCHEMA)
-    return Study(nm, str(data.get("description", "")), base, base_si, tuple(grid), tuple(sampled), int(count),
-                 seed, options, source)
 
 
 def load_study(path: str | Path) -> Study:
