@@ -371,28 +371,9 @@ def run(study: Study | str | Path, client: Client | None = None, *, out: str | P
         ``overhead_fraction`` = (wall_seconds x workers - compute_seconds) / compute_seconds.
     """
     st = study if isinstance(study, Study) else load_study(study)
-    if resume and out is None:
-        raise DesignError("resume: needs out (the folder of the interrupted study)")
-    if client is not None and (scheduler is not None or workers is not None):
-        raise DesignError("client: give either client, scheduler or workers")
-    if scheduler is not None and workers is not None:
-        raise DesignError("scheduler and workers: give one (workers sizes a local cluster)")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
-        raise DesignError(f"workers = {workers!r}: must be an integer >= 0")
-    if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1):
-        raise DesignError(f"batch_size = {batch_size!r}: must be an integer >= 1")
+    _check_run_options(out, resume, client, workers, scheduler, batch_size)
     results = _Results(st)
-    store = None
-    if out is not None:
-        path = results_path(out)
-        if resume:
-            if not path.exists():
-                raise DesignError(f"--resume: {path} does not exist (nothing to resume)")
-            store = _Store.reopen(out, results)
-        elif path.exists():
-            raise FileExistsError(f"{path} exists; pass --resume to continue it, or choose another --out")
-        else:
-            store = _Store.create(out, results, chunk=max(64, min(4096, batch_size or 256)))
+    store = _open_store(out, resume, results, batch_size)
     pending = np.flatnonzero(results.arrays["status"] == STATUS["pending"])
     show = sys.stderr.isatty() if progress is None else bool(progress)
     bar = _Progress(st.size, st.size - pending.size, show)
@@ -451,6 +432,37 @@ def run(study: Study | str | Path, client: Client | None = None, *, out: str | P
                      "workers": n_workers,
                      "overhead_fraction": (wall * n_workers - compute) / compute if compute > 0 else 0.0})
     return ds
+
+
+def _check_run_options(out: str | Path | None, resume: bool, client: Client | None, workers: int | None,
+                       scheduler: str | None, batch_size: int | None) -> None:
+    """The options of :func:`run` that exclude each other or are out of range."""
+    if resume and out is None:
+        raise DesignError("resume: needs out (the folder of the interrupted study)")
+    if client is not None and (scheduler is not None or workers is not None):
+        raise DesignError("client: give either client, scheduler or workers")
+    if scheduler is not None and workers is not None:
+        raise DesignError("scheduler and workers: give one (workers sizes a local cluster)")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
+        raise DesignError(f"workers = {workers!r}: must be an integer >= 0")
+    if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1):
+        raise DesignError(f"batch_size = {batch_size!r}: must be an integer >= 1")
+
+
+def _open_store(out: str | Path | None, resume: bool, results: _Results, batch_size: int | None) -> _Store | None:
+    """The zarr store in ``out``: reopened to resume, else created (never over an existing one)."""
+    if out is None:
+        return None
+    path = results_path(out)
+    if resume:
+        if not path.exists():
+            raise DesignError(f"--resume: {path} does not exist (nothing to resume)")
+        store = _Store.reopen(out, results)
+    elif path.exists():
+        raise FileExistsError(f"{path} exists; pass --resume to continue it, or choose another --out")
+    else:
+        store = _Store.create(out, results, chunk=max(64, min(4096, batch_size or 256)))
+    return store
 
 
 def _make_client(st: Study, workers: int | None, scheduler: str | None, own: list[Any]) -> Client:
