@@ -266,3 +266,11 @@ def test_poisoned_cache_entry_is_not_evaluated(tmp_path, monkeypatch):
     with pytest.raises(ExpressionError, match="derivation cache entry 'K'"):
         res["K"]
     assert not sentinel.exists()
+
+
+@pytest.mark.parametrize("name", ["__x", "A__", "__class__"])
+def test_names_with_a_leading_or_trailing_double_underscore_are_refused(name):
+    """Dunder-like names are refused wherever the double underscore stands (the property test of
+    tests/test_mms_defects.py draws its legal names without them)."""
+    with pytest.raises(ExpressionError, match="double underscores are not allowed"):
+        parse(f"1 + {name}")

@@ -117,7 +117,9 @@ _TRICKY = ["a", "beta", "gamma", "p", "q", "A", "Abar", "T1", "W0", "E0", "E1", 
            "sigma", "lambda", "numpy", "l0", "nu0", "X", "Y", "gzero", "Symbol", "Float", "oo", "nan", "Dummy",
            "u", "x", "exp_", "math", "mu", "a1", "p1", "_x", "if", "None"]
 _LEGAL = st.one_of(st.sampled_from(_TRICKY), st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,7}", fullmatch=True)).filter(
-    lambda n: n not in RESERVED and n != "eps" and not n.startswith("__"))
+    lambda n: n not in RESERVED and n != "eps" and not n.startswith("__") and not n.endswith("__"))
+#: (the expression parser refuses names that begin or end with a double underscore, e.g. ``A__``:
+#: tests/test_expression_parser.py)
 
 
 @functools.lru_cache(maxsize=1)
