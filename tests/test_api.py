@@ -82,8 +82,6 @@ NOT_FROZEN: dict[str, str] = {
     "motorlink.analysis.design_response.PaperFrequencyResponse": _TODO,
     "motorlink.analysis.verify.VerifyReport": _TODO,
     "motorlink.perturbation.mms.SolvabilityResult": _TODO,
-    "motorlink.perturbation.response.FrequencyResponseRelation": _TODO,
-    "motorlink.perturbation.evaluation.MMSResponse": _TODO,
     "motorlink.reports.analyze.AnalysisResult": _TODO,
     "motorlink.reports.html.HtmlReport": _TODO,
 }

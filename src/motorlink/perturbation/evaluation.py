@@ -29,7 +29,7 @@ __all__ = ["MMSResponse", "evaluate_request", "standalone_latex"]
 
 
 # ---------------------------------------------------------------- results
-@dataclass
+@dataclass(frozen=True)
 class MMSResponse:
     """An evaluated multiple-scales result (one ``[[evaluate]]`` request).
 

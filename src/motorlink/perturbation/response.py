@@ -98,7 +98,7 @@ def _excitation(res: SolvabilityResult, sigma: sp.Symbol | None, vals: dict):
 
 
 # ------------------------------------------------------------------ one mode
-@dataclass
+@dataclass(frozen=True)
 class FrequencyResponseRelation:
     """Steady-state amplitude-frequency relation of one mode (one phase ``gamma``).
 
