@@ -77,11 +77,7 @@ NOT_FROZEN: dict[str, str] = {
     "motorlink.numeric.results.Backbone": "subclass of FrequencyResponse (a frozen dataclass cannot inherit from a "
                                           "mutable one); frozen together with it",
     "motorlink.analysis.design_modal.CaseAnalysis": _TODO,
-    "motorlink.analysis.design_modal.PaperResonanceAnalysis": _TODO,
-    "motorlink.analysis.design_response.DesignTimeResponse": _TODO,
-    "motorlink.analysis.design_response.PaperFrequencyResponse": _TODO,
     "motorlink.analysis.verify.VerifyReport": _TODO,
-    "motorlink.perturbation.mms.SolvabilityResult": _TODO,
     "motorlink.reports.analyze.AnalysisResult": _TODO,
     "motorlink.reports.html.HtmlReport": _TODO,
 }

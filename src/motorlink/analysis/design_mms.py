@@ -11,6 +11,7 @@ command reports the same conditions with the same numbers. Hands a
 """
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from ..errors import DesignError
@@ -55,5 +56,4 @@ def design_mms_analysis(design: Design, case: str | None = None) -> PaperResonan
 def _ranked(analysis: PaperResonanceAnalysis, design: Design) -> PaperResonanceAnalysis:
     """The analysis with its check over the cycle replaced by :func:`design_resonance_report`
     (the same conditions, ranked by risk with the same numbers as ``check`` and ``analyze``)."""
-    analysis.report = design_resonance_report(design, tolerance=analysis.tolerance)
-    return analysis
+    return replace(analysis, report=design_resonance_report(design, tolerance=analysis.tolerance))

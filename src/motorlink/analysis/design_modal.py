@@ -122,7 +122,7 @@ class CaseAnalysis:
         return d
 
 
-@dataclass
+@dataclass(frozen=True)
 class PaperResonanceAnalysis:
     """Resonance analysis of a design's own Eq. (36) (result of :func:`paper_resonance_analysis`).
 

@@ -47,7 +47,7 @@ MODELS = ("full", "modal")
 
 
 # ----------------------------------------------------------------- time response
-@dataclass
+@dataclass(frozen=True)
 class DesignTimeResponse:
     """Time response of a design (result of :func:`simulate_design`).
 
@@ -381,7 +381,7 @@ def simulate_design(
 
 
 # ----------------------------------------------------------------- frequency response
-@dataclass
+@dataclass(frozen=True)
 class PaperFrequencyResponse:
     """Frequency-response curve of one resonance case: multiple scales beside continuation.
 
