@@ -61,7 +61,7 @@ __all__ = ["SolvabilityResult", "solvability_conditions", "T1"]
 
 
 # ---------------------------------------------------------------- the result
-@dataclass
+@dataclass(frozen=True)
 class SolvabilityResult:
     """Solvability conditions and modulation equations of one resonance case.
 
