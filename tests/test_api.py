@@ -76,7 +76,6 @@ NOT_FROZEN: dict[str, str] = {
                                                    "a copy; a frozen FrequencyResponse needs dataclasses.replace there",
     "motorlink.numeric.results.Backbone": "subclass of FrequencyResponse (a frozen dataclass cannot inherit from a "
                                           "mutable one); frozen together with it",
-    "motorlink.analysis.design_modal.CaseAnalysis": _TODO,
     "motorlink.analysis.verify.VerifyReport": _TODO,
     "motorlink.reports.analyze.AnalysisResult": _TODO,
     "motorlink.reports.html.HtmlReport": _TODO,

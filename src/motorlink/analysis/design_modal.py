@@ -66,7 +66,7 @@ __all__ = [
 ]
 
 # ----------------------------------------------------------------- results
-@dataclass
+@dataclass(frozen=True)
 class CaseAnalysis:
     """The multiple-scales analysis of one case with the design's coefficients.
 
@@ -443,8 +443,8 @@ def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, toler
     except Exception as exc:  # the engine says why (unsupported term, small divisor ...)
         notes.append(f"multiple-scales derivation failed: {exc}")
         return out
-    out.solvability = res = _floated(res)
-    out.excited = _slow_forced(res)
+    res = _floated(res)
+    out = replace(out, solvability=res, excited=_slow_forced(res))
     if not out.excited:
         notes.append("no term of Eq. (36) is resonant in this case with the design's coefficients: the solvability "
                      "conditions are those of the free damped modes (a = 0 is the only steady state)")
@@ -457,7 +457,7 @@ def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, toler
     except Exception as exc:
         notes.append(f"no closed-form frequency-response relation: {exc}")
         return out
-    out.relation = rel
+    out = replace(out, relation=rel)
     over = {d.name: 0.0 for d in case.detunings[1:]}
     w_j = float(omegas_full[j - 1])
     try:  # centre the curve on the backbone (the linear frequency shift of the ε-terms)
@@ -465,16 +465,17 @@ def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, toler
         centre = centre if np.isfinite(centre) else 0.0
     except (TypeError, ValueError):
         centre = 0.0
-    out.centre = centre
+    out = replace(out, centre=centre)
     sig = centre + np.linspace(-span * w_j, span * w_j, points)
     try:
-        out.curve = rel.amplitudes(sig, parameters=over)
+        curve = rel.amplitudes(sig, parameters=over)
+        out = replace(out, curve=curve)
         if len(rel.branches) == 2:
-            out.peak = rel.peak(parameters=over)
-        elif len(out.curve["a"]):
-            i = int(np.argmax(out.curve["a"]))
-            out.peak = {"a": float(out.curve["a"][i]), "sigma": float(out.curve["sigma"][i]),
-                        "excitation": float(out.curve["excitation"][i])}
+            out = replace(out, peak=rel.peak(parameters=over))
+        elif len(curve["a"]):
+            i = int(np.argmax(curve["a"]))
+            out = replace(out, peak={"a": float(curve["a"][i]), "sigma": float(curve["sigma"][i]),
+                                     "excitation": float(curve["excitation"][i])})
     except Exception as exc:
         notes.append(f"evaluating the frequency response failed: {exc}")
     return out
