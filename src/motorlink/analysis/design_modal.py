@@ -30,8 +30,9 @@ from typing import Any, Sequence
 import numpy as np
 import sympy as sp
 
-from ..errors import DesignError
+from ..errors import DesignError, MotorlinkError
 from ..perturbation.oscillators import WeaklyNonlinearSystem
+from .amplitude_relation import SYMPY_ERRORS
 from .design_cases import PaperCase, case_relation, design_case, paper_cases
 from .design_equations import (
     EPS,
@@ -361,6 +362,11 @@ def analyze_case(
     return out
 
 
+#: What a derivation step of :func:`_analyze_uncached` may raise and is reported in the case's
+#: notes: the engine's own errors, SymPy's (unsupported term, polynomial errors) and numeric ones.
+DERIVATION_ERRORS: tuple[type[BaseException], ...] = (MotorlinkError, np.linalg.LinAlgError, *SYMPY_ERRORS)
+
+
 #: Per-process memo of :func:`_analyze` (the multiple-scales derivation of one case with the
 #: design's numbers, its frequency-response relation and curve), keyed by the content of the
 #: coefficients and every argument; bounded (least recently used dropped past
@@ -440,7 +446,7 @@ def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, toler
     out = CaseAnalysis(case, nominal, holds, False, force_scale=scale, notes=notes)
     try:
         res = solvability_conditions(system, rels, order=1)
-    except Exception as exc:  # the engine says why (unsupported term, small divisor ...)
+    except DERIVATION_ERRORS as exc:  # the engine says why (unsupported term, small divisor ...)
         notes.append(f"multiple-scales derivation failed: {exc}")
         return out
     res = _floated(res)
@@ -454,7 +460,7 @@ def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, toler
     mode = c.modes.index(j)
     try:
         rel = FrequencyResponseRelation.from_solvability(res, mode=mode, detuning=case.detunings[0].name)
-    except Exception as exc:
+    except DERIVATION_ERRORS as exc:
         notes.append(f"no closed-form frequency-response relation: {exc}")
         return out
     out = replace(out, relation=rel)
@@ -476,7 +482,7 @@ def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, toler
             i = int(np.argmax(curve["a"]))
             out = replace(out, peak={"a": float(curve["a"][i]), "sigma": float(curve["sigma"][i]),
                                      "excitation": float(curve["excitation"][i])})
-    except Exception as exc:
+    except DERIVATION_ERRORS as exc:
         notes.append(f"evaluating the frequency response failed: {exc}")
     return out
 
