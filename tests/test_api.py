@@ -76,9 +76,7 @@ NOT_FROZEN: dict[str, str] = {
                                                    "a copy; a frozen FrequencyResponse needs dataclasses.replace there",
     "motorlink.numeric.results.Backbone": "subclass of FrequencyResponse (a frozen dataclass cannot inherit from a "
                                           "mutable one); frozen together with it",
-    "motorlink.analysis.verify.VerifyReport": _TODO,
     "motorlink.reports.analyze.AnalysisResult": _TODO,
-    "motorlink.reports.html.HtmlReport": _TODO,
 }
 
 

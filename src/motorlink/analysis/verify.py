@@ -75,7 +75,7 @@ class VerifyRow:
     flagged: bool
 
 
-@dataclass
+@dataclass(frozen=True)
 class VerifyReport:
     """The comparison of one file (see the module docstring)."""
 

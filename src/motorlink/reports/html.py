@@ -40,7 +40,7 @@ code{font-size:.9em}.para{font-weight:bold;margin-right:.4em}
 """
 
 
-@dataclass
+@dataclass(frozen=True)
 class HtmlReport:
     """The converted report: ``text`` (the HTML), the ``sections`` ``[(level, id, title)]``,
     the ``figures`` inlined, the number of equations and the LaTeX commands it did not know."""
