@@ -18,6 +18,7 @@ import pandas as pd
 
 from ...materials import effective_material
 from ...symbolic import element_models
+from ..elements import element_numbers
 
 if TYPE_CHECKING:
     from ...design.specs import Design
@@ -140,26 +141,14 @@ class ElementsStage:
 
 def elements_stage(design: Design, settings: AnalysisSettings | None = None,
                    material: MaterialStage | None = None) -> ElementsStage:
-    """The element models of ``design`` with its numbers; the beam elements use ``material``."""
-    d = design
-    em = element_models(eccentricity_order=d.options.eccentricity_order, mmf_pole_pairs=d.motor.mmf_pole_pairs)
-    m, sh = d.motor, d.motor.shaft
-    nums: dict[str, np.ndarray] = {
-        "m1": np.array(em.motor.mass(sh.l11, sh.l12, sh.l13, sh.density * sh.area, sh.density * sh.polar_moment,
-                                     m.rotor_mass, m.rotor_inertia)),
-        "k1": np.array(em.motor.stiffness(sh.l11, sh.l12, sh.l13, sh.youngs_modulus * sh.second_moment,
-                                          sh.shear_modulus * sh.polar_moment)),
-    }
-    parts = em.motor.magnetic_stiffness_parts(m.stator_inner_radius, m.core_length, m.permeance, m.sigma,
-                                              m.stator_mmf, m.rotor_mmf, m.current_phase)
-    for nm, k in zip(("K11", "K12", "K13"), parts):
-        nums[nm] = np.array(k)
-    beams: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}
-    if material is not None:
-        for link_name, link in d.links.items():
-            eff = material.materials[link_name]
-            le = link.length / getattr(d.mesh, link_name)
-            mb = em.beam.mass_matrix(le, eff.density * link.area)
-            kb = em.beam.stiffness_matrix(le, eff.axial_modulus * link.area, eff.axial_modulus * link.second_moment)
-            beams[link_name] = (le, mb, kb)
-    return ElementsStage(em, nums, beams)
+    """The element models of ``design`` with its numbers (those of ``motorlink elements``:
+    :func:`motorlink.analysis.elements.element_numbers`); the beam elements are listed when the
+    material stage ran."""
+    numbers = element_numbers(design)
+    motor = {"m1": numbers.motor_mass, "k1": numbers.motor_stiffness,
+             **dict(zip(("K11", "K12", "K13"), numbers.magnetic_stiffness))}
+    beams = ({b.link: (b.element_length, b.mass, b.stiffness) for b in numbers.beams}
+             if material is not None else {})
+    models = element_models(eccentricity_order=design.options.eccentricity_order,
+                            mmf_pole_pairs=design.motor.mmf_pole_pairs)  # the in-memory model of element_numbers
+    return ElementsStage(models, motor, beams)
