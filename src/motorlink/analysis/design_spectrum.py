@@ -20,6 +20,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import DesignError
+from ..numeric.peaks import local_maxima
 from ..numeric.spectral_lines import label_line
 
 __all__ = ["DesignSpectrum", "SpectrumPeak", "amplitude_spectrum", "label_frequency"]
@@ -170,8 +171,6 @@ def amplitude_spectrum(t: np.ndarray, y: np.ndarray, *, omega0_hz: float, omega1
     mΩ0 + nΩ1 (m ≠ 0) down to ``omega0_floor`` times the largest (the eccentricity lines are µm
     beside the mm of the kΩ1 response).
     """
-    from scipy.signal import find_peaks
-
     t = np.asarray(t, float)
     y = np.asarray(y, float)
     if t.ndim != 1 or y.shape != t.shape or t.size < 16:
@@ -211,12 +210,12 @@ def amplitude_spectrum(t: np.ndarray, y: np.ndarray, *, omega0_hz: float, omega1
         return SpectrumPeak(float(fi), float(ai), lab, fam, alt)
 
     if top > 0:
-        idx, _ = find_peaks(amp, height=min_relative_height * top)
+        idx = local_maxima(amp, height=min_relative_height * top)
         idx = idx[np.argsort(-amp[idx])]
         idx = [i for i in idx if max_hz is None or f[i] <= max_hz]
         peaks = [peak_at(i) for i in idx[:max_peaks]]
         if omega0_floor is not None and omega0_factors:
-            deep, _ = find_peaks(amp, height=omega0_floor * top)
+            deep = local_maxima(amp, height=omega0_floor * top)
             taken = set(idx[:max_peaks])
             extra: list[SpectrumPeak] = []
             for i in deep[np.argsort(-amp[deep])]:

@@ -1,7 +1,8 @@
 """Windowed FFT amplitude spectra with peak detection and labelling.
 
 A Hann window with amplitude-correct scaling (``A_k = 2 |X_k| / sum(w)``: a sinusoid of amplitude
-A on a bin reads A), peaks by :func:`scipy.signal.find_peaks` refined by a parabola through the
+A on a bin reads A), peaks by :func:`motorlink.numeric.peaks.local_maxima` (the indices of
+``scipy.signal.find_peaks`` with a height, without its import cost) refined by a parabola through the
 log-amplitudes of the three bins around each maximum, and labels from a table of named
 frequency factors (the combination frequencies of the paper, e.g. ``"10*Omega1"``).
 Used by :class:`motorlink.numeric.simulate.TimeResponse`.
@@ -12,9 +13,9 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
-from scipy.signal import find_peaks as _fp
-
 from motorlink.errors import DesignError
+
+from .peaks import local_maxima
 
 __all__ = ["Spectrum", "Peak", "amplitude_spectrum", "find_peaks", "label_peaks"]
 
@@ -100,7 +101,7 @@ def find_peaks(spec: Spectrum, *, min_amplitude: float | None = None, count: int
 
     a = spec.amplitude
     thr = min_amplitude if min_amplitude is not None else 1e-3 * np.max(a[1:])
-    idx, _ = _fp(a, height=thr)
+    idx = local_maxima(a, height=thr)
     idx = idx[np.argsort(-a[idx])][:count]
     df = spec.frequency[1] - spec.frequency[0]
     fr, am = [], []

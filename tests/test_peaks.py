@@ -1,0 +1,52 @@
+"""``numeric.peaks.local_maxima`` against ``scipy.signal.find_peaks(x, height=h)`` (the reference:
+SciPy's peak finder, whose indices the spectra used before; scipy.signal is imported here only)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.signal import find_peaks
+
+from motorlink.numeric.peaks import local_maxima
+
+
+def _signals(rng: np.random.Generator):
+    for n in (0, 1, 2, 3, 4, 5, 17, 200, 2049):
+        yield rng.normal(size=n)
+        yield np.round(rng.normal(size=n), 1)            # many plateaus, also at the ends
+        yield rng.integers(0, 3, size=n).astype(float)   # long plateaus of few levels
+        z = rng.normal(size=n)
+        if n:
+            z[rng.integers(0, n, size=max(1, n // 7))] = np.nan
+        yield z
+    t = np.linspace(0, 1, 4000)
+    yield np.abs(np.fft.rfft(np.sin(2 * np.pi * 37.3 * t) + 0.1 * np.sin(2 * np.pi * 301 * t)))
+    yield np.array([0.0, 1, 1, 1, 0, 2, 2, 0, 3, 3, 3, 3, 0])  # odd / even plateaus: middle, left middle
+    yield np.array([1.0, 1, 1])
+    yield np.array([0.0, np.inf, 0, -np.inf, 0])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_local_maxima_equals_scipy_find_peaks(seed):
+    rng = np.random.default_rng(seed)
+    for x in _signals(rng):
+        for h in (None, 0.0, 0.5, -1.0):
+            ref = find_peaks(x, height=h)[0] if x.size else np.zeros(0, int)
+            got = local_maxima(x, height=h)
+            np.testing.assert_array_equal(got, ref, err_msg=f"x={x!r}, height={h}")
+            assert got.dtype == np.intp
+
+
+def test_local_maxima_refuses_2d():
+    with pytest.raises(ValueError, match="one-dimensional"):
+        local_maxima(np.zeros((3, 3)))
+
+
+def test_motorlink_analyze_start_up_does_not_import_scipy_signal():
+    """The spectra no longer pull in scipy.signal (1.5-2 s of start-up), in a fresh interpreter."""
+    import subprocess
+    import sys
+
+    code = ("import sys, motorlink.reports.analyze, motorlink.analysis.main_job, motorlink.numeric.spectrum; "
+            "print('scipy.signal' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
