@@ -334,8 +334,9 @@ def analyze_case(
     linear frequency shift of the ε-terms), and held fixed across the (narrow) curve;
     ``force_scale`` fixes the factor instead (1: no scaling).  The curve spans σ in
     ±``span`` ω_j around the backbone.  ``cache`` (default) reuses the result of an identical
-    earlier call in this process (:data:`ANALYSIS_MEMO_SIZE`; the same numbers, a copy);
-    False derives again.
+    earlier call in this process (:data:`ANALYSIS_MEMO_SIZE`; the same numbers, a copy) and
+    the engine's disk cache of derivations (:mod:`motorlink.perturbation.derivation_cache`:
+    solvability conditions and frequency-response relation); False derives again.
     """
     terms = _check_terms(epsilon_terms)
     c = coefficients
@@ -407,7 +408,7 @@ def _analyze(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: flo
              scale: float, notes: list, *, cache: bool = True) -> CaseAnalysis:
     """:func:`_analyze_uncached` through the memo (``cache=False``: derive again, store nothing)."""
     if not cache:
-        return _analyze_uncached(c, case, terms, tolerance, span, points, scale, notes)
+        return _analyze_uncached(c, case, terms, tolerance, span, points, scale, notes, cache=False)
     key = (_coefficients_digest(c), case, tuple(terms), float(tolerance), float(span), int(points), float(scale),
            tuple(notes))
     hit = _ANALYSIS_MEMO.get(key)
@@ -422,7 +423,8 @@ def _analyze(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: flo
 
 
 def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, tolerance: float, span: float,
-                      points: int, scale: float, notes: list) -> CaseAnalysis:
+                      points: int, scale: float, notes: list, *, cache: bool = True) -> CaseAnalysis:
+    """One case derived (no memo); ``cache`` passes on to the engine's disk cache of derivations."""
     from ..perturbation.mms import solvability_conditions
     from ..perturbation.response import FrequencyResponseRelation
 
@@ -445,7 +447,7 @@ def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, toler
     system, rels = _with_numbers(modal_oscillators(cs, epsilon_terms=terms), case.relations, case.variable)
     out = CaseAnalysis(case, nominal, holds, False, force_scale=scale, notes=notes)
     try:
-        res = solvability_conditions(system, rels, order=1)
+        res = solvability_conditions(system, rels, order=1, cache=cache)
     except DERIVATION_ERRORS as exc:  # the engine says why (unsupported term, small divisor ...)
         notes.append(f"multiple-scales derivation failed: {exc}")
         return out
@@ -459,7 +461,8 @@ def _analyze_uncached(c: ModalCoefficients, case: PaperCase, terms: tuple, toler
     j = _resonant_mode(vec[0])
     mode = c.modes.index(j)
     try:
-        rel = FrequencyResponseRelation.from_solvability(res, mode=mode, detuning=case.detunings[0].name)
+        rel = FrequencyResponseRelation.from_solvability(res, mode=mode, detuning=case.detunings[0].name,
+                                                         cache=cache)
     except DERIVATION_ERRORS as exc:
         notes.append(f"no closed-form frequency-response relation: {exc}")
         return out

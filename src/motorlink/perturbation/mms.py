@@ -36,7 +36,8 @@ from typing import Any
 import sympy as sp
 
 from ..equations import TIME
-from ..errors import DerivationError, DesignError, UnsupportedTermError
+from ..errors import DerivationError, DesignError, MotorlinkError, UnsupportedTermError
+from . import derivation_cache as _dcache
 from .expansion import (  # noqa: F401  (re-exported: perturbation.cases imports them from here)
     T1,
     _Derivation,
@@ -328,7 +329,7 @@ HARD_EXCITATION = ("resonance", "excitation")
 
 
 def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, order: int | None = None,
-                           hard_excitation: str = "resonance") -> SolvabilityResult:
+                           hard_excitation: str = "resonance", cache: bool = True) -> SolvabilityResult:
     """Derive the solvability conditions and modulation equations of one resonance case.
 
     Parameters
@@ -349,6 +350,10 @@ def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, o
         ``"excitation"`` at the actual excitation frequency ``Omega = w0/3 + eps sigma/3``
         (Nayfeh & Mook 1979, Sec. 4.1.2: closer to the numerics away from the centre of the
         resonance). First order only.
+    cache : bool
+        Use the disk cache of derivations (default True; :mod:`.derivation_cache`): a case
+        derived before with the same system, relations, order and code is read back instead of
+        derived. False derives and stores nothing.
 
     Returns
     -------
@@ -358,6 +363,32 @@ def solvability_conditions(system: WeaklyNonlinearSystem, case: Any = None, *, o
         raise UnsupportedTermError(f"order = {order!r}; allowed are 1, 2 or None (automatic)")
     if hard_excitation not in HARD_EXCITATION:
         raise DesignError(f"hard_excitation = {hard_excitation!r}; allowed are {list(HARD_EXCITATION)}")
+    if not cache:
+        return _derive(system, case, order, hard_excitation)
+    try:
+        key = _dcache.solvability_key(system, system.relations(case), order, hard_excitation)
+    except MotorlinkError:  # a case the engine refuses: the derivation raises its own message
+        return _derive(system, case, order, hard_excitation)
+    hit = _dcache.load_solvability(key, system, case, SolvabilityResult, _rebuilt_parts)
+    if hit is not None:
+        return hit
+    res = _derive(system, case, order, hard_excitation)
+    _dcache.store_solvability(key, res)
+    return res
+
+
+def _rebuilt_parts(ordered: OrderedSystem, values: dict[str, Any]) -> dict:
+    """The ``_cache`` of a result read from the disk cache: the slow derivative D1 with the
+    first-order conditions (what :meth:`SolvabilityResult.first_order_solution` needs; its
+    O(eps) residues are derived again on demand)."""
+    D = _Derivation(values["A"], values["Abar"], ordered.slow)
+    D.G = list(values["first_order"])
+    D.Gc = [D.conj(g) for g in D.G]
+    return {"parts": (D, [], None, None)}
+
+
+def _derive(system: WeaklyNonlinearSystem, case: Any, order: int | None, hard_excitation: str) -> SolvabilityResult:
+    """The derivation of :func:`solvability_conditions` (arguments checked, no cache)."""
     requested = order
     o = system.ordered(case)
     n = o.n

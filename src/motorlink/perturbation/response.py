@@ -61,6 +61,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import DerivationError, DesignError
+from . import derivation_cache as _dcache
 from .mms import SolvabilityResult
 from .oscillators import to_exact
 
@@ -134,8 +135,27 @@ class FrequencyResponseRelation:
     _fn: dict = field(default_factory=dict, repr=False)
 
     @classmethod
-    def from_solvability(cls, res: SolvabilityResult, mode: int | None = None, detuning: str | None = None):
-        """Eliminate ``gamma`` from the polar steady-state equations of one mode."""
+    def from_solvability(cls, res: SolvabilityResult, mode: int | None = None, detuning: str | None = None, *,
+                         cache: bool = True) -> "FrequencyResponseRelation":
+        """Eliminate ``gamma`` from the polar steady-state equations of one mode.
+
+        ``cache`` (default True) reads a relation derived before from the same polar equations,
+        mode and detuning from the disk cache (:mod:`.derivation_cache`) and stores a new one;
+        False derives and stores nothing.
+        """
+        if not cache:
+            return cls._eliminate(res, mode, detuning)
+        key = _dcache.response_key(res, mode, detuning)
+        hit = _dcache.load_response(key, res, cls)
+        if hit is not None:
+            return hit
+        rel = cls._eliminate(res, mode, detuning)
+        _dcache.store_response(key, rel)
+        return rel
+
+    @classmethod
+    def _eliminate(cls, res: SolvabilityResult, mode: int | None, detuning: str | None) -> "FrequencyResponseRelation":
+        """The derivation of :meth:`from_solvability` (no cache)."""
         if not res.autonomous:
             raise DerivationError("the slow flow is not autonomous (explicit T1): no steady states")
         if len(res.gamma) != 1:
