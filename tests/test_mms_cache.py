@@ -330,3 +330,14 @@ def test_unwritable_folder_only_warns(tmp_path, monkeypatch):
         res = solvability_conditions(_duffing(), DUFFING_CASE)
     assert res.autonomous
     assert not os.path.isdir(blocker)
+
+
+def test_memo_key_ignores_what_the_case_analysis_does_not_read(paper_coefficients):
+    """The main job's modal stage and paper_frequency_response compute the modes with different mode
+    counts; their F0D_mean differ by round-off. The case analysis never reads it (nor the full damping
+    matrix): the memo key is the same, and it still sees every number the analysis reads."""
+    co, _ = paper_coefficients
+    other = dataclasses.replace(co, F0D_mean=co.F0D_mean * (1 + 1e-15) + 1e-17,
+                                damping_matrix=np.eye(co.count))
+    assert dm._coefficients_digest(other) == dm._coefficients_digest(co)
+    assert dm._coefficients_digest(dataclasses.replace(co, xi=co.xi * (1 + 1e-15))) != dm._coefficients_digest(co)

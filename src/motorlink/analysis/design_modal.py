@@ -383,10 +383,21 @@ def clear_analysis_memo() -> None:
     _ANALYSIS_MEMO.clear()
 
 
+#: Fields of :class:`ModalCoefficients` the case analysis never reads (only the CasADi right side
+#: :func:`modal_rhs` does): left out of the memo key. The main job's modal stage and
+#: :func:`~motorlink.analysis.design_response.paper_frequency_response` compute the modes with
+#: different mode counts, and their ``F0D_mean`` differ by round-off (4e-17 of 0.69), which made
+#: the response stage miss the memo.
+_NOT_ANALYSED = ("F0D_mean", "damping_matrix")
+
+
 def _coefficients_digest(c: ModalCoefficients) -> str:
-    """SHA-256 of every field of ``c`` (arrays by dtype, shape and bytes)."""
+    """SHA-256 of every field of ``c`` the case analysis reads (arrays by dtype, shape and bytes;
+    :data:`_NOT_ANALYSED` left out)."""
     h = hashlib.sha256()
     for name in c.__dataclass_fields__:
+        if name in _NOT_ANALYSED:
+            continue
         v = getattr(c, name)
         h.update(name.encode())
         if isinstance(v, np.ndarray):
