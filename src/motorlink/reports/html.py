@@ -13,6 +13,7 @@ dropped silently. :func:`write_html` writes the file.
 from __future__ import annotations
 
 import base64
+import functools
 import html
 import re
 from dataclasses import dataclass, field
@@ -78,8 +79,13 @@ def _clean_math(tex: str) -> tuple[str, str | None]:
     return tex.strip(), tag
 
 
+@functools.lru_cache(maxsize=4096)
 def math_to_mathml(tex: str, display: bool = False) -> str:
-    """MathML of a LaTeX math string (``latex2mathml``); raises ValueError when it cannot."""
+    """MathML of a LaTeX math string (``latex2mathml``); raises ValueError when it cannot.
+
+    Memoised: the conversion is a pure function of its arguments, and the report repeats the
+    same symbols many times (and :func:`latex_to_html` reads the body twice, for the labels).
+    """
     from latex2mathml.converter import convert
 
     body, _ = _clean_math(tex)
@@ -95,6 +101,11 @@ _ESC = {r"\%": "%", r"\&": "&amp;", r"\_": "_", r"\#": "#", r"\$": "$", r"\{": "
         r"\textgreater{}": "&gt;", r"\textbar{}": "|", r"\textquotedbl{}": "&quot;", r"\textdegree{}": "°",
         r"\dots{}": "…", r"\dots": "…", r"\dag{}": "†", r"\ldots": "…", r"\,": "&#8201;", r"\ ": " ",
         r"\allowbreak{}": "", r"\allowbreak": "", "---": "—", "--": "–", "``": "“", "''": "”", "~": "&nbsp;"}
+#: The backslash escapes of :data:`_ESC`, longest first (the order in which ``inline`` tries them).
+_ESC_COMMANDS = tuple(k for k in sorted(_ESC, key=len, reverse=True) if k.startswith("\\"))
+#: Where plain text stops in ``inline``: math, commands, groups, line ends and the ligatures
+#: (``---``, ``--``, quotes, ``~``) of :data:`_ESC`; the text between is only HTML-escaped.
+_SPECIAL = re.compile(r"[$\\{}\n~`'-]")
 _DROP = ("noindent", "medskip", "bigskip", "smallskip", "small", "footnotesize", "scriptsize", "normalsize",
          "large", "Large", "centering", "raggedright", "par", "hfill", "quad", "qquad", "protect", "relax")
 
@@ -153,8 +164,7 @@ class _Converter:
                 i = j + 1
                 continue
             if ch == "\\":
-                hit = next((k for k in sorted(_ESC, key=len, reverse=True) if k.startswith("\\") and s.startswith(k, i)),
-                           None)
+                hit = next((k for k in _ESC_COMMANDS if s.startswith(k, i)), None)
                 if hit:
                     out.append(_ESC[hit])
                     i += len(hit)
@@ -182,8 +192,10 @@ class _Converter:
                 out.append(_ESC[hit])
                 i += len(hit)
                 continue
-            out.append(html.escape(ch, quote=False))
-            i += 1
+            m = _SPECIAL.search(s, i + 1)  # plain text up to the next special character, escaped at once
+            k = m.start() if m else len(s)
+            out.append(html.escape(s[i:k], quote=False))
+            i = k
         return "".join(out)
 
     def command(self, name: str, s: str, i: int, j: int, out: list[str]) -> int:
@@ -434,34 +446,29 @@ def _rows(body: str) -> list[list[str]]:
     return rows
 
 
+#: What ``_split_top`` looks at: an escaped pair (``\\x``, skipped whole), math, groups, ``&``.
+_SPLIT_TOKENS = re.compile(r"\\.|[${}&]", re.S)
+
+
 def _split_top(s: str, sep: str) -> list[str]:
-    """Split ``s`` at ``sep`` outside braces and math, not at an escaped ``\\&``."""
-    out, depth, cur, i, in_math = [], 0, [], 0, False
-    while i < len(s):
-        ch = s[i]
-        if ch == "\\" and s.startswith(sep, i) and sep == "\\\\" and depth == 0 and not in_math:
-            out.append("".join(cur))
-            cur = []
-            i += 2
-            continue
-        if ch == "\\":
-            cur.append(s[i:i + 2])
-            i += 2
-            continue
-        if ch == "$":
+    """Split ``s`` at ``sep`` (``\\\\`` or ``&``) outside braces and math, not at an escaped ``\\&``."""
+    out, depth, start, in_math = [], 0, 0, False
+    for m in _SPLIT_TOKENS.finditer(s):
+        tok = m.group()
+        if tok[0] == "\\":
+            if tok == sep and depth == 0 and not in_math:
+                out.append(s[start:m.start()])
+                start = m.end()
+        elif tok == "$":
             in_math = not in_math
-        elif ch == "{":
+        elif tok == "{":
             depth += 1
-        elif ch == "}":
+        elif tok == "}":
             depth -= 1
-        if sep == "&" and ch == "&" and depth == 0 and not in_math:
-            out.append("".join(cur))
-            cur = []
-            i += 1
-            continue
-        cur.append(ch)
-        i += 1
-    out.append("".join(cur))
+        elif tok == sep and depth == 0 and not in_math:
+            out.append(s[start:m.start()])
+            start = m.end()
+    out.append(s[start:])
     return out
 
 

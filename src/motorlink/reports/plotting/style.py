@@ -7,6 +7,9 @@ unstable ones dashed, special points with the same markers.
 """
 from __future__ import annotations
 
+import contextlib
+import inspect
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -95,18 +98,64 @@ def save_figure(fig: Any, path: str | Path, *, formats: tuple[str, ...] | None =
         if formats is None:
             formats = ("pdf", "png")
     stem.parent.mkdir(parents=True, exist_ok=True)
-    frozen, engine = _freeze_layout(fig) if len(formats) > 1 else ({}, None)
     out = []
-    try:
-        for fmt in formats:
-            p = path if fmt == suffix else stem.with_name(f"{stem.name}.{fmt}")
-            fig.savefig(p, **frozen, **({"metadata": {"Date": None}} if fmt == "svg" else {}))
-            out.append(p)
-    finally:
-        if engine is not None:
-            fig.set_layout_engine(engine)
+    with _shared_mathtext():
+        frozen, engine = _freeze_layout(fig) if len(formats) > 1 else ({}, None)
+        try:
+            for fmt in formats:
+                p = path if fmt == suffix else stem.with_name(f"{stem.name}.{fmt}")
+                fig.savefig(p, **frozen, **({"metadata": {"Date": None}} if fmt == "svg" else {}))
+                out.append(p)
+        finally:
+            if engine is not None:
+                fig.set_layout_engine(engine)
     plt.close(fig)
     return out
+
+
+#: Parsed mathtext shared by every renderer while :func:`save_figure` runs (see :func:`_shared_mathtext`).
+_MATHTEXT: dict[tuple, Any] = {}
+#: Entries kept in :data:`_MATHTEXT` before it is emptied (a report has a few hundred strings).
+_MATHTEXT_SIZE = 4096
+#: The arguments of ``MathTextParser._parse_cached`` that the shared cache is written for.
+_PARSE_ARGS = ["self", "s", "dpi", "prop", "antialiased", "load_glyph_flags"]
+
+
+@contextlib.contextmanager
+def _shared_mathtext() -> Iterator[None]:
+    """Parse each mathtext string once per resolution for all renderers, while in the block.
+
+    matplotlib caches a parse (``MathTextParser._parse_cached``, 50 entries) per parser, and
+    every renderer has its own parser: the same label is parsed again for the layout, the PNG,
+    the PDF and the SVG of a figure, and for every figure (the parse, by pyparsing, is about a
+    fifth of the time of a save). The parse depends on the parser only through its output type
+    ("vector" or "raster"), so here it is keyed by that type and the arguments matplotlib
+    already keys it by (string, dpi, font, antialiasing, hinting): the same result objects the
+    renderers got before, so the files are unchanged. A matplotlib whose method has other
+    arguments keeps its own cache (nothing is replaced).
+    """
+    from matplotlib.mathtext import MathTextParser
+
+    cached = MathTextParser.__dict__.get("_parse_cached")
+    parse = getattr(cached, "__wrapped__", None)
+    if parse is None or list(inspect.signature(parse).parameters) != _PARSE_ARGS:
+        yield
+        return
+
+    def shared(self: Any, s: str, dpi: float, prop: Any, antialiased: bool, load_glyph_flags: Any) -> Any:
+        key = (self._output_type, s, dpi, prop, antialiased, load_glyph_flags)
+        hit = _MATHTEXT.get(key)
+        if hit is None:
+            if len(_MATHTEXT) >= _MATHTEXT_SIZE:
+                _MATHTEXT.clear()
+            hit = _MATHTEXT[key] = parse(self, s, dpi, prop, antialiased, load_glyph_flags)
+        return hit
+
+    MathTextParser._parse_cached = shared
+    try:
+        yield
+    finally:
+        MathTextParser._parse_cached = cached
 
 
 def _freeze_layout(fig: Any) -> tuple[dict[str, Any], Any]:
