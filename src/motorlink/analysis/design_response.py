@@ -21,6 +21,7 @@ Hands :class:`DesignTimeResponse`, :class:`DesignSpectrum` and
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -28,6 +29,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, DesignError
 from ..limits import check_simulation
+from ..model.coupled_motion import coupled_damping, coupled_split_form
 from .design_spectrum import DesignSpectrum, SpectrumPeak, amplitude_spectrum, label_frequency
 
 __all__ = [
@@ -42,6 +44,10 @@ __all__ = [
 ]
 
 METHODS = ("cvodes", "scipy")
+FORMULATIONS = ("auto", "split", "direct")
+#: CVODES options of the split form: BDF as for the direct form, with a sparse LU of its sparse
+#: Newton matrix (the default dense QR factorises 49 x 49 at every setup).
+SPLIT_CVODES = {"linear_solver": "csparse"}
 MATRICES = ("frozen", "configuration")
 MODELS = ("full", "modal")
 
@@ -191,17 +197,21 @@ def _node_dofs(system: Any, node: str) -> tuple[int, int, str]:
 
 
 def _integrate(f: Any, nx: int, tgrid: np.ndarray, method: str, rtol: float, atol: float, params: Any = None,
-               *, sx: bool = True) -> tuple[np.ndarray, dict]:
-    """Integrate x' = f(t, x) from x(0) = 0 on ``tgrid`` (CasADi Function f(t, x) -> xdot).
+               *, sx: bool = True, x0: np.ndarray | None = None, cvodes: dict | None = None
+               ) -> tuple[np.ndarray, dict]:
+    """Integrate x' = f(t, x) from x(t0) = ``x0`` (default 0) on ``tgrid`` (CasADi Function f(t, x) -> xdot).
 
     CVODES runs once over the whole output grid. ``sx`` (default) builds the ODE on SX symbols:
     the right-hand sides are SX Functions, so the ODE and the Jacobian CVODES evaluates at every
     step are one flat SX graph (the same operations, ~3x faster than the MX call graph, which
-    ``sx=False`` keeps; a right-hand side that only takes MX falls back to it).
+    ``sx=False`` keeps; a right-hand side that only takes MX falls back to it). ``cvodes``: further
+    CVODES options (the method, the linear solver; never the tolerances). The statistics returned
+    are ``steps`` and, for CVODES, ``fevals``, ``linear_setups``, ``error_test_failures``,
+    ``newton_failures`` and ``order`` (the last order used).
     """
     import casadi as ca
 
-    x0 = np.zeros(nx)
+    x0 = np.zeros(nx) if x0 is None else np.asarray(x0, float)
     if method == "cvodes":
         t = ca.SX.sym("t")
         x = ca.SX.sym("x", nx)
@@ -214,7 +224,7 @@ def _integrate(f: Any, nx: int, tgrid: np.ndarray, method: str, rtol: float, ato
             x = ca.MX.sym("x", nx)
             ode = f(t, x)
         dae = {"x": x, "t": t, "ode": ode}
-        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 1_000_000}
+        opts = {**(cvodes or {}), "reltol": rtol, "abstol": atol, "max_num_steps": 1_000_000}
         F = ca.integrator("design_sim", "cvodes", dae, float(tgrid[0]), [float(s) for s in tgrid[1:]], opts)
         try:
             sol = F(x0=x0)
@@ -223,7 +233,10 @@ def _integrate(f: Any, nx: int, tgrid: np.ndarray, method: str, rtol: float, ato
                                    hint="shorten the duration, loosen rtol or use method='scipy'") from exc
         X = np.hstack([x0[:, None], np.array(sol["xf"])]).T
         st = F.stats()
-        return X, {"steps": int(st.get("nsteps", -1)) if isinstance(st, dict) else -1}
+        st = st if isinstance(st, dict) else {}
+        names = {"steps": "nsteps", "fevals": "nfevals", "linear_setups": "nlinsetups",
+                 "error_test_failures": "netfails", "newton_failures": "nncfails", "order": "qlast"}
+        return X, {k: int(st.get(v, -1)) for k, v in names.items()}
     from scipy.integrate import solve_ivp
 
     tt, xx = ca.SX.sym("t"), ca.SX.sym("x", nx)
@@ -235,6 +248,18 @@ def _integrate(f: Any, nx: int, tgrid: np.ndarray, method: str, rtol: float, ato
         raise ConvergenceError(f"solve_ivp failed: {sol.message}", reason=sol.message,
                                hint="shorten the duration or use method='cvodes'")
     return sol.y.T, {"steps": int(sol.nfev)}
+
+
+def _split_form(system: Any, angle: float, include_mean_force: bool) -> Any:
+    """The frozen coupled Eq. (34) of ``system`` at ``angle`` in the split modal form."""
+    op = system.coupled(angle)
+    o = system.design.options
+    return coupled_split_form(dofmap=system.dofmap, coupling=system.coupling,
+                              damping=coupled_damping(op, o.damping_kind, o.damping_ratio), op=op,
+                              force=system.self_excitation(theta0=angle),
+                              rotor_torque=system.rotor_inertia_torque(theta0=angle),
+                              c_e=system.kloss.damping, tau=system.kloss.rotor_time_constant,
+                              include_mean_force=include_mean_force)
 
 
 def simulate_design(
@@ -253,6 +278,7 @@ def simulate_design(
     atol: float = 1e-12,
     include_mean_force: bool = False,
     epsilon_terms: Sequence[str] | None = None,
+    formulation: str = "auto",
 ) -> DesignTimeResponse:
     """Time response of a design from rest (paper Section 4, Figs. 8-13).
 
@@ -275,6 +301,14 @@ def simulate_design(
     epsilon_terms : modal model only: the ε-groups of Eq. (36) kept
         (:data:`~motorlink.analysis.design_modal.EPSILON_TERMS`, default all); e.g.
         ``("damping",)`` drives the crank at exactly constant speed (no rotor feedback).
+    formulation : how CVODES integrates the full model with the motor and frozen matrices:
+        ``"split"`` the same equations in the coupled modal coordinates with the forced linear
+        response solved exactly (:func:`~motorlink.model.coupled_motion.coupled_split_form`;
+        ~5x cheaper at the same tolerances and a smaller error against a tight reference,
+        docs/validation.md);
+        ``"direct"`` the state of Eq. (34) as written (BDF); ``"auto"`` (default) the split form
+        where it applies (no air-gap path) and ``"direct"`` elsewhere. ``method="scipy"`` always
+        integrates the direct form (the independent cross-check).
     """
     from ..model import build_system
 
@@ -289,6 +323,12 @@ def simulate_design(
         probs.append("model = 'modal' needs matrices = 'frozen' (Eq. 36 has constant modal matrices)")
     if epsilon_terms is not None and model != "modal":
         probs.append("epsilon_terms applies to model = 'modal' (the full Eq. 34 keeps every term)")
+    if formulation not in FORMULATIONS:
+        probs.append(f"formulation = {formulation!r}: must be one of {FORMULATIONS}")
+    elif formulation == "split" and not (model == "full" and matrices == "frozen" and include_motor
+                                         and method == "cvodes"):
+        probs.append("formulation = 'split' applies to model = 'full', matrices = 'frozen', include_motor = True "
+                     "and method = 'cvodes'")
     if include_mean_force and matrices != "frozen":
         probs.append("include_mean_force applies to matrices = 'frozen' (the configuration force contains the mean)")
     if not (isinstance(sample_rate, (int, float)) and 10 <= sample_rate <= 1e5):
@@ -326,13 +366,21 @@ def simulate_design(
     rotor_angle = None
     if model == "full" and system.include_motor:
         # the rotor angle is a state: θ = angle + Ω1 t + δ (model/coupled_motion.py)
-        eq = system.coupled_equations(matrices, angle=angle, include_mean_force=include_mean_force)
         nq = system.T.shape[1]
-
-        def f(t, x):
-            return eq(t, x)
-
-        X, stats = _integrate(f, 2 * (nq + 1) + 1, tgrid, method, rtol, atol)
+        split = (formulation != "direct" and matrices == "frozen" and method == "cvodes"
+                 and system._air_gap() is None)
+        if formulation == "split" and not split:
+            raise DesignError("formulation = 'split': the design has the air-gap path (eccentricity or unbalance), "
+                              "which the split form does not hold; use formulation = 'direct'")
+        if split:
+            sf = _split_form(system, angle, include_mean_force)
+            Y, stats = _integrate(lambda t, y: sf.ode(t, y), 2 * (nq + 1) + 1, tgrid, method, rtol, atol,
+                                  x0=sf.initial_state(float(tgrid[0])), cvodes=SPLIT_CVODES)
+            X = sf.state(tgrid, Y)
+        else:
+            eq = system.coupled_equations(matrices, angle=angle, include_mean_force=include_mean_force)
+            X, stats = _integrate(lambda t, x: eq(t, x), 2 * (nq + 1) + 1, tgrid, method, rtol, atol)
+        stats = {**stats, "formulation": "split" if split else "direct"}
         U = X[:, :nq] @ system.T.T
         rotor_angle = X[:, nq]
     elif model == "full":
@@ -446,6 +494,49 @@ class PaperFrequencyResponse:
         return plot_paper_frequency_response(self, path)
 
 
+#: Eq. (36) problems of :func:`_scaled_force_problem` by the content of their coefficients and
+#: ε-groups (least recently used dropped past 8): every case of a design shares one problem, so
+#: the harmonic-balance discretisations (and their refined checks) are built once per design.
+_FORCE_PROBLEMS: "OrderedDict[tuple, Any]" = OrderedDict()
+
+
+def _scaled_force_problem(co: Any, terms: tuple, force_scale: float) -> tuple[Any, dict | None]:
+    """Eq. (36) of ``co`` with the self-excitation held fixed (``forcing="fixed"``) and scaled by
+    ``force_scale``, as ``(problem, params)``.
+
+    Without eccentricity lines the force scale is a parameter ``force_scale`` of one problem
+    per coefficient set: ẍ = f₀(t, η, η̇) + s F(t), with f₀ the equations of ``co.scaled(0)``
+    and F the forcing of ``co`` (exactly its terms, obtained at η = η̇ = 0 with the ε-groups
+    off); the same equations as ``modal_problem(co.scaled(s))`` up to rounding. With
+    eccentricity lines (not scaled by ``scaled``) the scaled problem itself, not shared.
+    """
+    import casadi as ca
+
+    from ..numeric.problem import PeriodicProblem
+    from .design_modal import _coefficients_digest, modal_problem, modal_rhs
+
+    if co.magnetic_F0D is not None and np.any(co.magnetic_F0D != 0):
+        return modal_problem(co.scaled(force_scale), frequency="Omega1", epsilon_terms=terms, forcing="fixed"), None
+    key = (_coefficients_digest(co), terms)
+    pr = _FORCE_PROBLEMS.get(key)
+    if pr is None:
+        free = modal_problem(co.scaled(0.0), frequency="Omega1", epsilon_terms=terms, forcing="fixed")
+        r = co.count
+        t, x, p = ca.SX.sym("t"), ca.SX.sym("x", 2 * r), ca.SX.sym("p", 3)
+        force = modal_rhs(co, epsilon_terms=(), forcing="fixed")(t, ca.DM.zeros(r), ca.DM.zeros(r), p[:2])
+        xd = free.rhs(t, x, p[:2]) + ca.vertcat(ca.SX.zeros(r), p[2] * force)
+        pr = PeriodicProblem.from_casadi(
+            xd, 2 * r, ["Omega1", "Omega0", "force_scale"], t=t, x=x, p=p,
+            params={**free.params, "force_scale": 1.0}, frequency="Omega1", state_names=free.state_names,
+            name=free.name)
+        _FORCE_PROBLEMS[key] = pr
+        while len(_FORCE_PROBLEMS) > 8:
+            _FORCE_PROBLEMS.popitem(last=False)
+    else:
+        _FORCE_PROBLEMS.move_to_end(key)
+    return pr, {"force_scale": float(force_scale)}
+
+
 def paper_frequency_response(
     design: Any,
     case: Any,
@@ -472,8 +563,7 @@ def paper_frequency_response(
     harmonics : HB harmonics of Ω1 (default N + 2).
     """
     from ..model import build_system
-    from .design_modal import (
-        EPSILON_TERMS, PaperCase, design_case, analyze_case, modal_coefficients, modal_problem)
+    from .design_modal import EPSILON_TERMS, PaperCase, design_case, analyze_case, modal_coefficients
     from ..perturbation.resonance import parse_combination
     from ..numeric.continuation import frequency_response
     from ..numeric.options import ContinuationOptions, HarmonicBalanceOptions
@@ -496,14 +586,15 @@ def paper_frequency_response(
     j = co.modes.index(mode)
     cs = co.scaled(an.force_scale)
     # the forcing held at its value at the case's resonant speed on both sides (first order)
-    pr = modal_problem(cs, frequency="Omega1", epsilon_terms=terms, forcing="fixed")
+    pr, params = _scaled_force_problem(co, terms, an.force_scale)
     wj = float(co.omega[j])
     pk = an.relation.peak()
     lo, hi = (wj + pk["sigma"] - span * wj) / k, (wj + pk["sigma"] + span * wj) / k
     H = harmonics if harmonics is not None else co.F0D.shape[0] + 2
     hb = HarmonicBalanceOptions(harmonics=max(H, k + 1))
     opts = ContinuationOptions(step=0.02, max_step=0.05, max_points=600, stability=True, progress=False)
-    frc = frequency_response(pr, "Omega1", (lo, hi), method="harmonic_balance", harmonic_balance=hb, options=opts)
+    frc = frequency_response(pr, "Omega1", (lo, hi), method="harmonic_balance", harmonic_balance=hb, options=opts,
+                             params=params)
     if len(frc) < 3:
         raise ConvergenceError(f"continuation gave {len(frc)} points: {frc.message}", reason=frc.message)
     amp = np.empty(len(frc))

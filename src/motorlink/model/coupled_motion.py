@@ -16,9 +16,20 @@ Eq. (23)/(28) and K01(t) the magnetic stiffness (Eq. 33). C is the structural da
 coupled elastic modes (``damping_kind`` modal: C = M_cΨ diag(2ξω)ΨᵀM_c; stiffness: βK).
 
 Hands a CasADi Function ``(t, x) -> xdot`` to :mod:`motorlink.analysis.design_response`.
+
+:func:`coupled_split_form` writes the frozen equations (without the air-gap path) exactly in
+the coupled modal coordinates z = [q; δ] = Ψη (Ψᵀ M_c Ψ = I, Ψᵀ K_c Ψ = diag(ω²), Ψᵀ C Ψ
+diagonal for modal or stiffness damping; the rigid rotation ψ₀ = e_δ/√J), and splits off the
+forced response of the decoupled linear part, η = η_p(t) + ζ, with η_p the exact periodic
+solution of η̈ + D η̇ + W² η = Ψᵀ F(t) for the Fourier load (Eq. 31-32). What is left for the
+integrator is ζ with the motor terms only: the magnetic stiffness K01(t), the quadratic torque
+T_m and the Kloss torque T_d act through the few DOFs they touch (U1, U2, δ), so its
+right-hand side costs a few hundred operations instead of the dense M_c⁻¹ products.
 """
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import casadi as ca
@@ -34,7 +45,7 @@ if TYPE_CHECKING:
     from .dofs import DofMap
 
 
-__all__ = ["coupled_damping", "coupled_equations_of_motion", "state_size"]
+__all__ = ["CoupledSplitForm", "coupled_damping", "coupled_equations_of_motion", "coupled_split_form", "state_size"]
 
 
 def state_size(n_q: int) -> int:
@@ -182,3 +193,125 @@ def _configuration_terms(assembly: Assembly | None, p: np.ndarray | None, fourba
     FU = -(M @ Uw) * rate**2
     Fth = -ca.dot(Ue, M @ Uw) * rate**2
     return Mc, Kq, FU, Fth
+
+
+@dataclass(frozen=True)
+class CoupledSplitForm:
+    """The frozen coupled Eq. (34) in modal coordinates with the forced linear response split off
+    (result of :func:`coupled_split_form`).
+
+    The state of the integrated system is ``y = [ζ, ζ̇, T_d]``; the state of Eq. (34) is
+    ``x = [z, ż, T_d]`` with z = [q; δ] = Ψ(η_p(t) + ζ).
+
+    Attributes
+    ----------
+    ode : CasADi Function ``(t, y) -> ydot`` (SX).
+    psi : (n_q + 1, n_q + 1) Ψ, columns the mass-normalised coupled modes, the last the rigid rotation.
+    frequencies : (K,) the load's frequencies kΩ1 [rad/s].
+    eta_p : (n_q + 1, K) complex: η_p(t) = Re Σ_k eta_p[:, k] e^{i kΩ1 t}.
+    """
+
+    ode: Any
+    psi: np.ndarray
+    frequencies: np.ndarray
+    eta_p: np.ndarray
+
+    def particular(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """η_p(t) and η̇_p(t), each (nt, n_q + 1)."""
+        E = np.exp(1j * np.outer(np.asarray(t, float), self.frequencies))
+        return (E @ self.eta_p.T).real, (E @ (self.eta_p * (1j * self.frequencies)[None, :]).T).real
+
+    def initial_state(self, t0: float = 0.0) -> np.ndarray:
+        """y(t0) for Eq. (34) starting from rest (x = 0): ζ = −η_p, ζ̇ = −η̇_p, T_d = 0."""
+        e, de = self.particular(np.array([t0]))
+        return np.concatenate([-e[0], -de[0], [0.0]])
+
+    def state(self, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The state ``x = [q, δ, q̇, δ̇, T_d]`` of Eq. (34) at times ``t`` from rows ``y``."""
+        n1 = self.psi.shape[0]
+        e, de = self.particular(t)
+        return np.hstack([(y[:, :n1] + e) @ self.psi.T, (y[:, n1:2 * n1] + de) @ self.psi.T, y[:, 2 * n1:]])
+
+
+def coupled_split_form(
+    *,
+    dofmap: DofMap,
+    coupling: RotorCoupling,
+    damping: np.ndarray,
+    op: CoupledOperator,
+    force: FourierForce,
+    rotor_torque: FourierForce,
+    c_e: float,
+    tau: float,
+    include_mean_force: bool = False,
+) -> CoupledSplitForm:
+    """The frozen coupled Eq. (34) (:func:`coupled_equations_of_motion` with ``kind="frozen"``
+    and no air-gap path) in the split modal form of the module docstring.
+
+    The change of coordinates is exact: Ψ holds all n_q elastic modes of the coupled operator
+    and the rigid rotation, the damping Ψᵀ C Ψ is kept whole (entries below 1e-12 of its largest,
+    the rounding of a diagonal matrix, are dropped), and η_p solves the decoupled linear part
+    harmonic by harmonic, (W² − k²Ω1² I + ikΩ1 D) η̂_k = Ψᵀ F̂_k. The mean load (``include_mean_force``)
+    stays in the right-hand side as a constant.
+    """
+    if rotor_torque.terms != force.terms or rotor_torque.crank_speed != force.crank_speed:
+        raise ValueError("force and rotor_torque must be series of the same harmonics of the same crank speed")
+    T = np.asarray(dofmap.T)
+    nq = T.shape[1]
+    n1 = nq + 1
+    w, phi, psi_th = coupled_modes(op)
+    J = float(np.asarray(op.J))
+    Psi = np.zeros((n1, n1))
+    Psi[:nq, :nq] = phi
+    Psi[nq, :nq] = psi_th
+    Psi[nq, nq] = 1.0 / math.sqrt(J)
+    w2 = np.append(np.asarray(w, float) ** 2, 0.0)
+    D = Psi.T @ np.asarray(damping, float) @ Psi
+    D[np.abs(D) <= 1e-12 * np.abs(D).max(initial=0.0)] = 0.0
+    # the load in modal coordinates: Ψᵀ [Tᵀ F_U; F_θ], harmonic k as Re(Ĝ_k e^{ikΩ1t})
+    G = Psi.T @ np.vstack([T.T @ force.complex_amplitude.T, rotor_torque.complex_amplitude.T])
+    om = np.arange(1, force.terms + 1) * float(force.crank_speed)
+    eta_p = np.empty(G.shape, complex)
+    for k, wk in enumerate(om):
+        eta_p[:, k] = np.linalg.solve(np.diag(w2) - wk ** 2 * np.eye(n1) + 1j * wk * D, G[:, k])
+    # the DOFs the motor terms touch, and U there: U_S = (T Ψ_q)[S] η
+    mats = list(coupling.K1) + list(coupling.K_eps)
+    S = np.nonzero(sum(np.abs(np.asarray(A)) for A in mats).sum(axis=0)
+                   + sum(np.abs(np.asarray(A)) for A in mats).sum(axis=1))[0]
+    TP = (T @ Psi[:nq, :])[S, :]
+    pd_ = Psi[nq, :]
+    ts = ca.SX.sym("t")
+    y = ca.SX.sym("y", 2 * n1 + 1)
+    z, dz, Td = y[:n1], y[n1:2 * n1], y[2 * n1]
+    arg = ca.DM(om) * ts
+    ck, sk = ca.cos(arg), ca.sin(arg)
+
+    def series(A: np.ndarray) -> ca.SX:
+        """Re Σ_k A_k e^{ikΩ1t} for the rows of A."""
+        return _dm(A.real) @ ck - _dm(A.imag) @ sk
+
+    dl_rate = series((pd_ @ (eta_p * (1j * om)[None, :]))[None, :]) + ca.dot(_dm(pd_), dz)
+    acc = -_dm(w2) * z - _dm(D) @ dz
+    if S.size:
+        U_S = series(TP @ eta_p) + _dm(TP) @ z
+        w0 = coupling.magnetic_frequency * ts
+        sub = lambda A: _dm(np.asarray(A)[np.ix_(S, S)])  # noqa: E731
+        K01 = sub(coupling.K1[0]) + sub(coupling.K1[1]) * ca.cos(w0) + sub(coupling.K1[2]) * ca.sin(w0)
+        quad = lambda A: ca.dot(U_S, sub(A) @ U_S)  # noqa: E731
+        Tm = coupling.J0 * (quad(coupling.K_eps[0]) + quad(coupling.K_eps[1]) * ca.cos(w0)
+                            + quad(coupling.K_eps[2]) * ca.sin(w0))
+        acc = acc - _dm(TP.T) @ (K01 @ U_S)
+    else:
+        Tm = 0.0
+    Te = Td if tau > 0 else -c_e * dl_rate
+    acc = acc + _dm(pd_) * (Te + Tm)
+    if include_mean_force:
+        acc = acc + _dm(Psi.T @ np.append(T.T @ force.mean, float(rotor_torque.mean[0])))
+    dTd = (-c_e * dl_rate - Td) / tau if tau > 0 else Td * 0.0
+    ode = ca.Function("eq34_coupled_split", [ts, y], [ca.vertcat(dz, acc, dTd)], ["t", "y"], ["ydot"])
+    return CoupledSplitForm(ode, Psi, om, eta_p)
+
+
+def _dm(A: np.ndarray) -> ca.DM:
+    """A constant matrix (a 1-D array as a column) without its zero entries (no operations on them)."""
+    return ca.sparsify(ca.DM(np.asarray(A, float)))

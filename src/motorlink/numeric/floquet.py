@@ -9,11 +9,16 @@ the ``nx`` of them with the smallest imaginary part are kept (Moore 2005; Peleta
 """
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
+import scipy.sparse as sps
+from scipy.sparse.csgraph import connected_components
 
 __all__ = [
     "eigenvalues_sorted",
     "hill_multipliers",
+    "hill_blocks",
     "stability_label",
     "is_stable",
     "drop_trivial",
@@ -36,7 +41,8 @@ def eigenvalues_sorted(M: np.ndarray) -> np.ndarray:
     return ev[np.argsort(-np.abs(ev))]
 
 
-def hill_multipliers(hill_matrix: np.ndarray, period: float, nx: int) -> np.ndarray:
+def hill_multipliers(hill_matrix: np.ndarray, period: float, nx: int,
+                     blocks: Sequence[np.ndarray] | None = None) -> np.ndarray:
     """Floquet multipliers from the Hill matrix ``H`` (exponents are ``eig(H)``).
 
     Parameters
@@ -47,11 +53,33 @@ def hill_multipliers(hill_matrix: np.ndarray, period: float, nx: int) -> np.ndar
         Period T of the orbit.
     nx : int
         Number of states; that many exponents are kept (smallest ``|Im|``).
+    blocks : index arrays partitioning the rows, optional
+        Sets of unknowns no entry of ``H`` couples to the others (:func:`hill_blocks`): the
+        spectrum is the union of the blocks' spectra, each a smaller eigenproblem (the same
+        exponents; one block is the whole matrix).
     """
-    ev = np.linalg.eigvals(hill_matrix)
+    if blocks is not None and len(blocks) > 1:
+        parts = []
+        for size in sorted({len(b) for b in blocks}):  # one batched eigvals per block size
+            idx = np.array([b for b in blocks if len(b) == size])
+            parts.append(np.linalg.eigvals(hill_matrix[idx[:, :, None], idx[:, None, :]]).ravel())
+        ev = np.concatenate(parts)
+    else:
+        ev = np.linalg.eigvals(hill_matrix)
     idx = np.argsort(np.abs(ev.imag), kind="stable")[:nx]
     mult = np.exp(ev[idx] * period)
     return mult[np.argsort(-np.abs(mult))]
+
+
+def hill_blocks(rows: np.ndarray, cols: np.ndarray, n: int) -> list[np.ndarray]:
+    """The unknowns of an ``n x n`` matrix with structural nonzeros at ``(rows, cols)`` grouped
+    into the connected components of its (undirected) coupling graph: after a symmetric
+    permutation the matrix is block diagonal with these blocks (for :func:`hill_multipliers`)."""
+    rows, cols = np.asarray(rows, int), np.asarray(cols, int)
+    keep = (rows < n) & (cols < n)
+    graph = sps.coo_matrix((np.ones(int(keep.sum())), (rows[keep], cols[keep])), shape=(n, n))
+    count, label = connected_components(graph, directed=False)
+    return [np.nonzero(label == k)[0] for k in range(count)]
 
 
 def drop_trivial(mult: np.ndarray, count: int = 1) -> np.ndarray:

@@ -17,8 +17,8 @@ import casadi as ca
 import numpy as np
 
 from motorlink.errors import ConvergenceError, DesignError
-from motorlink.numeric.base import Discretization, _peak_to_peak
-from motorlink.numeric.floquet import hill_multipliers
+from motorlink.numeric.base import Discretization, FastFunction, _peak_to_peak
+from motorlink.numeric.floquet import hill_blocks, hill_multipliers
 from motorlink.numeric.options import CollocationOptions, HarmonicBalanceOptions
 from motorlink.numeric.solvers import make_discretization
 
@@ -150,6 +150,7 @@ class HarmonicBalanceDiscretization(Discretization):
         Ju = ca.SX.triplet([k[0] for k in keys], [k[1] for k in keys], ca.vertcat(*[acc[k] for k in keys]),
                            self.n, self.n)
         Jl = ca.jacobian(R, w[self.n])
+        self._hill_sym = (w, p, aux, Ju)
         return ca.horzcat(Ju, Jl)
 
     def _build_extra(self) -> None:
@@ -161,6 +162,12 @@ class HarmonicBalanceDiscretization(Discretization):
                 self._init_levels(f, x, force=self.options.linear_solver == "levels")
         st = self.options.stability
         self.variational = st == "variational" or (st == "auto" and self.nx >= 16)
+        # dR/du alone for the Hill matrix (the same expressions as in jac_res, without R and dR/dlam)
+        # and the blocks of unknowns it does not couple (Hill's eigenproblem per block)
+        w, p, aux, Ju = self._hill_sym
+        self._fast_ju = FastFunction(ca.Function("jac_u", [w, p, aux], [Ju]))
+        self._ju_rc = tuple(np.asarray(v) for v in Ju.sparsity().get_triplet())
+        self.hill_blocks = hill_blocks(*self._ju_rc, self.n)
 
     def variational_collocation(self):
         """The collocation (degree 4, ``stability_intervals`` intervals, default ``max(20, 8 H)``) whose monodromy at the HB
@@ -210,14 +217,18 @@ class HarmonicBalanceDiscretization(Discretization):
 
     def hill_matrix(self, w) -> np.ndarray:
         """Hill matrix ``-dR/du`` (its eigenvalues are the Floquet exponents modulo i w)."""
-        return -self.jacobian_dense(w)[:, : self.n]
+        self.build()
+        (Jnz,) = self._fast_ju(w, self.p_base, self.aux(w))
+        Hm = np.zeros((self.n, self.n))
+        Hm[self._ju_rc[0], self._ju_rc[1]] = -Jnz
+        return Hm
 
     def multipliers(self, w) -> np.ndarray:
         """Floquet multipliers: Hill's method, or the variational monodromy (``options.stability``)."""
         self.build()
         if self.variational:
             return self.variational_multipliers(w)
-        return hill_multipliers(self.hill_matrix(w), self.period(w), self.nx)
+        return hill_multipliers(self.hill_matrix(w), self.period(w), self.nx, self.hill_blocks)
 
     def samples(self, w, fine: bool = False):
         m = max(8 * self.H, 64) if fine else self.M

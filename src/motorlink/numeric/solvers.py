@@ -5,6 +5,7 @@ classes so that the CLI can list and pick them; :func:`solve_orbit` computes one
 """
 from __future__ import annotations
 
+import copy
 import weakref
 from typing import Any
 
@@ -24,7 +25,9 @@ def _registry() -> dict[str, Any]:
 
 SOLVERS = ("collocation", "harmonic_balance", "shooting")
 
-#: Built discretisations per problem (the CasADi Functions are built once per model and option set).
+#: Built discretisations per problem (the CasADi Functions are built once per model and option set;
+#: the parameter vector is an input of those Functions, so other parameter values get a shallow
+#: copy of the built discretisation with its own ``p_base``).
 _CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
@@ -40,10 +43,18 @@ def make_discretization(problem, parameter, *, params=None, method: str = "collo
     if method not in reg:
         raise DesignError(f"method = {method!r}: unknown solver; choose one of {list(SOLVERS)}")
     opts = {"collocation": collocation, "harmonic_balance": harmonic_balance, "shooting": shooting}[method]
-    key = (parameter, method, repr(opts), tuple(problem.param_vector(params)))
+    structure = (parameter, method, repr(opts))
+    key = structure + (tuple(problem.param_vector(params)),)
     cache = _CACHE.setdefault(problem, {})
     if key not in cache:
-        cache[key] = reg[method](problem, parameter, params=params, options=opts).build()
+        built = cache.get(structure)
+        if built is None:
+            built = cache[structure] = reg[method](problem, parameter, params=params, options=opts).build()
+        disc = copy.copy(built)
+        disc.p_base = problem.param_vector(params)
+        if getattr(built, "levels", None) is not None:  # its factorisation is per copy
+            disc.levels = copy.copy(built.levels)
+        cache[key] = disc
     return cache[key]
 
 
