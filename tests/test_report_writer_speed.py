@@ -2,7 +2,7 @@
 
 References: the paths they replace, run here in the same process: the character loops of
 ``reports/html.py`` (written out below as they were), matplotlib's own per-parser mathtext
-cache (the shared one switched off), and one render per format (the figure cache off). No
+cache (the shared one switched off), and the figures drawn (the figure cache off). No
 timing is asserted (speed lives in ``benchmarks/bench_main_job.py``).
 """
 from __future__ import annotations
@@ -11,9 +11,11 @@ import html
 
 import matplotlib as mpl
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from motorlink.reports import figure_cache as FC
 from motorlink.reports import html as H
 from motorlink.reports.plotting import style as S
 
@@ -102,7 +104,7 @@ def test_math_conversion_is_memoised_and_unchanged():
 
 # ----------------------------------------------------------------- figures
 def _math_figure():
-    fig, axes = S.new_figure(2, 1, width=5.0, height=4.0)
+    fig, axes = S.new_figure(2, 1, width=5.0, height=4.0, sharex=True)  # shared: a Grouper of axes
     t = np.linspace(1.0, 100.0, 300)
     for i, ax in enumerate(axes):
         ax.loglog(t, t ** (i + 1), label=rf"$\eta_{{{i + 1}}}$")  # log ticks: $\mathdefault{10^{2}}$
@@ -138,3 +140,91 @@ def test_shared_mathtext_gives_the_same_png_and_svg(tmp_path, monkeypatch):
     png2, svg2 = _save(tmp_path, "again")  # every string from the shared cache now
     assert np.array_equal(np.asarray(Image.open(png2)), np.asarray(Image.open(ref_png)))
     assert svg2.read_bytes() == ref_svg.read_bytes()
+
+
+# ----------------------------------------------------------------- the figure cache
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    """A fresh cache folder, the cache on, reproducible SVG ids and PDF dates."""
+    monkeypatch.setenv("MOTORLINK_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv(FC.ENV, "1")
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")
+    with mpl.rc_context({"svg.hashsalt": "motorlink-test"}):
+        yield tmp_path
+
+
+FORMATS = ("pdf", "png", "svg")
+
+
+def test_figure_key_is_equal_for_equal_figures_and_sees_every_change(cache):
+    fig = _math_figure()
+    key = FC.figure_key(fig, FORMATS)
+    assert key is not None and FC.figure_key(fig, FORMATS) == key  # the key leaves the figure as it was
+    assert FC.figure_key(_math_figure(), FORMATS) == key
+    other = _math_figure()
+    line = other.axes[0].lines[0]
+    y = line.get_ydata().copy()
+    y[7] = np.nextafter(y[7], np.inf)  # one number, one ulp
+    line.set_ydata(y)
+    assert FC.figure_key(other, FORMATS) != key
+    assert FC.figure_key(_math_figure(), ("png",)) != key
+    with mpl.rc_context({"lines.antialiased": False}):  # read when drawing, not when plotting
+        assert FC.figure_key(_math_figure(), FORMATS) != key
+
+
+def test_cached_files_are_the_files_a_drawing_gives(cache, monkeypatch):
+    from PIL import Image
+
+    drawn, hit = FC.save_cached(_math_figure(), cache / "first", FORMATS)
+    assert not hit and [p.suffix for p in drawn] == [".pdf", ".png", ".svg"]
+    copied, hit = FC.save_cached(_math_figure(), cache / "second", FORMATS)
+    assert hit
+    monkeypatch.setenv(FC.ENV, "0")  # the reference: drawn, the cache not read
+    fresh, hit = FC.save_cached(_math_figure(), cache / "fresh", FORMATS)
+    assert not hit
+    for a, b, c in zip(drawn, copied, fresh):
+        assert a.read_bytes() == b.read_bytes(), b.name
+        if a.suffix == ".png":
+            assert np.array_equal(np.asarray(Image.open(a)), np.asarray(Image.open(c)))
+        else:
+            assert a.read_bytes() == c.read_bytes(), c.name
+
+
+def test_a_broken_entry_is_drawn_again_never_trusted(cache):
+    FC.save_cached(_math_figure(), cache / "a", FORMATS)
+    key = FC.figure_key(_math_figure(), FORMATS)
+    png = FC.cache_folder() / key[:32] / "figure.png"
+    png.write_bytes(png.read_bytes()[:100])  # truncated
+    with pytest.warns(RuntimeWarning, match="broken"):
+        paths, hit = FC.save_cached(_math_figure(), cache / "b", FORMATS)
+    assert not hit and paths[1].read_bytes() == (cache / "a.png").read_bytes()
+    assert FC.save_cached(_math_figure(), cache / "c", FORMATS)[1]  # rewritten whole
+
+
+def test_off_unpicklable_and_file_names_are_drawn(cache, monkeypatch):
+    import threading
+
+    fig = _math_figure()
+    fig.axes[0].lock = threading.Lock()  # nothing pickles a lock
+    assert FC.figure_key(fig, FORMATS) is None
+    assert not FC.save_cached(fig, cache / "lock", FORMATS)[1]
+    assert not FC.cache_folder().exists()
+    assert FC.save_cached(_math_figure(), cache / "x.png", ("png",)) == ([cache / "x.png"], False)  # a file name
+    monkeypatch.setenv(FC.ENV, "off")
+    assert not FC.enabled()
+    FC.save_cached(_math_figure(), cache / "off", FORMATS)
+    assert not FC.cache_folder().exists()
+
+
+def test_least_recently_used_entries_go_first(cache, monkeypatch):
+    import os
+
+    monkeypatch.setattr(FC, "MAX_ENTRIES", 2)
+    keys = []
+    for i in range(3):
+        fig = _math_figure()
+        fig.axes[0].set_xlabel(f"label {i}")
+        keys.append(FC.figure_key(fig, ("png",))[:32])
+        FC.save_cached(fig, cache / f"f{i}", ("png",))
+        os.utime(FC.cache_folder() / keys[-1], (1e9 + i, 1e9 + i))  # distinct ages
+    assert sorted(p.name for p in FC.cache_folder().iterdir()) == sorted(keys[1:])

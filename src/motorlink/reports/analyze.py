@@ -37,6 +37,7 @@ from ..design import load_design
 from ..design.specs import Design
 from ..errors import DesignError
 from ..progress import Progress
+from . import figure_cache as _figure_cache
 from . import html as _html
 from . import latex as _latex
 from .output_folder import OutputFolder
@@ -252,10 +253,9 @@ def _as_figure(obj: Any) -> Any:
 
 
 def _save_fig(result: AnalysisResult, name: str, fig: Any) -> Path:
-    from .plotting.style import save_figure
-
     stem = result.out_dir / "figures" / name
-    save_figure(_as_figure(fig), stem, formats=("pdf", "png", "svg"))  # svg: inlined in report.html
+    # pdf: report.tex, svg: inlined in report.html; copied from the figure cache when drawn before
+    _figure_cache.save_cached(_as_figure(fig), stem, formats=("pdf", "png", "svg"))
     result.figures[name] = stem
     return stem
 
