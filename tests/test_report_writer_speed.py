@@ -228,3 +228,50 @@ def test_least_recently_used_entries_go_first(cache, monkeypatch):
         FC.save_cached(fig, cache / f"f{i}", ("png",))
         os.utime(FC.cache_folder() / keys[-1], (1e9 + i, 1e9 + i))  # distinct ages
     assert sorted(p.name for p in FC.cache_folder().iterdir()) == sorted(keys[1:])
+
+
+# ----------------------------------------------------------------- fewer figure formats
+def test_figure_formats_are_checked():
+    from motorlink.errors import DesignError
+    from motorlink.reports import analyze as an
+
+    assert an._figure_formats(None) == an.FIGURE_FORMATS == ("pdf", "png", "svg")
+    assert an._figure_formats("svg, PNG") == ("png", "svg") and an._figure_formats([".pdf"]) == ("pdf",)
+    with pytest.raises(DesignError, match="unknown gif; allowed: one or more of pdf, png, svg"):
+        an._figure_formats("png,gif")
+    with pytest.raises(DesignError, match="empty"):
+        an._figure_formats(" , ")
+    with pytest.raises(DesignError, match="report.tex needs pdf or png"):
+        an._figure_formats("svg")
+
+
+def test_png_only_report_includes_and_inlines_the_pngs(monkeypatch, tmp_path):
+    """``analyze --figure-formats png``: PNGs only; report.tex includes them, report.html inlines
+    them, pdflatex (when installed) builds report.pdf from them."""
+    import json
+    import shutil
+
+    from motorlink import cli
+    from motorlink.errors import ConvergenceError
+    from motorlink.reports import analyze as an
+
+    def not_run(job, st):
+        raise ConvergenceError("not run in this test")  # only the material stage runs (one figure)
+
+    for name in list(an._STAGE_FUNCS):
+        if name != "material":
+            monkeypatch.setitem(an._STAGE_FUNCS, name, not_run)
+    monkeypatch.setenv(FC.ENV, "0")
+    out = tmp_path / "out"
+    args = ["analyze", "paper-1links", "--out", str(out), "--figure-formats", "png"]
+    assert cli.main(args + ([] if shutil.which("pdflatex") else ["--no-pdf"])) == 1  # stages not computed
+    figures = sorted(p.name for p in (out / "figures").iterdir())
+    assert figures == ["material_crank.png"]
+    tex = (out / "report.tex").read_text(encoding="utf-8")
+    assert "{figures/material_crank.png}" in tex and "material_crank.pdf" not in tex
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert page.count('src="data:image/png;base64,') == 1 and "no SVG was written" not in page
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["outputs"]["figures"] == ["figures/material_crank"]
+    if shutil.which("pdflatex"):
+        assert (out / "report.pdf").read_bytes()[:5] == b"%PDF-", summary["outputs"]["pdf_reason"]

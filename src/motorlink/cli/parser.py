@@ -101,6 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quick", action="store_true", help="a lighter run for a first look (fewer angles and points)")
     sp.add_argument("--force", action="store_true",
                     help="replace an earlier motorlink output in --out (default: write into a fresh sibling folder)")
+    sp.add_argument("--figure-formats", metavar="LIST", default=None,
+                    help="figure formats, some of pdf,png,svg (default: all three; report.tex includes the PDFs or "
+                         "else the PNGs, report.html inlines the SVGs or else the PNGs; fewer draw faster)")
 
     sp = add("simulate", "numeric:simulate", "time response and spectrum of the coupler midpoint (cf. Figs. 8-13)",
              "motorlink simulate paper-1links --duration 2 --plot response.png")

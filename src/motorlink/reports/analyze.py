@@ -16,6 +16,7 @@ import json
 import math
 import re
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -63,9 +64,14 @@ __all__ = [
     "ResonanceCaseResult",
     "AnalysisSettings",
     "AnalysisResult",
+    "FIGURE_FORMATS",
     "run_analysis",
     "default_output_dir",
 ]
+
+#: The figure formats written by default: PDF (included by report.tex), PNG (to look at), SVG
+#: (inlined in report.html). ``figure_formats`` of :func:`run_analysis` writes fewer.
+FIGURE_FORMATS = ("pdf", "png", "svg")
 
 #: The stage functions by name (:data:`motorlink.analysis.main_job.job.STAGE_FUNCTIONS`).
 _STAGE_FUNCS = STAGE_FUNCTIONS
@@ -82,6 +88,7 @@ class AnalysisResult:
         (``material`` ... ``time_response``) are read from it.
     out_dir : where the outputs are.   quick : whether the light settings were used.
     figures, tables : written files (figure stems without suffix; CSV paths).
+    figure_formats : the formats each figure was written in (:data:`FIGURE_FORMATS` by default).
     report_tex, report_pdf, report_html : the report (pdf None when not compiled; ``pdf_reason`` says why).
     seconds : the analysis time before the report.   report_seconds : the writing time.
     """
@@ -98,6 +105,7 @@ class AnalysisResult:
     latex_log: str = ""
     seconds: float = 0.0
     report_seconds: float = 0.0
+    figure_formats: tuple[str, ...] = FIGURE_FORMATS
 
     # --- the stage results
     @property
@@ -255,7 +263,7 @@ def _as_figure(obj: Any) -> Any:
 def _save_fig(result: AnalysisResult, name: str, fig: Any) -> Path:
     stem = result.out_dir / "figures" / name
     # pdf: report.tex, svg: inlined in report.html; copied from the figure cache when drawn before
-    _figure_cache.save_cached(_as_figure(fig), stem, formats=("pdf", "png", "svg"))
+    _figure_cache.save_cached(_as_figure(fig), stem, formats=result.figure_formats)
     result.figures[name] = stem
     return stem
 
@@ -331,7 +339,8 @@ _WRITERS = {"material": _write_material, "elements": _write_elements, "modes": _
 # ----------------------------------------------------------------------------- entry points
 def run_analysis(design: Design | str | Path, out_dir: str | Path | None = None, *, quick: bool = False,
                  pdf: bool | None = None, progress: bool | None = None, force: bool = False,
-                 settings: AnalysisSettings | None = None) -> AnalysisResult:
+                 settings: AnalysisSettings | None = None,
+                 figure_formats: Sequence[str] | str | None = None) -> AnalysisResult:
     """Run the whole analysis of ``design`` and write the report, figures, tables and summary.json.
 
     Parameters
@@ -345,6 +354,10 @@ def run_analysis(design: Design | str | Path, out_dir: str | Path | None = None,
         folder is used, and a warning says which; see :mod:`motorlink.reports.output_folder`).
     settings : the :class:`~motorlink.analysis.main_job.AnalysisSettings` (default: the
         quick or the full ones, after ``quick``).
+    figure_formats : the formats of the figures, some of ``pdf``, ``png``, ``svg`` (a sequence
+        or a comma-separated string; default :data:`FIGURE_FORMATS`, all three). report.tex
+        includes the PDFs, or the PNGs when no PDF is written; report.html inlines the SVGs, or
+        the PNGs. Fewer formats draw faster (about 0.3-0.5 s of CPU per figure and format).
 
     Returns
     -------
@@ -356,20 +369,38 @@ def run_analysis(design: Design | str | Path, out_dir: str | Path | None = None,
         raise DesignError(f"pdf = {pdf!r}: must be True, False or None (automatic)")
     if settings is not None and not isinstance(settings, AnalysisSettings):
         raise DesignError(f"settings = {settings!r}: must be an AnalysisSettings (or None)")
+    formats = _figure_formats(figure_formats)
     st = settings if settings is not None else (AnalysisSettings.quick() if quick else AnalysisSettings())
     out = Path(out_dir) if out_dir is not None else default_output_dir(design)
     with OutputFolder(out, force=force, tool="analyze") as folder:  # staged, renamed into place at the end
-        return _run_analysis_in(design, folder, st, quick=st == AnalysisSettings.quick(), pdf=pdf, progress=progress)
+        return _run_analysis_in(design, folder, st, quick=st == AnalysisSettings.quick(), pdf=pdf, progress=progress,
+                                figure_formats=formats)
+
+
+def _figure_formats(value: Sequence[str] | str | None) -> tuple[str, ...]:
+    """The figure formats asked for, in the order of :data:`FIGURE_FORMATS` (checked)."""
+    if value is None:
+        return FIGURE_FORMATS
+    items = value.split(",") if isinstance(value, str) else list(value)
+    asked = {str(v).strip().lower().lstrip(".") for v in items if str(v).strip()}
+    bad = sorted(asked - set(FIGURE_FORMATS))
+    if bad or not asked:
+        raise DesignError(f"figure_formats = {value!r}: {'unknown ' + ', '.join(bad) if bad else 'empty'}; "
+                          f"allowed: one or more of {', '.join(FIGURE_FORMATS)}")
+    if not asked & {"pdf", "png"}:
+        raise DesignError(f"figure_formats = {value!r}: report.tex needs pdf or png figures (LaTeX cannot include SVG)")
+    return tuple(f for f in FIGURE_FORMATS if f in asked)
 
 
 def _run_analysis_in(design: Design, folder: OutputFolder, settings: AnalysisSettings, *, quick: bool,
-                     pdf: bool | None, progress: bool | None) -> AnalysisResult:
+                     pdf: bool | None, progress: bool | None,
+                     figure_formats: tuple[str, ...] = FIGURE_FORMATS) -> AnalysisResult:
     out = folder.staging
     (out / "figures").mkdir(exist_ok=True)
     (out / "tables").mkdir(exist_ok=True)
     bar = Progress(len(STAGES) + 1, enabled=progress)  # every stage on a terminal, with its elapsed time
     job = run_main_job(design, settings, progress=bar)
-    result = AnalysisResult(job=job, out_dir=out, quick=quick, seconds=job.seconds)
+    result = AnalysisResult(job=job, out_dir=out, quick=quick, seconds=job.seconds, figure_formats=figure_formats)
     bar.start("derivation report (LaTeX)")
     t0 = time.perf_counter()
     for name, _ in STAGES:

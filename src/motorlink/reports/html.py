@@ -3,8 +3,8 @@
 :func:`latex_to_html` turns the LaTeX source that :mod:`motorlink.reports.latex` writes into
 HTML with the same sections, in the same order: headings with a table of contents, the
 equations as MathML converted from the same LaTeX strings by ``latex2mathml`` (numbered as
-in the PDF), tables as ``<table>``, and the figures inlined as SVG (``data:`` URIs, so the
-file needs nothing beside it). It reads only the LaTeX subset that ``latex.py`` emits
+in the PDF), tables as ``<table>``, and the figures inlined as SVG, or as PNG where no SVG was
+written (``data:`` URIs, so the file needs nothing beside it). It reads only the LaTeX subset that ``latex.py`` emits
 (sections, paragraphs, ``equation``, ``\\[...\\]``, ``longtable``/``tabular``, ``figure``,
 ``itemize``, the ``\\notcomputed``/``\\notebox`` boxes and the inline text commands); any
 other command is shown as its text and counted in :attr:`HtmlReport.unknown`, never
@@ -311,11 +311,15 @@ class _Converter:
         img = ""
         if m:
             rel = m.group(2)
-            svg = (self.out_dir / rel).with_suffix(".svg") if self.out_dir is not None else None
-            if svg is not None and svg.is_file():
-                data = base64.b64encode(svg.read_bytes()).decode("ascii")
+            # the SVG, or the PNG when the figures were written without SVG
+            found = [(p, mime) for p, mime in (((self.out_dir / rel).with_suffix(".svg"), "svg+xml"),
+                                                ((self.out_dir / rel).with_suffix(".png"), "png"))
+                     if p.is_file()] if self.out_dir is not None else []
+            if found:
+                path, mime = found[0]
+                data = base64.b64encode(path.read_bytes()).decode("ascii")
                 alt = html.escape(re.sub(r"<[^>]+>", "", self.inline(cap))[:200], quote=True)
-                img = f'<img src="data:image/svg+xml;base64,{data}" alt="{alt}">'
+                img = f'<img src="data:image/{mime};base64,{data}" alt="{alt}">'
                 self.figures.append(rel)
             else:
                 self.missing.append(rel)

@@ -16,7 +16,8 @@ __all__ = ["analyze"]
 
 def analyze(args: argparse.Namespace) -> str:
     """``motorlink analyze DESIGN [--out DIR] [--pdf/--no-pdf] [--quick] [--force]``."""
-    result = run_analysis(args.design, args.out, quick=args.quick, pdf=args.pdf, progress=None, force=args.force)
+    result = run_analysis(args.design, args.out, quick=args.quick, pdf=args.pdf, progress=None, force=args.force,
+                          figure_formats=args.figure_formats)
     failed = [s for s in result.stages if not s.ok]
     if failed:  # the report is written either way; the exit status says it is incomplete
         print(result.summary())

@@ -26,8 +26,9 @@ def _figure(result: Any, name: str, caption: str, label: str | None = None, widt
     if stem is None:
         return _notcomputed(f"figure {name} was not drawn")
     rel = Path(stem).relative_to(result.out_dir).as_posix()
+    ext = "pdf" if "pdf" in getattr(result, "figure_formats", ("pdf",)) else "png"  # what was written
     lab = rf"\label{{{label}}}" if label else ""
-    return (f"\\begin{{figure}}[tbp]\n\\centering\n\\includegraphics[width={width},height={height},keepaspectratio]{{{rel}.pdf}}\n"
+    return (f"\\begin{{figure}}[tbp]\n\\centering\n\\includegraphics[width={width},height={height},keepaspectratio]{{{rel}.{ext}}}\n"
             f"\\caption{{{caption}}}{lab}\n\\end{{figure}}\n")
 
 
