@@ -494,6 +494,31 @@ class PaperFrequencyResponse:
         return plot_paper_frequency_response(self, path)
 
 
+#: Eq. (36) coefficients of :func:`_all_mode_coefficients` by design (its value), motor, angle
+#: and modes (least recently used dropped past 4): the cases of a design share them.
+_COEFFICIENTS: "OrderedDict[tuple, Any]" = OrderedDict()
+
+
+def _all_mode_coefficients(design: Any, include_motor: bool | None, angle: float, modes: tuple) -> Any:
+    """``modal_coefficients(system.modal(all modes, angle), modes)`` of the design's system (memo)."""
+    from ..model import build_system
+    from ..model.system import load_any_design
+    from .design_modal import modal_coefficients
+
+    d = load_any_design(design)
+    key = (d, include_motor, float(angle), modes)
+    co = _COEFFICIENTS.get(key)
+    if co is None:
+        system = build_system(d, include_motor=include_motor)
+        co = modal_coefficients(system.modal(system.dofmap.n_independent, angle=angle), modes)
+        _COEFFICIENTS[key] = co
+        while len(_COEFFICIENTS) > 4:
+            _COEFFICIENTS.popitem(last=False)
+    else:
+        _COEFFICIENTS.move_to_end(key)
+    return co
+
+
 #: Eq. (36) problems of :func:`_scaled_force_problem` by the content of their coefficients and
 #: ε-groups (least recently used dropped past 8): every case of a design shares one problem, so
 #: the harmonic-balance discretisations (and their refined checks) are built once per design.
@@ -562,16 +587,13 @@ def paper_frequency_response(
         are required to vanish for a periodic response in Ω1).
     harmonics : HB harmonics of Ω1 (default N + 2).
     """
-    from ..model import build_system
-    from .design_modal import EPSILON_TERMS, PaperCase, design_case, analyze_case, modal_coefficients
+    from .design_modal import EPSILON_TERMS, PaperCase, design_case, analyze_case
     from ..perturbation.resonance import parse_combination
     from ..numeric.continuation import frequency_response
     from ..numeric.options import ContinuationOptions, HarmonicBalanceOptions
 
     terms = tuple(EPSILON_TERMS if epsilon_terms is None else epsilon_terms)
-    system = build_system(design, include_motor=include_motor)
-    ms = system.modal(system.dofmap.n_independent, angle=angle)
-    co = modal_coefficients(ms, modes)
+    co = _all_mode_coefficients(design, include_motor, angle, tuple(modes))
     if isinstance(case, str):
         v = parse_combination(case.replace("≈ 0", "").strip(), max(co.modes))
         case = design_case(case, [v], "user", "super-harmonic")
