@@ -162,12 +162,22 @@ class HarmonicBalanceDiscretization(Discretization):
                 self._init_levels(f, x, force=self.options.linear_solver == "levels")
         st = self.options.stability
         self.variational = st == "variational" or (st == "auto" and self.nx >= 16)
-        # dR/du alone for the Hill matrix (the same expressions as in jac_res, without R and dR/dlam)
-        # and the blocks of unknowns it does not couple (Hill's eigenproblem per block)
-        w, p, aux, Ju = self._hill_sym
-        self._fast_ju = FastFunction(ca.Function("jac_u", [w, p, aux], [Ju]))
-        self._ju_rc = tuple(np.asarray(v) for v in Ju.sparsity().get_triplet())
-        self.hill_blocks = hill_blocks(*self._ju_rc, self.n)
+        self._hill: list = []  # filled on the first Hill matrix (:meth:`_hill_parts`), shared by copies
+
+    def _hill_parts(self):
+        """dR/du alone for the Hill matrix (the same expressions as in jac_res, without R and dR/dlam),
+        its nonzero pattern and the blocks of unknowns it does not couple (Hill's eigenproblem per block)."""
+        if not self._hill:
+            w, p, aux, Ju = self._hill_sym
+            rc = tuple(np.asarray(v) for v in Ju.sparsity().get_triplet())
+            self._hill.append((FastFunction(ca.Function("jac_u", [w, p, aux], [Ju])), rc, hill_blocks(*rc, self.n)))
+        return self._hill[0]
+
+    @property
+    def hill_blocks(self) -> list[np.ndarray]:
+        """Index sets of the unknowns the Hill matrix does not couple to each other (:func:`hill_blocks`)."""
+        self.build()
+        return self._hill_parts()[2]
 
     def variational_collocation(self):
         """The collocation (degree 4, ``stability_intervals`` intervals, default ``max(20, 8 H)``) whose monodromy at the HB
@@ -218,9 +228,10 @@ class HarmonicBalanceDiscretization(Discretization):
     def hill_matrix(self, w) -> np.ndarray:
         """Hill matrix ``-dR/du`` (its eigenvalues are the Floquet exponents modulo i w)."""
         self.build()
-        (Jnz,) = self._fast_ju(w, self.p_base, self.aux(w))
+        fast_ju, (rows, cols), _ = self._hill_parts()
+        (Jnz,) = fast_ju(w, self.p_base, self.aux(w))
         Hm = np.zeros((self.n, self.n))
-        Hm[self._ju_rc[0], self._ju_rc[1]] = -Jnz
+        Hm[rows, cols] = -Jnz
         return Hm
 
     def multipliers(self, w) -> np.ndarray:
