@@ -10,7 +10,8 @@ summary.json; no pdflatex) runs ``N`` times in each of three ways, in the same p
 * cold: the current writer with the figure cache off (``MOTORLINK_FIGURE_CACHE=0``), the
   shared mathtext and the MathML memo emptied before each run: every figure drawn;
 * warm: the current writer with a figure cache (a temporary folder) that the first, untimed,
-  run filled: what a second ``motorlink analyze`` of the same design does.
+  run filled: what a second ``motorlink analyze`` of the same design does;
+* png: as cold, with ``--figure-formats png`` (PNGs only, the reports use them; not compared).
 
 Prints medians (CPU seconds of the process, and wall seconds) of the writer and its parts,
 the ratios previous/cold and previous/warm, and the cold drawing per figure and per format
@@ -129,10 +130,11 @@ def main(argv: list[str] | None = None) -> int:
             os.environ[FC.ENV] = "1" if kind == "warm" else "0"
             S._MATHTEXT.clear()
             H.math_to_mathml.cache_clear()
+        formats = ("png",) if kind == "png" else None
         os.environ["MOTORLINK_CACHE_DIR"] = str(cache_dir)  # only the figures are read from it (the job ran)
         current["record"] = kind == "cold"
         c0, w0 = _clock()
-        A.run_analysis(design, out, quick=True, pdf=False, progress=False, force=True)
+        A.run_analysis(design, out, quick=True, pdf=False, progress=False, force=True, figure_formats=formats)
         c1, w1 = _clock()
         if kind == "previous":
             S.save_figure = saved
@@ -140,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
 
     with matplotlib.rc_context():
         run("warm", -1)  # fills the figure cache (untimed)
-        results: dict[str, list[tuple[float, float, Path]]] = {k: [] for k in ("previous", "cold", "warm")}
+        results: dict[str, list[tuple[float, float, Path]]] = {k: [] for k in ("previous", "cold", "warm", "png")}
         for i in range(args.repeats):
             for kind in results:
                 results[kind].append(run(kind, i))
@@ -168,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{stem:<46}" + "".join(f"{row[c]:8.3f}" for c in cols) + f"{sum(row.values()):8.3f}")
     print(f"{'all figures':<46}" + "".join(f"{sums[c]:8.3f}" for c in cols) + f"{sum(sums.values()):8.3f}")
 
-    problems = _compare(results["previous"][0][2], [r[2] for v in results.values() for r in v])
+    problems = _compare(results["previous"][0][2], [r[2] for k, v in results.items() if k != "png" for r in v])
     print("\noutputs: " + ("every run wrote the previous writer's files" if not problems else "; ".join(problems)))
     return 1 if problems else 0
 

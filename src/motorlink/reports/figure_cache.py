@@ -50,7 +50,7 @@ __all__ = ["CACHE_SUBDIRECTORY", "ENV", "MAX_ENTRIES", "enabled", "cache_folder"
 CACHE_SUBDIRECTORY = "figures"
 #: Environment variable that turns the cache off (``0``, ``off``, ``false``, ``no``).
 ENV = "MOTORLINK_FIGURE_CACHE"
-#: Entries kept (one per figure; a quick main job has 12, about 0.4 MB each).
+#: Entries kept (one per figure; a main job has 12, 0.1-0.35 MB each: at most about 50 MB).
 MAX_ENTRIES = 240
 #: Layout of the entries (changed when the entry format changes).
 _FORMAT = 1
