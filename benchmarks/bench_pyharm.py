@@ -20,7 +20,9 @@ comparison is skipped with a message.  pyHarm's numba kernels are compiled by a 
 first.
 
 Run: ``OPENBLAS_NUM_THREADS=1 PYHARM_PYTHON=/path/to/venv/bin/python python benchmarks/bench_pyharm.py
-[--quick] [--sizes 1,10,24]``.
+[--quick] [--sizes 1,10,24] [--range 0.05,0.4]``.  ``--range`` runs both programs over a segment
+of the curve only (per-point cost at N = 24-100 in bounded time: pyHarm alone takes minutes per N
+on the whole curve at N = 10); its peaks are then those of the segment.
 """
 from __future__ import annotations
 
@@ -45,6 +47,8 @@ SIZES = (1, 10, 24) if QUICK else (1, 10, 24, 50, 100)
 if "--sizes" in sys.argv[:-1]:
     SIZES = tuple(int(v) for v in sys.argv[sys.argv.index("--sizes") + 1].split(","))
 RANGE = (0.05, 2.0)
+if "--range" in sys.argv[:-1]:  # a segment of the curve: per-point cost at large N in bounded time
+    RANGE = tuple(float(v) for v in sys.argv[sys.argv.index("--range") + 1].split(","))
 H = 3
 PYHARM_DS_MAX = 0.05  # pyHarm's largest arc-length step
 REFERENCE = "--reference" in sys.argv
