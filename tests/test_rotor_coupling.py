@@ -105,7 +105,7 @@ def test_time_integration_oscillates_at_the_coupled_frequency(kind):
     x0 = np.zeros(2 * (nq + 1) + 1)
     x0[:nq] = np.linalg.pinv(s.T) @ phi[:, 0] * 1e-6  # the IDEAL-drive mode 1, released
     tg = np.linspace(0.0, 0.12, 1201)
-    X, T = ca.MX.sym("x", x0.size), ca.MX.sym("t")
+    X, T = ca.SX.sym("x", x0.size), ca.SX.sym("t")  # SX: the same equations, cheaper per step
     integ = ca.integrator("I", "cvodes", {"x": X, "t": T, "ode": f(T, X)}, 0.0, tg, {"abstol": 1e-13, "reltol": 1e-9})
     U = np.array(integ(x0=x0)["xf"]).T[:, :nq] @ s.T.T
     y = U[:, s.dofmap.index("U12")]
