@@ -83,7 +83,7 @@ def test_code_in_an_entry_is_never_run(duffing_solvability, cache_dir, tmp_path)
     (path,) = _entries(cache_dir)
     doc = json.loads(path.read_text(encoding="utf-8"))
     marker = tmp_path / "ran"
-    doc["payload"]["raw"] = f"__import__('pathlib').Path({str(marker)!r}).touch()"
+    doc["payload"]["amplitude_relation"]["raw"] = f"__import__('pathlib').Path({str(marker)!r}).touch()"
     store.store_entry(doc["key"], doc["payload"], path.parent)  # a valid checksum over forged text
     with pytest.warns(RuntimeWarning, match="could not be read"):
         again = amplitude_relation(duffing_solvability)

@@ -15,14 +15,13 @@ that does not read back is warned about and derived again. ``cache=False`` deriv
 from __future__ import annotations
 
 import hashlib
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 import sympy as sp
 
-from ..expression_parser import ExpressionError, read_srepr
 from ..perturbation import derivation_cache as _dc
 from ..symbolic import cache as _store
 
@@ -79,26 +78,10 @@ def _key(sol: SolvabilityResult) -> str:
         "gamma": [sp.srepr(x) for x in sol.gamma], "autonomous": bool(sol.autonomous)})
 
 
-def _encode(rel: AmplitudeRelation | None) -> dict[str, Any]:
-    if rel is None:
-        return {"none": True}
-    text = {k: None if v is None else sp.srepr(v) for k, v in (("raw", rel.raw), ("lhs", rel.lhs), ("rhs", rel.rhs))}
-    return {"none": False, **text, "has_sigma": bool(rel.has_sigma)}
-
-
-def _decode(payload: dict[str, Any], where: str) -> AmplitudeRelation | None:
-    if not isinstance(payload, dict) or set(payload) - {"none", "raw", "lhs", "rhs", "has_sigma"}:
-        raise ValueError("the entry's fields are not those of an amplitude relation")
-    if payload["none"] is True:
-        return None
-
-    def read(name: str) -> Any:
-        v = payload[name]
-        return None if v is None else read_srepr(v, key=f"{where} {name}")
-
-    if not isinstance(payload["has_sigma"], bool) or payload["raw"] is None:
-        raise ValueError("the entry's has_sigma or raw field is malformed")
-    return AmplitudeRelation(read("raw"), read("lhs"), read("rhs"), payload["has_sigma"])
+#: Stored fields of :class:`AmplitudeRelation` (codecs of :mod:`~motorlink.perturbation.derivation_cache`);
+#: a case without a relation is stored with ``raw`` None.
+FIELDS: dict[str, str] = {"raw": "optexpr", "lhs": "optexpr", "rhs": "optexpr", "has_sigma": "bool"}
+_NONE = SimpleNamespace(raw=None, lhs=None, rhs=None, has_sigma=False)
 
 
 def amplitude_relation(sol: SolvabilityResult, *, cache: bool = True) -> AmplitudeRelation | None:
@@ -108,22 +91,11 @@ def amplitude_relation(sol: SolvabilityResult, *, cache: bool = True) -> Amplitu
     if not cache:
         return _derive(sol)
     key = _key(sol)
-    folder = _dc.derivation_directory()
-    payload = _store.load_entry(key, folder)
-    if payload is not None:
-        try:
-            return _decode(payload, f"amplitude-relation cache entry {key[:12]}")
-        except (ExpressionError, ValueError, TypeError, KeyError) as exc:
-            warnings.warn(f"motorlink amplitude-relation cache entry {_store.entry_path(key, folder)} could not be "
-                          f"read ({exc}); deriving it again", RuntimeWarning, stacklevel=2)
+    stored = _dc.load_fields(key, FIELDS, "amplitude_relation")
+    if stored is not None:
+        return None if stored["raw"] is None else AmplitudeRelation(**stored)
     rel = _derive(sol)
-    text = _encode(rel)
-    try:
-        same = _encode(_decode(text, "check")) == text
-    except (ExpressionError, ValueError, TypeError, KeyError, RecursionError):
-        same = False
-    if same:  # only what reads back to the same expressions is kept
-        _store.store_entry(key, text, folder)
+    _dc.store_fields(key, _NONE if rel is None else rel, FIELDS, "amplitude_relation")
     return rel
 
 

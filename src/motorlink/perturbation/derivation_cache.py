@@ -59,6 +59,8 @@ __all__ = [
     "solvability_key",
     "response_key",
     "load_solvability",
+    "load_fields",
+    "store_fields",
     "store_solvability",
     "load_response",
     "store_response",
@@ -204,6 +206,7 @@ def _typed(kind: type | tuple, what: str) -> Callable[[Any, str], Any]:
 
 _CODECS: dict[str, tuple[Callable[[Any], Any], Callable[[Any, str], Any]]] = {
     "expr": (sp.srepr, _read),
+    "optexpr": (lambda v: None if v is None else sp.srepr(v), lambda v, w: None if v is None else _read(v, w)),
     "exprs": (lambda v: [sp.srepr(e) for e in v], lambda v, w: tuple(_read(e, w) for e in _list(v, w))),
     "map": (lambda v: [[sp.srepr(k), sp.srepr(e)] for k, e in v.items()], lambda v, w: dict(_pairs(v, w))),
     "pairs": (lambda v: [[sp.srepr(k), sp.srepr(e)] for k, e in v], lambda v, w: tuple(_pairs(v, w))),
@@ -341,6 +344,36 @@ def store_response(key: str, rel: Any) -> Path | None:
         return None
     path = _store.store_entry(key, payload, derivation_directory())
     _STATS.add("response store", time.perf_counter() - start)
+    return path
+
+
+def load_fields(key: str, table: dict[str, str], what: str) -> dict[str, Any] | None:
+    """The fields ``table`` (name -> codec kind) stored under ``key`` as part ``what``, decoded
+    through :func:`read_srepr`; None if absent or refused (warned). For a result of another module
+    (e.g. :func:`motorlink.analysis.amplitude_relation.amplitude_relation`) kept in this cache."""
+    start = time.perf_counter()
+    payload = _load(key, what)
+    if payload is None:
+        return None
+    try:
+        values = _decode(_list_or_dict(payload, what), table, what)
+    except READ_ERRORS as exc:
+        _reject(key, what, exc)
+        return None
+    _STATS.add(f"{what} hit", time.perf_counter() - start)
+    return values
+
+
+def store_fields(key: str, obj: Any, table: dict[str, str], what: str) -> Path | None:
+    """Store the attributes ``table`` of ``obj`` under ``key`` as part ``what`` if they read back
+    to the same text (else nothing); the counterpart of :func:`load_fields`."""
+    start = time.perf_counter()
+    payload = {what: _encode(obj, table)}
+    if not _reads_back(payload, {what: table}):
+        _STATS.add(f"{what} not storable", time.perf_counter() - start)
+        return None
+    path = _store.store_entry(key, payload, derivation_directory())
+    _STATS.add(f"{what} store", time.perf_counter() - start)
     return path
 
 
