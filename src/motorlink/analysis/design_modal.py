@@ -536,6 +536,7 @@ def paper_resonance_analysis(
     max_check_cases: int = 3,
     epsilon_terms: Sequence[str] = EPSILON_TERMS,
     span: float = 0.08,
+    system: Any = None,
 ) -> PaperResonanceAnalysis:
     """The paper's Section 4 analysis with the design's own Eq. (36) coefficients.
 
@@ -552,6 +553,9 @@ def paper_resonance_analysis(
     check_angles : crank angles over the cycle for the check.
     epsilon_terms : ε-groups of Eq. (36) kept (:data:`EPSILON_TERMS`).
     span : half-width of the response curves as a fraction of ω_j.
+    system : the :class:`~motorlink.model.system.MotorLinkageSystem` of ``design`` when the caller
+        already built it (the main job's modes stage); built here otherwise. It must be the
+        system ``design`` asks for (``include_motor``).
 
     Returns
     -------
@@ -567,7 +571,11 @@ def paper_resonance_analysis(
     if not (0 < span < 0.5):
         raise DesignError(f"span = {span!r}: must lie in (0, 0.5)")
     terms = _check_terms(epsilon_terms)
-    system = build_system(design, include_motor=include_motor)
+    if system is None:
+        system = build_system(design, include_motor=include_motor)
+    elif include_motor is not None and bool(system.include_motor) != bool(include_motor):
+        raise DesignError(f"system.include_motor = {system.include_motor!r} but include_motor = {include_motor!r}: "
+                          "pass the system built with the motor option asked for, or no system")
     d = system.design
     n_all = system.dofmap.n_independent
     ms = system.modal(n_all, angle=angle)

@@ -37,7 +37,7 @@ if TYPE_CHECKING:
     from ...design.specs import Design
     from ...model.modal import ModalSystem
     from ..design_modal import CaseAnalysis, ModalCoefficients, PaperResonanceAnalysis
-    from .modes import ModalStage
+    from .modes import ModalStage, ModesStage
     from .resonance import ResonanceStage
     from .settings import AnalysisSettings
 
@@ -77,8 +77,9 @@ class MmsStage:
 
 
 def mms_stage(design: Design, settings: AnalysisSettings, modal: ModalStage,
-              resonance: ResonanceStage | None) -> MmsStage:
-    """The solvability conditions of the main cases of ``design`` (paper's and the check's)."""
+              resonance: ResonanceStage | None, modes: ModesStage | None = None) -> MmsStage:
+    """The solvability conditions of the main cases of ``design`` (paper's and the check's);
+    the design analysis reuses the system the modes stage built (``modes``) instead of building it again."""
     ms = modal.modal
     report = resonance.report if resonance is not None else None
     paper_cases = tuple(design.paper.cases) if design.paper is not None else ()
@@ -86,9 +87,13 @@ def mms_stage(design: Design, settings: AnalysisSettings, modal: ModalStage,
     done = sum(1 for c in cases if c.solvability is not None)
     analysis, source = None, ""
     try:
+        system = None
+        if modes is not None:
+            system = modes.systems["with_motor" if design.options.include_motor else "without_motor"]
         analysis = paper_resonance_analysis(design, modes=tuple(range(1, ms.count + 1)),
                                             check_angles=max(2, int(round(360 / settings.angle_step_deg))),
-                                            max_check_cases=settings.extra_cases, kmax=design.options.fourier_terms)
+                                            max_check_cases=settings.extra_cases, kmax=design.options.fourier_terms,
+                                            system=system)
         source = "numbers: motorlink.analysis.design_modal"
     except STAGE_ERRORS as exc:
         source = f"analysis.design_modal failed ({_reason(exc)})"
