@@ -7,7 +7,8 @@ run <= 30 s, single-threaded.
 The job runs as a user runs it, one process per run (``--no-pdf``, so the LaTeX build is left
 out), and each stage's time is read from the run's ``summary.json`` (``timings_s``); "report" is
 the rest of ``timings_s["total"]`` (HTML and LaTeX source), "start-up" the wall time outside it
-(imports, CLI, moving the output folder into place).
+(imports, CLI, moving the output folder into place). The runs write and read Python's bytecode
+cache as an installed package does (``PYTHONDONTWRITEBYTECODE`` is removed from their environment).
 The previous method is motorlink itself at the git revision ``--baseline`` (default: the last
 commit before the speed-ups of issue 15, :data:`BASELINE`), unpacked with ``git archive`` into a
 temporary folder and run the same way IN THE SAME RUN, so the ratios compare like with like on
@@ -53,6 +54,10 @@ def _source_tree(rev: str, where: Path) -> Path:
 def _run(src: Path | None, quick: bool, out: Path) -> tuple[float, dict]:
     """One ``motorlink analyze`` in a fresh process; (wall seconds, summary.json)."""
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MPLBACKEND="Agg")
+    # as an installed package runs: Python's bytecode cache is written by the warm-up run and read
+    # afterwards (an environment that sets PYTHONDONTWRITEBYTECODE, as this machine's does, would
+    # otherwise compile motorlink's ~130 modules from source in every run: 1-3 s of start-up)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if src is not None:
         env["PYTHONPATH"] = str(src)
     cmd = [sys.executable, "-c", _LAUNCH, "analyze", "paper-1links", "--no-pdf", "--out", str(out)]
