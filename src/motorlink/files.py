@@ -4,7 +4,8 @@
 content to a temporary file renamed into place (``save_design``, ``init``, ``calibrate
 --out``, ``mms --latex``); :func:`check_new_file` refuses a bad target before any work.
 A bottom-layer utility: ``design`` uses it to save designs, ``reports.output_folder``
-(whole output folders) and the CLI build on it.
+(whole output folders) and the CLI build on it. :func:`cache_directory` is where every disk
+cache of motorlink lives.
 """
 from __future__ import annotations
 
@@ -15,7 +16,20 @@ from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["check_new_file", "current_umask", "os_reason", "write_new_file"]
+__all__ = ["cache_directory", "check_new_file", "current_umask", "os_reason", "write_new_file"]
+
+
+def cache_directory() -> Path:
+    """motorlink's cache directory (not created): ``$MOTORLINK_CACHE_DIR`` >
+    ``$XDG_CACHE_HOME/motorlink`` > ``~/.cache/motorlink`` (the symbolic, multiple-scales, figure
+    and unit caches all live under it)."""
+    explicit = os.environ.get("MOTORLINK_CACHE_DIR")
+    if explicit:
+        return Path(explicit).expanduser()
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    if xdg:
+        return Path(xdg).expanduser() / "motorlink"
+    return Path.home() / ".cache" / "motorlink"
 
 
 def os_reason(exc: OSError) -> str:

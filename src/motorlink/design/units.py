@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from ..errors import UnitError
+from . import unit_memo
 
 __all__ = [
     "DIMENSIONS",
@@ -249,7 +250,20 @@ class _Refusal(str):
 
 @lru_cache(maxsize=4096)
 def _text_to_si(value: str, dimension: str) -> "float | _Refusal":
-    """:func:`to_si` of a string (cached: pint takes milliseconds per string, a design has ~50)."""
+    """:func:`to_si` of a string (cached: pint takes milliseconds per string, a design has ~50;
+    a conversion that succeeded is also kept on disk by :mod:`.unit_memo`, so that a later
+    process reading the same strings does not import pint)."""
+    remembered = unit_memo.lookup(value, dimension)
+    if remembered is not None:
+        return remembered
+    result = _convert_text(value, dimension)
+    if not isinstance(result, _Refusal):
+        unit_memo.remember(value, dimension, result)
+    return result
+
+
+def _convert_text(value: str, dimension: str) -> "float | _Refusal":
+    """The conversion of :func:`_text_to_si` by pint (bounds checked first)."""
     dim = DIMENSIONS[dimension]
     text = value.strip()
     if not text:

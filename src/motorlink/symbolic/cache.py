@@ -25,21 +25,11 @@ import casadi
 import sympy
 
 from .. import __version__
+from ..files import cache_directory
 
 __all__ = ["cache_directory", "cache_key", "entry_path", "load_entry", "store_entry", "source_hash"]
 
 _FORMAT = 1
-
-
-def cache_directory() -> Path:
-    """The cache directory (not created): ``$MOTORLINK_CACHE_DIR`` > ``$XDG_CACHE_HOME/motorlink`` > ``~/.cache/motorlink``."""
-    explicit = os.environ.get("MOTORLINK_CACHE_DIR")
-    if explicit:
-        return Path(explicit).expanduser()
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    if xdg:
-        return Path(xdg).expanduser() / "motorlink"
-    return Path.home() / ".cache" / "motorlink"
 
 
 def source_hash() -> str:
