@@ -108,6 +108,10 @@ def _math_figure():
     t = np.linspace(1.0, 100.0, 300)
     for i, ax in enumerate(axes):
         ax.loglog(t, t ** (i + 1), label=rf"$\eta_{{{i + 1}}}$")  # log ticks: $\mathdefault{10^{2}}$
+        # the minor log ticks (2-9 per decade) carry no label over 2+ decades, so no mathtext: they
+        # were about 60 % of every drawing here (tick layout) and the same 20 mathtext strings are
+        # parsed without them
+        ax.minorticks_off()
         ax.set_xlabel(r"detuning $\sigma/2\pi$ [Hz]   ($10\Omega_{1}-\omega_{1} = \varepsilon\sigma$)")
         ax.set_title(rf"case {i}: $k\Omega_1 \approx \omega_{i + 1}$")
         ax.legend(loc="best")
