@@ -5,6 +5,10 @@ the paths they replace (issue 15, goal 5).
   coupled_split_form`) is the same system of equations as the direct form, checked on the
   right-hand side itself, and its integration agrees with a tight CVODES reference of the
   direct form on a short record.
+* Its factored form ẏ = A y + B r(t, C y) (everything linear and constant in A) is the same
+  right-hand side, and the exponential integrator of it (``method="exponential"``) agrees with a
+  tight CVODES reference on one crank period at least as well as CVODES at its default tolerances
+  does, or within 1e-8 of the record's size.
 * Hill's multipliers per uncoupled block equal those of the whole Hill matrix; a
   discretisation reused for other parameter values (the harmonic-balance cases of a design)
   gives the branch of a fresh one.
@@ -68,6 +72,52 @@ def test_split_form_against_a_tight_reference():
     for other in (ref, old):
         assert np.abs(new.response - other.response).max() <= 1e-9 * np.abs(other.response).max()
         assert np.abs(new.rotor_angle - other.rotor_angle).max() <= 1e-9 * np.abs(other.rotor_angle).max()
+
+
+@pytest.mark.parametrize("mean", [False, True])
+def test_split_form_semilinear_parts_are_its_right_hand_side(system, mean):
+    """A y + B r(t, C y) equals the split form's ``ode`` at random states and times (1e-13 of its
+    size; measured 7e-17), with and without the mean load; C reads only the motor DOFs of ζ."""
+    sf = dr._split_form(system, 0.0, mean)
+    n1 = sf.psi.shape[0]
+    assert sf.linear.shape == (2 * n1 + 1, 2 * n1 + 1)
+    assert not np.any(sf.remainder_in[:, n1:])
+    rng = np.random.default_rng(2)
+    for t in (0.0, 0.013, 0.21):
+        y = np.concatenate([rng.normal(size=n1) * 1e-4, rng.normal(size=n1) * 1e-2, [rng.normal()]])
+        ref = np.asarray(sf.ode(t, y)).ravel()
+        got = sf.linear @ y + sf.remainder_out @ np.asarray(sf.remainder(t, sf.remainder_in @ y)).ravel()
+        assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()
+
+
+def test_exponential_method_against_a_tight_reference():
+    """One crank period at the main job's 1000 samples per period: ``method="exponential"`` (one
+    step per sample, h = 0.21 ms, against ~0.85 µs of BDF) and CVODES at its defaults (rtol 1e-8,
+    atol 1e-12) against CVODES at rtol 1e-11, atol 1e-15. The exponential record of the coupler
+    midpoint w and the rotor angle δ is within max(the default's error, 1e-8 of the record's
+    size) (measured: w 1.3e-11 against the default's 1.1e-10, δ 3.5e-11 against 1.5e-11); its
+    step-doubling estimate is reported, within the tolerance and within x10 of the error of w."""
+    T = 2 * math.pi / 30.159289474462014
+    kw = dict(duration=T, sample_rate=1000 / T)
+    ref = dr.simulate_design("paper-1links", rtol=1e-11, atol=1e-15, **kw)
+    old = dr.simulate_design("paper-1links", **kw)
+    new = dr.simulate_design("paper-1links", method="exponential", **kw)
+    assert new.method == "exponential" and new.stats["formulation"] == "split"
+    assert new.stats["error_estimate"] <= 1.0 and new.stats["eigenbasis"]
+    for get in (lambda r: r.response, lambda r: r.rotor_angle):
+        size = np.abs(get(ref)).max()
+        err_old = np.abs(get(old) - get(ref)).max()
+        err_new = np.abs(get(new) - get(ref)).max()
+        assert err_new <= max(err_old, 1e-8 * size)
+    err_w = np.abs(new.response - ref.response).max() / np.abs(ref.response).max()
+    assert 0.1 <= new.stats["response_error_estimate"] / err_w <= 10
+
+
+def test_exponential_method_input_is_validated():
+    with pytest.raises(dr.DesignError, match="method = 'exponential' integrates the split form"):
+        dr.simulate_design("paper-1links", duration=0.01, method="exponential", formulation="direct")
+    with pytest.raises(dr.DesignError, match="method = 'exponential' integrates the split form"):
+        dr.simulate_design("paper-1links", duration=0.01, method="exponential", model="modal")
 
 
 def test_split_formulation_input_is_validated():

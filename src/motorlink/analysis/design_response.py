@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import ConvergenceError, DesignError
 from ..limits import check_simulation
 from ..model.coupled_motion import coupled_damping, coupled_split_form
+from ..model.exponential_integrator import exponential_rk4
 from .design_spectrum import DesignSpectrum, SpectrumPeak, amplitude_spectrum, label_frequency
 
 __all__ = [
@@ -43,11 +44,14 @@ __all__ = [
     "paper_frequency_response",
 ]
 
-METHODS = ("cvodes", "scipy")
+METHODS = ("cvodes", "scipy", "exponential")
 FORMULATIONS = ("auto", "split", "direct")
 #: CVODES options of the split form: BDF as for the direct form, with a sparse LU of its sparse
 #: Newton matrix (the default dense QR factorises 49 x 49 at every setup).
 SPLIT_CVODES = {"linear_solver": "csparse"}
+#: The exponential scheme's first try: steps per output sample (its step halves while the error
+#: estimate fails; paper-1links at 1000 samples per crank period passes with 1, at ~1e-3 of rtol).
+EXPONENTIAL_STEPS = 1
 MATRICES = ("frozen", "configuration")
 MODELS = ("full", "modal")
 
@@ -250,6 +254,14 @@ def _integrate(f: Any, nx: int, tgrid: np.ndarray, method: str, rtol: float, ato
     return sol.y.T, {"steps": int(sol.nfev)}
 
 
+def _transverse(system: Any, angle: float, W1: float, tgrid: np.ndarray, U: np.ndarray, ix: int, iy: int,
+                link: str) -> np.ndarray:
+    """The displacement of DOFs (ix, iy) transverse to ``link`` at the crank angle angle + Ω1 t."""
+    t3, t4 = system.fourbar.angles(angle + W1 * tgrid)
+    psi = t3 if link == "coupler" else t4 + math.pi
+    return -np.sin(psi) * U[:, ix] + np.cos(psi) * U[:, iy]
+
+
 def _split_form(system: Any, angle: float, include_mean_force: bool) -> Any:
     """The frozen coupled Eq. (34) of ``system`` at ``angle`` in the split modal form."""
     op = system.coupled(angle)
@@ -290,7 +302,13 @@ def simulate_design(
         alone, as in the paper's Figs. 8-9).
     matrices : ``"frozen"`` (M, K at ``angle``, Eq. 34 as printed; force as the Fourier
         series Eq. 31-32) or ``"configuration"`` (M(θ2), K(θ2), U_ω, U_ε at θ2 = angle + Ω1t).
-    method : ``"cvodes"`` (CasADi) or ``"scipy"`` (solve_ivp BDF, the cross-check).
+    method : ``"cvodes"`` (CasADi), ``"scipy"`` (solve_ivp BDF, the cross-check) or
+        ``"exponential"``: the split form (``formulation`` "auto" or "split"; full model, frozen
+        matrices, the motor, no air-gap path) by the exponential Runge-Kutta scheme of order 4 of
+        :func:`~motorlink.model.exponential_integrator.exponential_rk4`, its linear constant part
+        integrated exactly; its step is halved until the step-doubling error estimate of the state
+        meets rtol, atol (``stats``: ``error_estimate``, ``response_error_estimate`` the estimated
+        error of ``response`` relative to its largest value, ``steps``, ``h``).
     node : ``"coupler_mid"`` (U11, U12) or ``"rocker_mid"``.
     model : ``"full"`` (24-DOF Eq. 34) or ``"modal"`` (Eq. 36 with ``modes``, frozen only).
     modes : 1-based modes of the modal model (default the 5 lowest).
@@ -326,9 +344,13 @@ def simulate_design(
     if formulation not in FORMULATIONS:
         probs.append(f"formulation = {formulation!r}: must be one of {FORMULATIONS}")
     elif formulation == "split" and not (model == "full" and matrices == "frozen" and include_motor
-                                         and method == "cvodes"):
+                                         and method in ("cvodes", "exponential")):
         probs.append("formulation = 'split' applies to model = 'full', matrices = 'frozen', include_motor = True "
-                     "and method = 'cvodes'")
+                     "and method = 'cvodes' or 'exponential'")
+    if method == "exponential" and not (model == "full" and matrices == "frozen" and include_motor
+                                        and formulation in ("auto", "split")):
+        probs.append("method = 'exponential' integrates the split form: it needs model = 'full', matrices = 'frozen', "
+                     "include_motor = True and formulation = 'auto' or 'split'")
     if include_mean_force and matrices != "frozen":
         probs.append("include_mean_force applies to matrices = 'frozen' (the configuration force contains the mean)")
     if not (isinstance(sample_rate, (int, float)) and 10 <= sample_rate <= 1e5):
@@ -364,18 +386,30 @@ def simulate_design(
                                                                or np.any(call.K0eps[2][fx] != 0)))
                          or (call.has_omega0_forcing and np.any(call.magnetic_F0D != 0)))
     rotor_angle = None
+    wc = None
     if model == "full" and system.include_motor:
         # the rotor angle is a state: θ = angle + Ω1 t + δ (model/coupled_motion.py)
         nq = system.T.shape[1]
-        split = (formulation != "direct" and matrices == "frozen" and method == "cvodes"
+        split = (formulation != "direct" and matrices == "frozen" and method in ("cvodes", "exponential")
                  and system._air_gap() is None)
+        if method == "exponential" and not split:
+            raise DesignError("method = 'exponential': the design has the air-gap path (eccentricity or unbalance), "
+                              "which the split form does not hold; use method = 'cvodes'")
         if formulation == "split" and not split:
             raise DesignError("formulation = 'split': the design has the air-gap path (eccentricity or unbalance), "
                               "which the split form does not hold; use formulation = 'direct'")
         if split:
             sf = _split_form(system, angle, include_mean_force)
-            Y, stats = _integrate(lambda t, y: sf.ode(t, y), 2 * (nq + 1) + 1, tgrid, method, rtol, atol,
-                                  x0=sf.initial_state(float(tgrid[0])), cvodes=SPLIT_CVODES)
+            y0 = sf.initial_state(float(tgrid[0]))
+            if method == "exponential":
+                res = exponential_rk4(sf.linear, sf.remainder, tgrid, y0, B=sf.remainder_out, C=sf.remainder_in,
+                                      rtol=rtol, atol=atol, steps_per_sample=EXPONENTIAL_STEPS)
+                Y, stats = res.y, dict(res.stats)
+                Xc = sf.state(res.coarse_t, res.coarse)
+                wc = (res, _transverse(system, angle, W1, res.coarse_t, Xc[:, :nq] @ system.T.T, ix, iy, link))
+            else:
+                Y, stats = _integrate(lambda t, y: sf.ode(t, y), 2 * (nq + 1) + 1, tgrid, method, rtol, atol,
+                                      x0=y0, cvodes=SPLIT_CVODES)
             X = sf.state(tgrid, Y)
         else:
             eq = system.coupled_equations(matrices, angle=angle, include_mean_force=include_mean_force)
@@ -414,10 +448,9 @@ def simulate_design(
         U = X[:, :r] @ phi.T
         if ms.rotor_participation is not None:
             rotor_angle = X[:, :r] @ ms.rotor_participation[np.array(mods) - 1]
-    th = angle + W1 * tgrid
-    t3, t4 = system.fourbar.angles(th)
-    psi = t3 if link == "coupler" else t4 + math.pi
-    w = -np.sin(psi) * U[:, ix] + np.cos(psi) * U[:, iy]
+    w = _transverse(system, angle, W1, tgrid, U, ix, iy, link)
+    if wc is not None:
+        stats["response_error_estimate"] = wc[0].estimated_error(w, wc[1]) / max(float(np.abs(w).max()), 1e-300)
     if not np.all(np.isfinite(w)):
         raise ConvergenceError("the time response has non-finite values", reason="non-finite state",
                                hint="check the design (negative stiffness?) or use tighter tolerances")

@@ -209,12 +209,23 @@ class CoupledSplitForm:
     psi : (n_q + 1, n_q + 1) Ψ, columns the mass-normalised coupled modes, the last the rigid rotation.
     frequencies : (K,) the load's frequencies kΩ1 [rad/s].
     eta_p : (n_q + 1, K) complex: η_p(t) = Re Σ_k eta_p[:, k] e^{i kΩ1 t}.
+    linear, remainder, remainder_in, remainder_out : the same ``ode`` as ẏ = A y + B r(t, C y)
+        with A = ``linear`` everything linear and constant (−W², −D, the mean magnetic stiffness
+        TPᵀK1[0]TP, the Kloss lag on pd·ζ̇), B = ``remainder_out``, C = ``remainder_in`` (C y = TP ζ,
+        the motor DOFs' part of ζ) and ``remainder`` the SX Function (t, v) -> r of what is left:
+        the Ω0-modulated magnetic stiffness, the quadratic torque T_m, K1[0] and the Kloss torque
+        acting on the forced response η_p(t), and the mean load (for
+        :func:`motorlink.model.exponential_integrator.exponential_rk4`).
     """
 
     ode: Any
     psi: np.ndarray
     frequencies: np.ndarray
     eta_p: np.ndarray
+    linear: np.ndarray | None = None
+    remainder: Any = None
+    remainder_in: np.ndarray | None = None
+    remainder_out: np.ndarray | None = None
 
     def particular(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """η_p(t) and η̇_p(t), each (nt, n_q + 1)."""
@@ -309,7 +320,71 @@ def coupled_split_form(
         acc = acc + _dm(Psi.T @ np.append(T.T @ force.mean, float(rotor_torque.mean[0])))
     dTd = (-c_e * dl_rate - Td) / tau if tau > 0 else Td * 0.0
     ode = ca.Function("eq34_coupled_split", [ts, y], [ca.vertcat(dz, acc, dTd)], ["t", "y"], ["ydot"])
-    return CoupledSplitForm(ode, Psi, om, eta_p)
+    A, B, C, rem = _split_semilinear(coupling, S, TP, pd_, w2, D, eta_p, om, c_e, tau,
+                                     Psi.T @ np.append(T.T @ force.mean, float(rotor_torque.mean[0]))
+                                     if include_mean_force else None)
+    return CoupledSplitForm(ode, Psi, om, eta_p, A, rem, C, B)
+
+
+def _split_semilinear(coupling: RotorCoupling, S: np.ndarray, TP: np.ndarray, pd_: np.ndarray, w2: np.ndarray,
+                      D: np.ndarray, eta_p: np.ndarray, om: np.ndarray, c_e: float, tau: float,
+                      mean: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, ca.Function]:
+    """The split form's ẏ = A y + B r(t, C y) (:class:`CoupledSplitForm`): the same equations
+    as its ``ode``, with every linear constant term in A.
+
+    Columns of B: TPᵀ (the forces on the motor DOFs), pd (the torques T_m and, for τ = 0, the
+    Kloss torque of the forced rotation rate), the T_d row (τ > 0: the Kloss lag driven by the
+    forced rate), the mean load (with ``mean``, its r entry 1).
+    """
+    n1 = w2.size
+    ns = S.size
+    has_td = tau > 0
+    n = 2 * n1 + 1
+    A = np.zeros((n, n))
+    A[:n1, n1:2 * n1] = np.eye(n1)
+    A[n1:2 * n1, :n1] = -np.diag(w2)
+    A[n1:2 * n1, n1:2 * n1] = -D
+    if ns:
+        A[n1:2 * n1, :n1] -= TP.T @ np.asarray(coupling.K1[0], float)[np.ix_(S, S)] @ TP
+    if has_td:
+        A[n1:2 * n1, 2 * n1] = pd_
+        A[2 * n1, n1:2 * n1] = -c_e / tau * pd_
+        A[2 * n1, 2 * n1] = -1.0 / tau
+    else:  # T_d = 0 stays; the torque −c_e δ̇ acts at once
+        A[n1:2 * n1, n1:2 * n1] -= c_e * np.outer(pd_, pd_)
+    cols = [np.vstack([np.zeros((n1, ns)), -TP.T, np.zeros((1, ns))]) if ns else np.zeros((n, 0)),
+            np.concatenate([np.zeros(n1), pd_, [0.0]])[:, None]]
+    if has_td:
+        cols.append(np.eye(n)[:, [2 * n1]])
+    if mean is not None:
+        cols.append(np.concatenate([np.zeros(n1), mean, [0.0]])[:, None])
+    B = np.hstack(cols)
+    C = np.hstack([TP, np.zeros((ns, n1 + 1))]) if ns else np.zeros((0, n))
+    t = ca.SX.sym("t")
+    v = ca.SX.sym("v", ns)
+    arg = ca.DM(om) * t
+    ck, sk = ca.cos(arg), ca.sin(arg)
+    rate_p = ca.dot(_dm((pd_ @ (eta_p * (1j * om)[None, :])).real), ck) \
+        - ca.dot(_dm((pd_ @ (eta_p * (1j * om)[None, :])).imag), sk)
+    out = []
+    torque = 0.0
+    if ns:
+        Up = _dm((TP @ eta_p).real) @ ck - _dm((TP @ eta_p).imag) @ sk
+        U_S = Up + v
+        w0 = coupling.magnetic_frequency * t
+        sub = lambda A_: _dm(np.asarray(A_)[np.ix_(S, S)])  # noqa: E731
+        out.append(sub(coupling.K1[0]) @ Up + (sub(coupling.K1[1]) * ca.cos(w0) + sub(coupling.K1[2]) * ca.sin(w0)) @ U_S)
+        quad = lambda A_: ca.dot(U_S, sub(A_) @ U_S)  # noqa: E731
+        torque = coupling.J0 * (quad(coupling.K_eps[0]) + quad(coupling.K_eps[1]) * ca.cos(w0)
+                                + quad(coupling.K_eps[2]) * ca.sin(w0))
+    if has_td:
+        out += [torque, -c_e / tau * rate_p]
+    else:
+        out.append(torque - c_e * rate_p)
+    if mean is not None:
+        out.append(ca.SX(1.0))
+    r = ca.Function("eq34_split_remainder", [t, v], [ca.vertcat(*out)], ["t", "v"], ["r"])
+    return A, B, C, r
 
 
 def _dm(A: np.ndarray) -> ca.DM:

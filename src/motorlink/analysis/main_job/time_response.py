@@ -2,7 +2,11 @@
 
 Eq. (34) with the matrices frozen at crank angle 0, the self-excitation force as its Fourier
 series (Eq. 32), the nonlinear rotor coupling (Eq. 28) and the magnetic stiffness (Eq. 33),
-integrated from rest by CVODES (:func:`motorlink.analysis.design_response.simulate_design`);
+integrated from rest (:func:`motorlink.analysis.design_response.simulate_design`) in the split
+modal form by the exponential Runge-Kutta scheme of order 4 (``method="exponential"``: the
+linear constant part exact, the step one output interval while the step-doubling error
+estimate meets rtol 1e-8; 10-20x cheaper than CVODES BDF there and closer to a tight reference,
+docs/validation.md);
 the transverse deflection of the coupler midpoint and its spectrum over the second half of the
 record (the start-up transient decays with the modal damping), the analogue of the paper's
 Figs. 8-13. Hands a :class:`TimeResponseStage` on.
@@ -27,7 +31,10 @@ if TYPE_CHECKING:
 __all__ = ["TimeResponseStage", "time_response_stage"]
 
 #: Where the record comes from (stated in the report).
-SOURCE = "analysis.design_response.simulate_design (CVODES, full Eq. 34, frozen matrices)"
+SOURCE = ("analysis.design_response.simulate_design (exponential Runge-Kutta order 4, full Eq. 34 in the split "
+          "modal form, frozen matrices)")
+#: How the stage integrates (``simulate_design``'s ``method``; "cvodes" is the cross-check).
+METHOD = "exponential"
 
 
 @dataclass(frozen=True)
@@ -80,11 +87,18 @@ class TimeResponseStage:
         return f"{self.t_end:.2f} s, peak at {self.largest_peak_hz:.1f} Hz"
 
 
+def _method(design: Design) -> str:
+    """:data:`METHOD` where the split form holds the design, CVODES (the direct form) where it
+    has the air-gap path (eccentricity or unbalance), which the split form does not hold."""
+    m = design.motor
+    return "cvodes" if (m.eccentricity.any or m.unbalance != 0.0) else METHOD
+
+
 def time_response_stage(design: Design, settings: AnalysisSettings) -> TimeResponseStage:
     """Integrate Eq. (34) of ``design`` from rest over ``settings.time_periods`` crank periods."""
     t_end = settings.time_periods * 2 * math.pi / design.operating.crank_speed
     npts = int(settings.time_periods * settings.time_samples_per_period)
-    tr = simulate_design(design, duration=t_end, sample_rate=npts / t_end, angle=0.0)
+    tr = simulate_design(design, duration=t_end, sample_rate=npts / t_end, angle=0.0, method=_method(design))
     tgrid = np.asarray(tr.t, float)
     w = np.asarray(tr.response, float)
     try:
