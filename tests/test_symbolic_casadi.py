@@ -137,25 +137,29 @@ def test_cache_key_depends_on_inputs_versions_and_sources(monkeypatch):
     assert k != mcache.cache_key({"eccentricity_order": 2, "mmf_pole_pairs": 1})
 
 
-def test_cache_roundtrip_and_corrupt_entry_is_rebuilt(monkeypatch, tmp_path):
-    monkeypatch.setenv("MOTORLINK_CACHE_DIR", str(tmp_path))
-    clear_memory_cache()
-    # the cache logic is under test, not SymPy: the rebuild below gets the first (real) derivation again
-    # instead of a second one (about 15 s each on two slow cores)
-    derive, made = symbolic_models.derive_element_models, []
+def test_cache_roundtrip_and_corrupt_entry_is_rebuilt(em, monkeypatch, tmp_path):
+    # the cache logic is under test, not SymPy: the "derivation" made in the private folder below is
+    # the session's paper models (the em fixture: derived once per session, tests/conftest.py) exported
+    # to CasADi again, made once; the rebuild gets it again. Before, this test derived the order-0
+    # models of its own (8 s of SymPy on two slow cores) that no other test uses.
+    made = []
 
     def derive_once(order: int, pole_pairs: int):
+        assert (order, pole_pairs) == (em.order, em.mmf_pole_pairs)
         if not made:
-            made.append(derive(order, pole_pairs))
+            results = {name: em.sympy[name] for name in em.sympy}
+            made.append((results, symbolic_models._export(results)))
         return made[0]
 
+    monkeypatch.setenv("MOTORLINK_CACHE_DIR", str(tmp_path))
+    clear_memory_cache()
     monkeypatch.setattr(symbolic_models, "derive_element_models", derive_once)
-    cold = element_models(eccentricity_order=0)
+    cold = element_models()
     assert cold.source == "derived"
     files = list(tmp_path.iterdir())
     assert len(files) == 1 and files[0].suffix == ".json"  # atomic write: no temporary file left
     clear_memory_cache()
-    warm = element_models(eccentricity_order=0)
+    warm = element_models()
     assert warm.source == "cache"
     x = (0.3, 1.2e6, 2.5)
     np.testing.assert_array_equal(np.array(warm.beam.stiffness(*x)), np.array(cold.beam.stiffness(*x)))
@@ -164,7 +168,7 @@ def test_cache_roundtrip_and_corrupt_entry_is_rebuilt(monkeypatch, tmp_path):
     files[0].write_text("{ this is not json")
     clear_memory_cache()
     with pytest.warns(RuntimeWarning, match="unreadable"):
-        rebuilt = element_models(eccentricity_order=0)
+        rebuilt = element_models()
     assert rebuilt.source == "derived" and len(made) == 1
     json.loads(files[0].read_text())  # the entry was rewritten and is valid again
     np.testing.assert_array_equal(np.array(rebuilt.beam.stiffness(*x)), np.array(cold.beam.stiffness(*x)))

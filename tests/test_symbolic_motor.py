@@ -167,7 +167,9 @@ def test_series_error_is_of_order_n_plus_1(order):
 
 
 def test_series_high_order_matches_exact_to_1e12():
-    np.testing.assert_allclose(series_moments(40, 0.3), exact_moments(0.3), rtol=1e-12)
+    # order 28 (was 40: twice the SymPy time): the truncation error 0.3**29 ~ 7e-16 is already below
+    # round-off (measured 1.6e-15 relative at 28 and 1.8e-15 at 40), so 1e-12 tests the same thing
+    np.testing.assert_allclose(series_moments(28, 0.3), exact_moments(0.3), rtol=1e-12)
 
 
 def test_odd_orders_integrate_to_zero_for_P1():
