@@ -11,8 +11,19 @@ from motorlink.cli import build_parser, main
 
 
 def run_cli(*args: str) -> tuple[int, str, str]:
+    """``python -m motorlink.cli ARGS`` in a fresh interpreter: exit status, stdout, stderr."""
     proc = subprocess.run([sys.executable, "-m", "motorlink.cli", *args], capture_output=True, text=True, timeout=300)
     return proc.returncode, proc.stdout, proc.stderr
+
+
+def run_main(capsys, *args: str) -> tuple[int, str, str]:
+    """``main(ARGS)`` in this process: what ``python -m motorlink.cli`` runs (``sys.exit(main())``),
+    without the 3-4 s start-up of a fresh interpreter per call; the start-up path itself (the exit
+    status and stderr of a real process) is checked by the first two error tests with :func:`run_cli`."""
+    capsys.readouterr()
+    rc = main(list(args))
+    out, err = capsys.readouterr()
+    return rc, out, err
 
 
 def test_every_subcommand_has_help_with_an_example():
@@ -246,8 +257,8 @@ def test_check_with_given_frequencies_reproduces_paper_statement(capsys):
 
 
 @pytest.mark.parametrize("args", [["check"], ["check", "--frequencies", "47,x"]])
-def test_check_bad_input_is_reported(args):
-    rc, out, err = run_cli(*args)
+def test_check_bad_input_is_reported(args, capsys):
+    rc, out, err = run_main(capsys, *args)
     assert rc == 1 and "error:" in err and "Traceback" not in err
 
 
@@ -273,16 +284,16 @@ def test_design_and_oscillator_sources_are_told_apart(tmp_path):
     assert not _is_design("duffing")
 
 
-def test_frc_of_a_design_needs_a_case():
-    rc, out, err = run_cli("frc", "paper-1links")
+def test_frc_of_a_design_needs_a_case(capsys):
+    rc, out, err = run_main(capsys, "frc", "paper-1links")
     assert rc == 1 and "--case" in err and "Traceback" not in err
 
 
 @pytest.mark.parametrize("args", [["backbone", "duffing", "--amplitude", "-1"],
                                   ["backbone", "duffing", "--amplitude", "nan"],
                                   ["backbone", "duffing", "--mode", "-1"]])
-def test_backbone_bad_input_is_refused(args):
-    rc, out, err = run_cli(*args)
+def test_backbone_bad_input_is_refused(args, capsys):
+    rc, out, err = run_main(capsys, *args)
     assert rc == 1 and "backbone:" in err and "Traceback" not in err
 
 
