@@ -10,6 +10,8 @@ import pytest
 from motorlink.symbolic import cache as symbolic_cache
 from motorlink.symbolic import models as symbolic_models
 
+import background_runs
+
 
 @pytest.fixture(scope="session")
 def paper_quick_analysis(tmp_path_factory):
@@ -47,6 +49,43 @@ def pytest_configure(config):
         return derive(eccentricity_order, mmf_pole_pairs)
 
     symbolic_models.derive_element_models = counted
+    config.addinivalue_line("markers", "background(key): the test checks the fresh-interpreter run KEY of "
+                            "tests/background_runs.py, started early in the background")
+
+
+# --- fresh-interpreter runs on the second core (tests/background_runs.py) -------------------------
+#
+# The examples and the README's example run as subprocesses for 10-25 s each while pytest waits.
+# They are started in the background one at a time, as soon as the session's cache holds the paper's
+# element models (they read them instead of deriving them beside the session), and each test waits
+# for its run and checks it as before.
+
+_ELEMENTS_ENTRY: list = []
+
+
+def _element_models_ready() -> bool:
+    """The session's cache holds the (order 2, P 1) element models (the key of element_models)."""
+    if not _ELEMENTS_ENTRY:
+        key = symbolic_cache.cache_key({"elements": ["motor", "beam"], "eccentricity_order": 2, "mmf_pole_pairs": 1})
+        _ELEMENTS_ENTRY.append(symbolic_cache.entry_path(key))
+    return _ELEMENTS_ENTRY[0].exists()
+
+
+def pytest_collection_finish(session):
+    """Plan the background runs of the collected tests (in their order) and start the first."""
+    keys = [m.args[0] for item in session.items for m in item.iter_markers("background")]
+    background_runs.plan(keys)
+    background_runs.start_next(_element_models_ready())
+
+
+def pytest_runtest_logfinish(nodeid, location):
+    """After each test: start the next background run if none is running."""
+    background_runs.start_next(_element_models_ready())
+
+
+def pytest_unconfigure(config):
+    """Stop what still runs and remove the runs' folders."""
+    background_runs.stop_all()
 
 
 def pytest_terminal_summary(terminalreporter):

@@ -2,16 +2,15 @@
 ImportError after a rename went unnoticed).
 
 Each example is run as a user would run it (a fresh interpreter, ``python examples/X.py``),
-with its lightest settings and its figures written to a temporary folder, and must exit 0
+with its lightest settings and its figures written to a temporary folder (the run starts early,
+in the background: tests/background_runs.py), and must exit 0
 and write the figures it announces, and the numbers it prints must agree with an independent
 reference (:data:`CHECKS`).
 """
 from __future__ import annotations
 
 import math
-import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from scipy.optimize import brentq
 
 from motorlink.design import paper_design
 
+import background_runs
 from figure_checks import assert_png
 from golden import golden
 
@@ -116,12 +116,25 @@ def check_paper_example(out: str) -> None:
 CHECKS = {"numeric_duffing.py": check_numeric_duffing, "paper_example.py": check_paper_example}
 
 
-@pytest.mark.parametrize("script", EXAMPLES, ids=[p.name for p in EXAMPLES])
-def test_example_runs(script: Path, tmp_path: Path):
-    args, figures = ARGS[script.name]
-    env = dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1")
-    proc = subprocess.run([sys.executable, str(script), *args, "--out", str(tmp_path)], cwd=tmp_path, env=env,
-                          capture_output=True, text=True, timeout=600)
+def _job(script: Path) -> background_runs.Job:
+    """``python examples/X.py ARGS --out FOLDER`` in FOLDER, started early (tests/background_runs.py);
+    paper_example.py reads the session's element models, numeric_duffing.py none."""
+    args = ARGS.get(script.name, ([], []))[0]
+    return background_runs.job(f"examples/{script.name}", lambda folder: [sys.executable, str(script), *args,
+                                                                          "--out", str(folder)],
+                               needs_element_models=script.name != "numeric_duffing.py", timeout=600)
+
+
+JOBS = {p.name: _job(p) for p in EXAMPLES}
+
+
+@pytest.mark.parametrize("script", [pytest.param(p, marks=pytest.mark.background(f"examples/{p.name}"))
+                                    for p in EXAMPLES], ids=[p.name for p in EXAMPLES])
+def test_example_runs(script: Path):
+    figures = ARGS[script.name][1]
+    job = JOBS[script.name]
+    proc = job.result()  # a fresh interpreter, cwd and --out its own folder, MPLBACKEND=Agg, one BLAS thread
+    tmp_path = job.folder
     assert proc.returncode == 0, f"{script.name} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-5000:]}"
     missing = [f for f in figures if not (tmp_path / f).is_file()]
     assert not missing, f"{script.name} did not write {missing}; wrote {sorted(p.name for p in tmp_path.iterdir())}"

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
 import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -14,6 +12,7 @@ import pytest
 
 from motorlink.cli import main
 
+import background_runs
 from figure_checks import assert_png
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,10 +28,18 @@ def _api_example() -> str:
     return blocks[0]
 
 
-def test_python_example_runs(tmp_path):
-    (tmp_path / "example.py").write_text(_api_example(), encoding="utf-8")
-    proc = subprocess.run([sys.executable, "example.py"], cwd=tmp_path, capture_output=True, text=True, timeout=900,
-                          env=dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1"))
+#: ``python example.py`` (the README's API example) in a fresh interpreter, in its own folder, started
+#: early in the background once the session's cache holds the element models (tests/background_runs.py).
+EXAMPLE_JOB = background_runs.job(
+    "README example", lambda folder: [sys.executable, "example.py"],
+    prepare=lambda folder: (folder / "example.py").write_text(_api_example(), encoding="utf-8"),
+    needs_element_models=True, timeout=900)
+
+
+@pytest.mark.background("README example")
+def test_python_example_runs():
+    proc = EXAMPLE_JOB.result()
+    tmp_path = EXAMPLE_JOB.folder
     assert proc.returncode == 0, proc.stderr[-4000:]
     assert "rank" in proc.stdout and "ModeSweep" in proc.stdout
     assert_png(tmp_path / "frc.png")  # this test is about the file the README's example writes
