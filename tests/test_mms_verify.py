@@ -7,8 +7,6 @@ report's differences are the multiple-scales errors, of the size the expansion o
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -68,13 +66,17 @@ def test_saturation_steady_states_on_the_period_2_orbit():
     assert u2.mms == pytest.approx(0.2, rel=1e-9) and u2.numeric == pytest.approx(0.2, rel=5e-3)
 
 
-def test_cli_verify_json(tmp_path):
+def test_cli_verify_json(tmp_path, capsys):
+    from motorlink.cli import main
+
     text = (EX / "mathieu.toml").read_text()
     (tmp_path / "m.toml").write_text(text[: text.index("[[evaluate]]\n# u1")])  # without first_order_solution
-    out = subprocess.run([sys.executable, "-m", "motorlink.cli", "mms", str(tmp_path / "m.toml"), "--verify", "--json"],
-                         check=False, capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    data = json.loads(out.stdout)
+    # main() in this process: what `python -m motorlink.cli mms FILE --verify --json` runs (tests/test_cli.py
+    # checks that process's start-up, exit status and stderr), without a fresh interpreter's 3 s start-up
+    rc = main(["mms", str(tmp_path / "m.toml"), "--verify", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    data = json.loads(out)
     assert data["verify"]["flagged"] == 0 and len(data["verify"]["rows"]) == 5
     growth = [r for r in data["verify"]["rows"] if r["what"] == "eigenvalues"]
     # Mathieu growth rate eps/2 sqrt(1 - delta1^2) (N&M Sec. 5.2) against the Floquet exponent ln|mu|/T
