@@ -22,7 +22,9 @@ def _period_by_events(mu, x0):
     f = lambda t, x: [x[1], mu * (1 - x[0] ** 2) * x[1] - x[0]]
     ev = lambda t, x: x[0]
     ev.direction = 1
-    sol = solve_ivp(f, (0, 200), x0, events=ev, rtol=1e-12, atol=1e-12, method="DOP853")
+    # 60 time units (6-8 crossings; was 200): the last return time equals the one after 200 to 6e-15
+    # relative, from an orbit point or from off the cycle (x0 = (0.5, 0.3), mu = 2)
+    sol = solve_ivp(f, (0, 60), x0, events=ev, rtol=1e-12, atol=1e-12, method="DOP853")
     te = sol.t_events[0]
     return te[-1] - te[-2]
 

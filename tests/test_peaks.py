@@ -2,11 +2,15 @@
 SciPy's peak finder, whose indices the spectra used before; scipy.signal is imported here only)."""
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 from scipy.signal import find_peaks
 
 from motorlink.numeric.peaks import local_maxima
+
+import background_runs
 
 
 def _signals(rng: np.random.Generator):
@@ -41,12 +45,17 @@ def test_local_maxima_refuses_2d():
         local_maxima(np.zeros((3, 3)))
 
 
+#: The imports of ``motorlink analyze`` in a fresh interpreter, started early in the background
+#: (tests/background_runs.py).
+START_UP = background_runs.job(
+    "analyze start-up imports",
+    lambda folder: [sys.executable, "-c", "import sys, motorlink.reports.analyze, motorlink.analysis.main_job, "
+                    "motorlink.numeric.spectrum; print('scipy.signal' in sys.modules)"], timeout=300)
+
+
+@pytest.mark.background("analyze start-up imports")
 def test_motorlink_analyze_start_up_does_not_import_scipy_signal():
     """The spectra no longer pull in scipy.signal (1.5-2 s of start-up), in a fresh interpreter."""
-    import subprocess
-    import sys
-
-    code = ("import sys, motorlink.reports.analyze, motorlink.analysis.main_job, motorlink.numeric.spectrum; "
-            "print('scipy.signal' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "False"
+    proc = START_UP.result()
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stdout.strip() == "False"
