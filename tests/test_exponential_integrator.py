@@ -71,6 +71,7 @@ def test_linear_part_is_exact_at_any_step():
     res = exponential_rk4(A, lambda t, v: ca.SX.zeros(2), tg, y0, B=B, C=C)
     exact = np.array([sla.expm(A * t) @ y0 for t in tg])
     assert res.stats["steps"] == 100 and res.stats["eigenbasis"]
+    assert "100 steps" in res.summary() and "eigenbasis" in str(res)
     assert np.abs(res.y - exact).max() <= 1e-12 * np.abs(exact).max()
 
 

@@ -83,6 +83,16 @@ class ExponentialResult:
     steps_per_sample: int
     stats: dict = field(default_factory=dict)
 
+    def summary(self) -> str:
+        """Steps, step size and the error estimate, as text."""
+        st = self.stats
+        return (f"exponential RK4 (Hochbruck-Ostermann, order 4): {self.t.size} samples, {st['steps']} steps of "
+                f"h = {st['h']:.4g} s ({self.steps_per_sample} per sample, {st['doublings']} halvings), "
+                f"error estimate {st['error_estimate']:.3g} of the tolerance (largest {st['error_estimate_abs']:.3g}), "
+                f"{'in the eigenbasis of A' if st['eigenbasis'] else 'dense'}")
+
+    __str__ = summary
+
     def estimated_error(self, values: np.ndarray, coarse_values: np.ndarray) -> float:
         """The step-doubling estimate max|v_2h − v_h|/15 of a quantity v derived from the record
         (``values`` on ``t``, ``coarse_values`` on ``coarse_t``)."""
