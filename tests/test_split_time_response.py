@@ -74,17 +74,18 @@ def test_split_form_against_a_tight_reference():
         assert np.abs(new.rotor_angle - other.rotor_angle).max() <= 1e-9 * np.abs(other.rotor_angle).max()
 
 
-@pytest.mark.parametrize("mean", [False, True])
-def test_split_form_semilinear_parts_are_its_right_hand_side(system, mean):
+@pytest.mark.parametrize("mean, lag", [(False, True), (True, True), (False, False)])
+def test_split_form_semilinear_parts_are_its_right_hand_side(system, mean, lag):
     """A y + B r(t, C y) equals the split form's ``ode`` at random states and times (1e-13 of its
-    size; measured 7e-17), with and without the mean load; C reads only the motor DOFs of ζ."""
-    sf = dr._split_form(system, 0.0, mean)
+    size; measured 7e-17 with the Kloss lag, 2e-16 without it: τ = 0, T_d = −c_e δ̇ at once),
+    with and without the mean load; C reads only the motor DOFs of ζ."""
+    sf = dr._split_form(system, 0.0, mean, tau=None if lag else 0.0)
     n1 = sf.psi.shape[0]
     assert sf.linear.shape == (2 * n1 + 1, 2 * n1 + 1)
     assert not np.any(sf.remainder_in[:, n1:])
     rng = np.random.default_rng(2)
     for t in (0.0, 0.013, 0.21):
-        y = np.concatenate([rng.normal(size=n1) * 1e-4, rng.normal(size=n1) * 1e-2, [rng.normal()]])
+        y = np.concatenate([rng.normal(size=n1) * 1e-4, rng.normal(size=n1) * 1e-2, [rng.normal() if lag else 0.0]])
         ref = np.asarray(sf.ode(t, y)).ravel()
         got = sf.linear @ y + sf.remainder_out @ np.asarray(sf.remainder(t, sf.remainder_in @ y)).ravel()
         assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()

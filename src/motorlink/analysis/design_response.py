@@ -262,15 +262,17 @@ def _transverse(system: Any, angle: float, W1: float, tgrid: np.ndarray, U: np.n
     return -np.sin(psi) * U[:, ix] + np.cos(psi) * U[:, iy]
 
 
-def _split_form(system: Any, angle: float, include_mean_force: bool) -> Any:
-    """The frozen coupled Eq. (34) of ``system`` at ``angle`` in the split modal form."""
+def _split_form(system: Any, angle: float, include_mean_force: bool, tau: float | None = None) -> Any:
+    """The frozen coupled Eq. (34) of ``system`` at ``angle`` in the split modal form (``tau``:
+    the Kloss lag's time constant instead of the motor's; 0 makes the torque instantaneous)."""
     op = system.coupled(angle)
     o = system.design.options
     return coupled_split_form(dofmap=system.dofmap, coupling=system.coupling,
                               damping=coupled_damping(op, o.damping_kind, o.damping_ratio), op=op,
                               force=system.self_excitation(theta0=angle),
                               rotor_torque=system.rotor_inertia_torque(theta0=angle),
-                              c_e=system.kloss.damping, tau=system.kloss.rotor_time_constant,
+                              c_e=system.kloss.damping,
+                              tau=system.kloss.rotor_time_constant if tau is None else tau,
                               include_mean_force=include_mean_force)
 
 
