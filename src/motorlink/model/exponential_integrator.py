@@ -8,8 +8,9 @@ the stability of its top mode). A generic problem y' = A y + g(t, y) is B = C = 
 factored form lets the few motor DOFs of Eq. (34) reach the state through small matrices.
 
 The scheme is the five-stage explicit exponential Runge-Kutta method of stiff order 4 of
-Hochbruck & Ostermann (2005, SIAM J. Numer. Anal. 43(3), 1069-1090, Eq. 5.19; also Acta
-Numerica 19 (2010), 209-286, Eq. 2.41), with c = (0, 1/2, 1/2, 1, 1/2):
+Hochbruck & Ostermann (2005, "Explicit exponential Runge-Kutta methods for semilinear parabolic
+problems", SIAM J. Numer. Anal. 43(3), 1069-1090; also in their review, Acta Numerica 19 (2010),
+209-286), with c = (0, 1/2, 1/2, 1, 1/2):
 
     U_i     = e^{c_i hA} y_n + h Σ_{j<i} a_ij(hA) G_j,    G_j = g(t_n + c_j h, U_j)
     y_{n+1} = e^{hA} y_n + h Σ_i b_i(hA) G_i
@@ -20,22 +21,30 @@ Numerica 19 (2010), 209-286, Eq. 2.41), with c = (0, 1/2, 1/2, 1, 1/2):
     a51 = ½φ1(½hA) − 2a52 − a54
     b1 = φ1 − 3φ2 + 4φ3,  b4 = −φ2 + 4φ3,  b5 = 4φ2 − 8φ3  (of hA),  b2 = b3 = 0
 
-with φ_k(X) = ∫_0^1 e^{(1−s)X} s^{k−1}/(k−1)! ds. The φ-functions are computed once per step
-size from one matrix exponential of the augmented matrix [[X, B, 0, 0], [0, 0, I, 0],
-[0, 0, 0, I], [0, 0, 0, 0]], whose first block row is [e^X, φ1(X)B, φ2(X)B, φ3(X)B] (Saad 1992,
-SIAM J. Numer. Anal. 29, 209; Sidje 1998, Expokit), by ``scipy.linalg.expm`` after a diagonal
-balancing of A (``scipy.linalg.matrix_balance``: the modal A has entries from 1 to ω_max² ≈ 1e10,
-and the scaling-and-squaring error is relative to the norm). Not by an eigen-decomposition: A has
-a zero eigenvalue (the rigid rotation), φ_k(λ) = (e^λ − Σ λ^j/j!)/λ^k cancels near it, and A is
-not normal (the damping and the Kloss lag couple the modes).
+with φ_k(X) = ∫_0^1 e^{(1−s)X} s^{k−1}/(k−1)! ds (each row of a sums to c_iφ1(c_ihA) and b to
+φ1(hA): exact for constant g; tests/test_exponential_integrator.py shows the order 4).
 
-All steps run in one CasADi call: the step is an SX Function of (y_n, t_n) (the few stage
-values C U_i, the state update e^{hA} y_n + Σ (h b_i B) r_i), m steps per output sample are
-unrolled into one SX Function and ``Function.mapaccum`` runs it over the output grid. The
-error is always estimated, by step doubling (Richardson): the record at h (returned) and a check run at 2h over every
-other output sample (half the cost), the estimated error of the former |y_2h − y_h|/15 (order 4),
-checked against rtol·max|y| + atol component by component; h is halved while it fails (the run
-at h becoming the check run; bounded by ``max_steps``), then :class:`ConvergenceError`.
+The φ-functions are computed once per step size, from one matrix exponential of the augmented
+matrix [[X, B, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]] for X = hA and X = hA/2, whose
+first block row is [e^X, φ1(X)B, φ2(X)B, φ3(X)B] (Saad 1992, SIAM J. Numer. Anal. 29, 209;
+Sidje 1998, ACM TOMS 24, 130, Expokit), by ``scipy.linalg.expm`` after a diagonal balancing
+(``scipy.linalg.matrix_balance``: the modal A has entries from 1 to ω_max² ≈ 1e10, and the
+scaling-and-squaring error is relative to the norm). Not by the scalar formula on eigenvalues:
+A has a zero eigenvalue (the rigid rotation), where φ_k(λ) = (e^λ − Σ_{j<k} λ^j/j!)/λ^k cancels,
+and the expm route needs no case for it. The steps themselves run in A's real eigenbasis when
+it is well conditioned (:func:`real_eigenbasis`; cond V = 2.8 for the split form of paper-1links,
+balanced): there e^{hA} and the φ-functions are block diagonal (191 nonzeros instead of 2401 for
+n = 49), which is most of a step's cost; otherwise (a Jordan block, cond V > 1e4) with the
+dense matrices.
+
+Each step is an SX Function of (y_n, t_n) (the stage values C U_i from small matrices, the update
+e^{hA} y_n + Σ (h b_i B) r_i, common subexpressions merged); ``Function.mapaccum`` runs the m
+steps of an output interval and blocks of :data:`BLOCK` intervals, one CasADi call per block, no
+Python loop per step. The error is always estimated, by step doubling (Richardson): the record
+at h (returned) and a check run at 2h over every other output sample (half the cost), the
+estimated error of the former |y_2h − y_h|/15 (order 4), checked against rtol·max|y| + atol
+component by component; h is halved while it fails (the run at h becoming the check run;
+bounded by ``max_steps``), then :class:`ConvergenceError`.
 
 Hands :func:`exponential_rk4` (an :class:`ExponentialResult`) to
 :mod:`motorlink.analysis.design_response` (``simulate_design(method="exponential")``).

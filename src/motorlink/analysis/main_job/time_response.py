@@ -5,7 +5,7 @@ series (Eq. 32), the nonlinear rotor coupling (Eq. 28) and the magnetic stiffnes
 integrated from rest (:func:`motorlink.analysis.design_response.simulate_design`) in the split
 modal form by the exponential Runge-Kutta scheme of order 4 (``method="exponential"``: the
 linear constant part exact, the step one output interval while the step-doubling error
-estimate meets rtol 1e-8; 10-20x cheaper than CVODES BDF there and closer to a tight reference,
+estimate meets rtol 1e-8; about 10x cheaper than CVODES BDF on the full record and closer to a tight reference,
 docs/validation.md);
 the transverse deflection of the coupler midpoint and its spectrum over the second half of the
 record (the start-up transient decays with the modal damping), the analogue of the paper's
