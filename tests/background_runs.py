@@ -128,6 +128,12 @@ def plan(keys: list[str]) -> None:
 _QUEUE: list[Job] = []
 
 
+def drop(key: str) -> None:
+    """Take the job ``key`` out of the plan if it has not started."""
+    global _QUEUE
+    _QUEUE = [j for j in _QUEUE if j.key != key or j.tried()]
+
+
 def start_next(element_models_ready: bool) -> None:
     """Start the next planned job if none is running (one at a time: one core for the jobs)."""
     global _QUEUE

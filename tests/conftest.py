@@ -4,6 +4,7 @@ from __future__ import annotations
 import collections
 import functools
 import os
+import sys
 
 import pytest
 
@@ -13,13 +14,31 @@ from motorlink.symbolic import models as symbolic_models
 import background_runs
 
 
+#: ``motorlink analyze paper-1links --quick --no-pdf`` in a fresh interpreter, run in the background
+#: (tests/background_runs.py) when a collected test uses :func:`paper_quick_analysis`: it fills the
+#: session's figure cache (the 12 figures in 3 formats, about 20 s of drawing) and multiple-scales
+#: cache with the very entries the fixture's own run then reads. Its outcome is not a test result:
+#: whatever it did not store, the fixture's run computes and draws itself.
+QUICK_ANALYSIS_WARMUP = background_runs.job(
+    "quick analysis cache warm-up",
+    lambda folder: [sys.executable, "-m", "motorlink.cli", "analyze", "paper-1links", "--quick", "--no-pdf",
+                    "--out", str(folder / "paper-1links")],
+    needs_element_models=True, timeout=900)
+
+
 @pytest.fixture(scope="session")
 def paper_quick_analysis(tmp_path_factory):
     """One quick ``motorlink analyze paper-1links`` run (no PDF), shared by the report tests
     (test_report.py, test_report_html.py, test_report_html_browser.py): about a minute on two
-    slow cores, so it is made once per session."""
+    slow cores, so it is made once per session. If the background warm-up
+    (:data:`QUICK_ANALYSIS_WARMUP`) is running it is waited for; if it has not started it is
+    dropped (this run would wait longer for it than it saves)."""
     from motorlink.reports import analyze
 
+    if QUICK_ANALYSIS_WARMUP.running():
+        QUICK_ANALYSIS_WARMUP.result()
+    else:
+        background_runs.drop(QUICK_ANALYSIS_WARMUP.key)
     out = tmp_path_factory.mktemp("analyze") / "paper-1links"
     return analyze.run_analysis("paper-1links", out, quick=True, pdf=False, progress=False)
 
@@ -73,7 +92,12 @@ def _element_models_ready() -> bool:
 
 def pytest_collection_finish(session):
     """Plan the background runs of the collected tests (in their order) and start the first."""
+    if session.config.option.collectonly:
+        return
     keys = [m.args[0] for item in session.items for m in item.iter_markers("background")]
+    users = [i for i, item in enumerate(session.items) if "paper_quick_analysis" in getattr(item, "fixturenames", ())]
+    if users and users[0] >= 200:  # other tests to run beside it first (else the fixture would wait for it)
+        keys.append(QUICK_ANALYSIS_WARMUP.key)  # last: the runs that tests check come first
     background_runs.plan(keys)
     background_runs.start_next(_element_models_ready())
 
