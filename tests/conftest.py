@@ -8,6 +8,7 @@ import sys
 
 import pytest
 
+from motorlink import symbolic
 from motorlink.symbolic import cache as symbolic_cache
 from motorlink.symbolic import models as symbolic_models
 
@@ -70,6 +71,20 @@ def pytest_configure(config):
     symbolic_models.derive_element_models = counted
     config.addinivalue_line("markers", "background(key): the test checks the fresh-interpreter run KEY of "
                             "tests/background_runs.py, started early in the background")
+    # a cold cache: the paper's element models are derived by a fresh interpreter while this one
+    # collects (10-15 s); element_models here waits for it, then reads its entry
+    load = symbolic_models.element_models
+
+    @functools.wraps(load)
+    def after_the_background_derivation(eccentricity_order: int = 2, mmf_pole_pairs: int = 1, *,
+                                        cache: bool = True):
+        if ELEMENTS_DERIVATION.running():
+            ELEMENTS_DERIVATION.result()
+        return load(eccentricity_order, mmf_pole_pairs, cache=cache)
+
+    symbolic_models.element_models = symbolic.element_models = after_the_background_derivation
+    if not config.option.collectonly and not _element_models_ready():
+        ELEMENTS_DERIVATION.start(dict(os.environ, OPENBLAS_NUM_THREADS="1"))
 
 
 # --- fresh-interpreter runs on the second core (tests/background_runs.py) -------------------------
@@ -80,6 +95,12 @@ def pytest_configure(config):
 # for its run and checks it as before.
 
 _ELEMENTS_ENTRY: list = []
+
+#: The paper's element models (order 2, P 1) derived into the session's cache by a fresh interpreter,
+#: started in pytest_configure when the cache lacks them (the element_models of motorlink itself).
+_DERIVE = "from motorlink.symbolic import element_models; print(element_models().source)"
+ELEMENTS_DERIVATION = background_runs.job("element models", lambda folder: [sys.executable, "-c", _DERIVE],
+                                          timeout=900)
 
 
 def _element_models_ready() -> bool:
@@ -113,8 +134,16 @@ def pytest_unconfigure(config):
 
 
 def pytest_terminal_summary(terminalreporter):
-    """One line: how many cold symbolic derivations this session made, per (order, P)."""
+    """One line: how many cold symbolic derivations this session made, per (order, P), and whether
+    the background one was made."""
     counts = collections.Counter(_DERIVATIONS)
     listed = ", ".join(f"order {o}, P {p}: {n}" for (o, p), n in sorted(counts.items())) or "none"
+    job = ELEMENTS_DERIVATION
+    if job.tried() and not job.running():
+        done = job.result()
+        background = ("1 (order 2, P 1)" if done.returncode == 0 and done.stdout.strip() == "derived"
+                      else f"failed (exit status {done.returncode}): {done.stderr.strip()[-300:]}")
+    else:
+        background = "none" if not job.tried() else "stopped unfinished"
     terminalreporter.write_line(f"symbolic derivations in this process (cache {os.environ['MOTORLINK_CACHE_DIR']}): "
-                                f"{len(_DERIVATIONS)} ({listed})")
+                                f"{len(_DERIVATIONS)} ({listed}); in the background: {background}")
