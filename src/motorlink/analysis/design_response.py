@@ -293,6 +293,7 @@ def simulate_design(
     include_mean_force: bool = False,
     epsilon_terms: Sequence[str] | None = None,
     formulation: str = "auto",
+    system: Any = None,
 ) -> DesignTimeResponse:
     """Time response of a design from rest (paper Section 4, Figs. 8-13).
 
@@ -329,6 +330,9 @@ def simulate_design(
         ``"direct"`` the state of Eq. (34) as written (BDF); ``"auto"`` (default) the split form
         where it applies (no air-gap path) and ``"direct"`` elsewhere. ``method="scipy"`` always
         integrates the direct form (the independent cross-check).
+    system : the :class:`~motorlink.model.system.MotorLinkageSystem` of ``design`` with
+        ``include_motor`` when the caller already built it (the main job's modes stage); built
+        here otherwise.
     """
     from ..model import build_system
 
@@ -365,7 +369,11 @@ def simulate_design(
         raise DesignError(probs)
     import casadi as ca
 
-    system = build_system(design, include_motor=include_motor)
+    if system is None:
+        system = build_system(design, include_motor=include_motor)
+    elif bool(system.include_motor) != bool(include_motor):
+        raise DesignError(f"system.include_motor = {system.include_motor!r} but include_motor = {include_motor!r}: "
+                          "pass the system built with the motor option asked for, or no system")
     d = system.design
     W1 = float(d.operating.crank_speed)
     W0 = float(d.magnetic_frequency)
@@ -607,6 +615,7 @@ def paper_frequency_response(
     span: float = 0.08,
     epsilon_terms: Sequence[str] | None = None,
     harmonics: int | None = None,
+    coefficients: Any = None,
 ) -> PaperFrequencyResponse:
     """Frequency-response curve of a super-harmonic case kΩ1 ≈ ω_j of the design's Eq. (36):
     harmonic-balance continuation in Ω1 beside the multiple-scales relation.
@@ -621,6 +630,10 @@ def paper_frequency_response(
     epsilon_terms : ε-groups kept (default all; the Ω0 groups vanish in linkage modes and
         are required to vanish for a periodic response in Ω1).
     harmonics : HB harmonics of Ω1 (default N + 2).
+    coefficients : the design's Eq. (36) coefficients of ``modes`` on all modes at ``angle`` when
+        the caller holds them (the main job's mms stage:
+        :attr:`~motorlink.analysis.design_modal.PaperResonanceAnalysis.coefficients`); computed
+        here otherwise. Their modes must be ``modes``.
     """
     from .design_modal import EPSILON_TERMS, PaperCase, design_case, analyze_case
     from ..perturbation.resonance import parse_combination
@@ -628,7 +641,13 @@ def paper_frequency_response(
     from ..numeric.options import ContinuationOptions, HarmonicBalanceOptions
 
     terms = tuple(EPSILON_TERMS if epsilon_terms is None else epsilon_terms)
-    co = _all_mode_coefficients(design, include_motor, angle, tuple(modes))
+    if coefficients is None:
+        co = _all_mode_coefficients(design, include_motor, angle, tuple(modes))
+    elif tuple(coefficients.modes) != tuple(modes):
+        raise DesignError(f"coefficients.modes = {tuple(coefficients.modes)!r} but modes = {tuple(modes)!r}: "
+                          "pass the coefficients of the modes asked for, or none")
+    else:
+        co = coefficients
     if isinstance(case, str):
         v = parse_combination(case.replace("≈ 0", "").strip(), max(co.modes))
         case = design_case(case, [v], "user", "super-harmonic")

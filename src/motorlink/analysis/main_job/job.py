@@ -132,7 +132,7 @@ STAGE_FUNCTIONS: dict[str, Callable[[MainJobResult, AnalysisSettings], Any]] = {
     "resonance": lambda job, st: resonance_stage(job.design, st, job.modes, job.modal),
     "mms": lambda job, st: mms_stage(job.design, st, job.modal, job.resonance, job.modes),
     "response": lambda job, st: response_stage(job.design, st, job.modal, job.mms, job.modes),
-    "time_response": lambda job, st: time_response_stage(job.design, st),
+    "time_response": lambda job, st: time_response_stage(job.design, st, job.modes),
 }
 
 #: The stage each stage cannot run without.

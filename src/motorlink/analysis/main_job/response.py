@@ -25,6 +25,7 @@ from .settings import STAGE_ERRORS
 if TYPE_CHECKING:
     from ...design.specs import Design
     from ...model.modal import ModalSystem
+    from ..design_modal import ModalCoefficients
     from .cases import ResonanceCaseResult
     from .mms import MmsStage
     from .modes import ModalStage, ModesStage
@@ -117,15 +118,17 @@ def response_stage(design: Design, settings: AnalysisSettings, modal: ModalStage
     ms = modal.modal
     if not any(c.solvability is not None for c in mms.cases):
         raise MotorlinkError("no solvability conditions to evaluate")
-    cases = tuple(_curves(design, c, ms, modes) if c.solvability is not None else c for c in mms.cases)
+    coefficients = mms.analysis.coefficients if mms.analysis is not None else None  # Eq. (36), all modes
+    cases = tuple(_curves(design, c, ms, modes, coefficients) if c.solvability is not None else c
+                  for c in mms.cases)
     stage = ResponseStage(cases, ms)
     if not stage.with_curves:
         raise ConvergenceError("; ".join(n for c in cases for n in c.notes))
     return stage
 
 
-def _curves(design: Design, c: ResonanceCaseResult, modal: ModalSystem, modes: ModesStage | None
-            ) -> ResonanceCaseResult:
+def _curves(design: Design, c: ResonanceCaseResult, modal: ModalSystem, modes: ModesStage | None,
+            coefficients: ModalCoefficients | None = None) -> ResonanceCaseResult:
     """``c`` with its multiple-scales curve, backbone and (periodic cases) numerical curve."""
     omega = float(modal.omega[min(c.modes) - 1])
     ch: dict[str, Any] = {"response_center": omega, "coupler_mm_per_modal_unit": _mm_per_modal_unit(
@@ -151,7 +154,7 @@ def _curves(design: Design, c: ResonanceCaseResult, modal: ModalSystem, modes: M
         except (MotorlinkError, ValueError, ArithmeticError) as exc:
             notes.append(f"MMS backbone (analysis.design_modal) not computed: {_reason(exc)}")
     if c.type == "super-harmonic" and len(c.modes) == 1 and c.coefficients and c.coefficients[0] == 0:
-        ch.update(_harmonic_balance(design, c, modal, notes))
+        ch.update(_harmonic_balance(design, c, modal, notes, coefficients))
     else:
         notes.append(_NOT_PERIODIC)
     if response is not None:
@@ -162,12 +165,17 @@ def _curves(design: Design, c: ResonanceCaseResult, modal: ModalSystem, modes: M
     return replace(c, response=response, backbone=backbone, notes=tuple(notes), **ch)
 
 
-def _harmonic_balance(design: Design, c: ResonanceCaseResult, modal: ModalSystem, notes: list[str]) -> dict[str, Any]:
-    """The numerical curve of a periodic case by harmonic balance (notes say why not)."""
+def _harmonic_balance(design: Design, c: ResonanceCaseResult, modal: ModalSystem, notes: list[str],
+                      coefficients: ModalCoefficients | None = None) -> dict[str, Any]:
+    """The numerical curve of a periodic case by harmonic balance (notes say why not), on the
+    mms stage's Eq. (36) ``coefficients`` when they are of the same modes."""
     pc = c.paper
+    modes_ = tuple(range(1, modal.count + 1))
+    if coefficients is not None and tuple(coefficients.modes) != modes_:
+        coefficients = None
     if pc is not None and pc.excited:
         try:
-            pfr = paper_frequency_response(design, pc.case, modes=tuple(range(1, modal.count + 1)))
+            pfr = paper_frequency_response(design, pc.case, modes=modes_, coefficients=coefficients)
         except STAGE_ERRORS as exc:
             notes.append(f"harmonic-balance continuation not computed: {_reason(exc)}")
         else:

@@ -26,6 +26,7 @@ from .settings import STAGE_ERRORS
 if TYPE_CHECKING:
     from ...design.specs import Design
     from ..design_response import DesignTimeResponse, SpectrumPeak
+    from .modes import ModesStage
     from .settings import AnalysisSettings
 
 __all__ = ["TimeResponseStage", "time_response_stage"]
@@ -94,11 +95,14 @@ def _method(design: Design) -> str:
     return "cvodes" if (m.eccentricity.any or m.unbalance != 0.0) else METHOD
 
 
-def time_response_stage(design: Design, settings: AnalysisSettings) -> TimeResponseStage:
-    """Integrate Eq. (34) of ``design`` from rest over ``settings.time_periods`` crank periods."""
+def time_response_stage(design: Design, settings: AnalysisSettings, modes: ModesStage | None = None) -> TimeResponseStage:
+    """Integrate Eq. (34) of ``design`` from rest over ``settings.time_periods`` crank periods
+    (on the system with the motor that the modes stage built, when ``modes`` is given)."""
     t_end = settings.time_periods * 2 * math.pi / design.operating.crank_speed
     npts = int(settings.time_periods * settings.time_samples_per_period)
-    tr = simulate_design(design, duration=t_end, sample_rate=npts / t_end, angle=0.0, method=_method(design))
+    system = modes.systems["with_motor"] if modes is not None else None
+    tr = simulate_design(design, duration=t_end, sample_rate=npts / t_end, angle=0.0, method=_method(design),
+                         system=system)
     tgrid = np.asarray(tr.t, float)
     w = np.asarray(tr.response, float)
     try:
