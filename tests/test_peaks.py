@@ -50,12 +50,15 @@ def test_local_maxima_refuses_2d():
 START_UP = background_runs.job(
     "analyze start-up imports",
     lambda folder: [sys.executable, "-c", "import sys, motorlink.reports.analyze, motorlink.analysis.main_job, "
-                    "motorlink.numeric.spectrum; print('scipy.signal' in sys.modules)"], timeout=300)
+                    "motorlink.numeric.spectrum; print('scipy.signal' in sys.modules, 'scipy.integrate' in sys.modules)"],
+    timeout=300)
 
 
 @pytest.mark.background("analyze start-up imports")
-def test_motorlink_analyze_start_up_does_not_import_scipy_signal():
-    """The spectra no longer pull in scipy.signal (1.5-2 s of start-up), in a fresh interpreter."""
+def test_motorlink_analyze_start_up_leaves_out_scipy_signal_and_integrate():
+    """The spectra no longer pull in scipy.signal (1.5-2 s of start-up), nor the numeric package
+    scipy.integrate (0.4 s with scipy.optimize: only the solve_ivp cross-check needs it), in a fresh
+    interpreter."""
     proc = START_UP.result()
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert proc.stdout.strip() == "False"
+    assert proc.stdout.strip() == "False False"

@@ -14,7 +14,6 @@ from typing import Any, Mapping
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from motorlink.errors import ConvergenceError, DesignError
 from motorlink.numeric.spectrum import amplitude_spectrum, find_peaks
@@ -149,6 +148,8 @@ def simulate(problem, t_span, x0=None, *, params=None, samples: int = 2001, t_ev
                                    hint="lower the tolerances or check the model for blow-up") from None
         X = np.vstack([x0, xs])
     else:
+        from scipy.integrate import solve_ivp  # the cross-check only: scipy.integrate costs ~0.4 s to import
+
         f = problem.rhs
 
         def fun(tt, xx):
