@@ -562,6 +562,7 @@ def paper_resonance_analysis(
     PaperResonanceAnalysis
     """
     from ..model import build_system
+    from ..model.system import check_motor_option
     from ..perturbation.resonance import check_resonances
 
     if not (0 < tolerance < 1):
@@ -573,9 +574,8 @@ def paper_resonance_analysis(
     terms = _check_terms(epsilon_terms)
     if system is None:
         system = build_system(design, include_motor=include_motor)
-    elif include_motor is not None and bool(system.include_motor) != bool(include_motor):
-        raise DesignError(f"system.include_motor = {system.include_motor!r} but include_motor = {include_motor!r}: "
-                          "pass the system built with the motor option asked for, or no system")
+    else:
+        check_motor_option(system, include_motor)
     d = system.design
     n_all = system.dofmap.n_independent
     ms = system.modal(n_all, angle=angle)

@@ -335,6 +335,7 @@ def simulate_design(
         here otherwise.
     """
     from ..model import build_system
+    from ..model.system import check_motor_option
 
     probs = []
     if matrices not in MATRICES:
@@ -371,9 +372,8 @@ def simulate_design(
 
     if system is None:
         system = build_system(design, include_motor=include_motor)
-    elif bool(system.include_motor) != bool(include_motor):
-        raise DesignError(f"system.include_motor = {system.include_motor!r} but include_motor = {include_motor!r}: "
-                          "pass the system built with the motor option asked for, or no system")
+    else:
+        check_motor_option(system, include_motor)
     d = system.design
     W1 = float(d.operating.crank_speed)
     W0 = float(d.magnetic_frequency)

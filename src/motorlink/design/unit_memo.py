@@ -17,7 +17,7 @@ never imports pint.
 * **Refusals are not kept**: a string pint cannot read, or of the wrong dimension, is converted
   (and refused) again each time, so its message always comes from pint itself.
 * **Bounded**: at most :data:`MAX_ENTRIES` entries; a full memo starts again empty.
-* Writes are atomic (temporary file + ``os.replace``). ``MOTORLINK_UNIT_MEMO=0`` turns the memo off.
+* Writes are atomic (:func:`motorlink.files.write_new_file`: temporary file + rename). ``MOTORLINK_UNIT_MEMO=0`` turns the memo off.
 
 Hands floats to :func:`motorlink.design.units.to_si`.
 """
@@ -27,13 +27,12 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 import warnings
 from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
 
-from ..files import cache_directory
+from ..files import cache_directory, write_new_file
 
 __all__ = ["MAX_ENTRIES", "lookup", "memo_path", "remember"]
 
@@ -129,13 +128,6 @@ def remember(text: str, dimension: str, value: float) -> None:
     doc = {"key": _key(), "checksum": _checksum(entries), "entries": entries}
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".units-", suffix=".json", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump(doc, fh, sort_keys=True)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-    except OSError as exc:
+        write_new_file(path, json.dumps(doc, sort_keys=True), force=True, what="unit memo")
+    except OSError as exc:  # OutputError is one
         warnings.warn(f"unit memo {path} not written ({exc}); conversions still work", RuntimeWarning, stacklevel=3)

@@ -57,7 +57,7 @@ from .rotor import (
     shaft_twist_coupling,
 )
 
-__all__ = ["MotorLinkageSystem", "build_system", "parse_angles", "load_any_design"]
+__all__ = ["MotorLinkageSystem", "build_system", "check_motor_option", "parse_angles", "load_any_design"]
 
 
 @lru_cache(maxsize=8)
@@ -469,6 +469,16 @@ class MotorLinkageSystem:
 def build_system(design: Any, **kw: Any) -> MotorLinkageSystem:
     """:class:`MotorLinkageSystem` of a Design, preset name or path."""
     return MotorLinkageSystem.from_design(design, **kw)
+
+
+def check_motor_option(system: MotorLinkageSystem, include_motor: bool | None) -> MotorLinkageSystem:
+    """``system`` when it was built with the motor option asked for (None: any), else DesignError.
+
+    For functions that take a system a caller already built instead of building one."""
+    if include_motor is not None and bool(system.include_motor) != bool(include_motor):
+        raise DesignError(f"system.include_motor = {system.include_motor!r} but include_motor = {include_motor!r}: "
+                          "pass the system built with the motor option asked for, or no system")
+    return system
 
 
 def load_any_design(design: Any) -> Any:
