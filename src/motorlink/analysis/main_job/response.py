@@ -168,14 +168,12 @@ def _curves(design: Design, c: ResonanceCaseResult, modal: ModalSystem, modes: M
 def _harmonic_balance(design: Design, c: ResonanceCaseResult, modal: ModalSystem, notes: list[str],
                       coefficients: ModalCoefficients | None = None) -> dict[str, Any]:
     """The numerical curve of a periodic case by harmonic balance (notes say why not), on the
-    mms stage's Eq. (36) ``coefficients`` when they are of the same modes."""
+    mms stage's Eq. (36) ``coefficients`` (of the modal stage's modes) when given."""
     pc = c.paper
-    modes_ = tuple(range(1, modal.count + 1))
-    if coefficients is not None and tuple(coefficients.modes) != modes_:
-        coefficients = None
     if pc is not None and pc.excited:
         try:
-            pfr = paper_frequency_response(design, pc.case, modes=modes_, coefficients=coefficients)
+            pfr = paper_frequency_response(design, pc.case, modes=tuple(range(1, modal.count + 1)),
+                                           coefficients=coefficients)
         except STAGE_ERRORS as exc:
             notes.append(f"harmonic-balance continuation not computed: {_reason(exc)}")
         else:
