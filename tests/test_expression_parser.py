@@ -236,6 +236,23 @@ def test_srepr_round_trip_without_eval():
         assert read_srepr(sp.srepr(e)) == e
 
 
+def test_srepr_memo_keeps_immutable_results_only():
+    """A text read again gives the object built the first time (SymPy objects are immutable); a
+    mutable result (a matrix) is built afresh each time, so a caller's edit cannot leak into a
+    later read; the memo never lets a refused text through."""
+    e = sp.Symbol("x") ** 2 + sp.Rational(3, 7) * sp.Symbol("y", positive=True)
+    text = sp.srepr(e)
+    first = read_srepr(text)
+    assert first == e and read_srepr(text) is first
+    m_text = sp.srepr(sp.Matrix([[1, 2], [3, 4]]))
+    m1 = read_srepr(m_text)
+    m1[0, 0] = 99
+    assert read_srepr(m_text) == sp.Matrix([[1, 2], [3, 4]])
+    for _ in range(2):
+        with pytest.raises(ExpressionError, match="refused"):
+            read_srepr("Add(Integer(1), eval('1'))")
+
+
 @pytest.mark.parametrize("payload", [
     "__import__('os').mkdir('{d}')",
     "Symbol('x').__class__",

@@ -164,3 +164,46 @@ def test_strict_frc_command_prints_and_raises(capsys):
         warnings.simplefilter("error", AccuracyWarning)
         out = frc_command("duffing", "Omega", "0.5:1.6", collocation="2,1", strict=False)
     assert "status inaccurate" in out
+
+
+def test_rhs_many_in_chunks_equals_the_right_hand_side_sample_by_sample():
+    """``rhs_many`` runs a fixed-width map over chunks (the last one padded): every sample equals a
+    direct evaluation of the problem's right-hand side, for sample counts below, at and across the
+    map width (reference: CasADi's ``problem.rhs`` called once per sample)."""
+    from motorlink.numeric import base
+
+    rng = np.random.default_rng(15)
+    pr = mn.duffing_example()
+    disc = mn.make_discretization(pr, "Omega", method="harmonic_balance")
+    p = disc.full_params(np.append(np.zeros(disc.n), 1.1))
+    for m in (1, 7, base.RHS_MAP_WIDTH, 2 * base.RHS_MAP_WIDTH + 3):
+        t = rng.uniform(0, 10, m)
+        X = rng.normal(size=(m, disc.nx))
+        P = np.tile(p, (m, 1))
+        got = disc.rhs_many(t, X, P)
+        ref = np.array([np.asarray(pr.rhs(t[i], X[i], p)).ravel() for i in range(m)])
+        assert got.shape == (m, disc.nx)
+        np.testing.assert_allclose(got, ref, rtol=1e-15, atol=1e-15)
+
+
+@pytest.mark.parametrize("parameter, harmonics, subharmonic", [
+    ("Omega", 5, 1), ("Omega", 28, 1), ("F", 5, 1), ("Omega", 5, 3), ("alpha", 7, 2)])
+def test_harmonic_balance_parameter_derivative_equals_automatic_differentiation(parameter, harmonics, subharmonic):
+    """dR/dlam of harmonic balance, assembled from the mapped derivative of f (the continuation
+    parameter enters through the frequency, the sample times and f's parameters), equals CasADi's
+    AD of the whole residual (the reference: what was used before) in value and sparsity, for the
+    frequency, a forcing amplitude and a stiffness, with and without a sub-harmonic period."""
+    pr = mn.duffing_example().with_subharmonic(subharmonic)
+    d = mn.make_discretization(pr, parameter, method="harmonic_balance",
+                               harmonic_balance=mn.HarmonicBalanceOptions(harmonics=harmonics))
+    n = d.n
+    w, p, aux = ca.SX.sym("w", n + 1), ca.SX.sym("p", d.p_base.size), ca.SX.sym("aux", d.aux_size)
+    R = d._residual(w[:n], w[n], d._params_sym(w[n], p), aux)
+    ad, mine = ca.jacobian(R, w[n]), d._parameter_derivative(w, p)
+    assert mine.sparsity() == ad.sparsity()
+    F = ca.Function("F", [w, p], [ca.densify(ad), ca.densify(mine)])
+    wv = np.random.default_rng(3).normal(size=n + 1)
+    wv[-1] = 1.1
+    a, b = (np.asarray(v).ravel() for v in F(wv, d.p_base))
+    assert np.max(np.abs(a)) > 0
+    np.testing.assert_allclose(b, a, rtol=0, atol=1e-14 * np.max(np.abs(a)))

@@ -338,10 +338,10 @@ def parse_relation(text: str, *, key: str = "resonance.detuning",
                           f"{_RELATION_FORM}")
     if rhs.has(s):
         raise DesignError(f"{key} = {text!r}: {s.name} appears on both sides; {_RELATION_FORM}")
-    sol = sp.solve(sp.Eq(lhs, rhs), s)
-    if len(sol) != 1:
-        raise DesignError(f"{key} = {text!r}: cannot solve uniquely for {s.name}; {_RELATION_FORM}")
-    return s, sp.expand(sol[0])
+    # lhs = c*s with a number c != 0 (checked above): the unique solution is rhs/c, exactly (no
+    # sympy.solve, whose checks import sympy.physics.units, about 0.3 s of a run's start)
+    c = sp.Poly(lhs, s).LC()
+    return s, sp.expand(rhs / c)
 
 
 def resolve_relations(relations: list[tuple[sp.Symbol, sp.Expr]], *, key: str = "resonance") -> list[tuple[sp.Symbol, sp.Expr]]:

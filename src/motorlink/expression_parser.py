@@ -451,6 +451,26 @@ def read_srepr(text: str, *, key: str = "srepr") -> sp.Basic:
     """
     if not isinstance(text, str):
         raise ExpressionError(f"{key}: srepr text must be a string, got {type(text).__name__}")
+    hit = _SREPR_MEMO.get(text)
+    if hit is not None:
+        return hit
+    out = _read_srepr(text, key)
+    if not isinstance(out, sp.Basic):  # a list or a number: mutable or cheap, not kept
+        return out
+    if len(_SREPR_MEMO) >= SREPR_MEMO_SIZE:
+        _SREPR_MEMO.pop(next(iter(_SREPR_MEMO)))  # the oldest entry
+    _SREPR_MEMO[text] = out
+    return out
+
+
+#: Texts :func:`read_srepr` keeps with what they built (SymPy objects are immutable), so that a
+#: text read again (a warm run reads about 2 of 3 texts more than once) is not walked again.
+SREPR_MEMO_SIZE = 4096
+_SREPR_MEMO: dict[str, sp.Basic] = {}
+
+
+def _read_srepr(text: str, key: str) -> sp.Basic:
+    """:func:`read_srepr` without the memo: parse and walk ``text``."""
     try:
         tree = ast.parse(text, mode="eval")
     except (SyntaxError, ValueError, MemoryError, RecursionError) as exc:

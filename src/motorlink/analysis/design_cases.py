@@ -68,7 +68,9 @@ def _relation(vector: Sequence[int], sigma: sp.Symbol, substitute: dict | None =
     var = OMEGA0 if vector[0] != 0 else OMEGA1
     if vector[0] == 0 and vector[1] == 0:
         raise DesignError(f"relation {vector}: involves neither Omega0 nor Omega1 (an internal resonance)")
-    sol = sp.solve(sp.Eq(lhs, 0), var)[0]
+    # linear in var with the integer coefficient c != 0: var = -(lhs - c var)/c, exactly
+    c = int(vector[0] if var is OMEGA0 else vector[1])
+    sol = -(lhs - c * var) / c
     if substitute:
         sol = sp.expand(sol.xreplace(substitute))
     return var, sp.expand(sol)

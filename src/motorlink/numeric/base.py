@@ -25,6 +25,10 @@ from motorlink.numeric.results import PeriodicOrbit
 __all__ = ["Discretization", "FastFunction", "raise_non_finite", "refined_error"]
 
 
+#: Width of the mapped right-hand side of :meth:`Discretization.rhs_many` (samples per call).
+RHS_MAP_WIDTH = 1024
+
+
 class FastFunction:
     """Repeated evaluation of a CasADi Function through preallocated buffers (no conversions).
 
@@ -345,17 +349,32 @@ class Discretization:
         return float("nan")
 
     def rhs_many(self, t: np.ndarray, X: np.ndarray, P: np.ndarray) -> np.ndarray:
-        """``f(t_i, X_i, P_i)`` for many samples (t: (m,), X: (m, nx), P: (m, np)) in one call of a
-        mapped CasADi Function (built once per sample count, evaluated through buffers); (m, nx)."""
+        """``f(t_i, X_i, P_i)`` for many samples (t: (m,), X: (m, nx), P: (m, np)) by a mapped CasADi
+        Function evaluated through buffers; (m, nx).
+
+        The map has a fixed width (:data:`RHS_MAP_WIDTH` samples, built once per discretisation) and
+        runs over the samples in chunks, the last one padded with copies of the last sample:
+        building a map costs about 10 us per copy, so a map as wide as a whole branch's samples
+        (tens of thousands) took longer to build than to evaluate."""
+        t = np.asarray(t, dtype=float)
+        X = np.asarray(X, dtype=float).reshape(len(t), -1)
+        P = np.asarray(P, dtype=float)
+        P = P.reshape(len(t), -1) if P.size else np.zeros((len(t), 0))
         m = len(t)
+        width = min(RHS_MAP_WIDTH, max(m, 1))
         cache = self.__dict__.setdefault("_rhs_maps", {})
-        if m not in cache:
+        if width not in cache:
             if len(cache) > 8:
                 cache.clear()
-            cache[m] = FastFunction(self.problem.rhs.map(m))
-        (out,) = cache[m](np.asarray(t, dtype=float), np.asarray(X, dtype=float).ravel(),
-                          np.asarray(P, dtype=float).ravel())
-        return out.reshape(m, self.nx).copy()
+            cache[width] = FastFunction(self.problem.rhs.map(width))
+        fun = cache[width]
+        out = np.empty((m, self.nx))
+        for a in range(0, m, width):
+            b = min(a + width, m)
+            idx = np.minimum(np.arange(a, a + width), b - 1)  # pad the last chunk with its last sample
+            (res,) = fun(t[idx], X[idx].ravel(), P[idx].ravel())
+            out[a:b] = res.reshape(width, self.nx)[: b - a]
+        return out
 
     def error_estimates_many(self, ws: np.ndarray) -> np.ndarray:
         """:meth:`error_estimate` of many solutions (rows of ws); subclasses vectorise it."""

@@ -149,9 +149,32 @@ class HarmonicBalanceDiscretization(Discretization):
         keys = list(acc)
         Ju = ca.SX.triplet([k[0] for k in keys], [k[1] for k in keys], ca.vertcat(*[acc[k] for k in keys]),
                            self.n, self.n)
-        Jl = ca.jacobian(R, w[self.n])
+        Jl = self._parameter_derivative(w, p)
         self._hill_sym = (w, p, aux, Ju)
         return ca.horzcat(Ju, Jl)
+
+    def _parameter_derivative(self, w, p):
+        """``dR/dlam`` assembled like dR/du: the continuation parameter enters the residual
+        ``R = (2 pi/T) C Dm^T - F P^T`` only through the parameter vector (the frequency, hence T
+        and the sample times, among them), so ``dR/dlam = d(2 pi/T)/dlam C Dm^T - G P^T`` with
+        ``G[:, m] = d/dlam f(tau_m T(lam), x_m, p(lam))`` at fixed samples ``x_m``: one small
+        derivative of f, mapped over the M samples.  Equal to AD of the whole residual (test) and
+        about 100x cheaper to build at H = 28 (AD traced every AFT product)."""
+        nx, H, M = self.nx, self.H, self.M
+        lam = w[self.n]
+        Cm = ca.reshape(w[: self.n], nx, 2 * H + 1)
+        Xs = ca.mtimes(Cm, ca.DM(self.E.T))
+        ls, tau, xs = ca.SX.sym("lam"), ca.SX.sym("tau"), ca.SX.sym("x", nx)
+        pb = ca.SX.sym("p", p.numel())
+        ps = self._params_sym(ls, pb)
+        om = ps[self.problem.index(self.problem.frequency)] / self.problem.subharmonic  # 2 pi / T
+        g = self.problem.rhs(tau * (2 * np.pi / om), xs, ps)
+        dg = ca.Function("dg", [tau, xs, pb, ls], [ca.jacobian(g, ls)])
+        dom = ca.Function("dom", [pb, ls], [ca.jacobian(om, ls)])
+        G = dg.map(M)(ca.DM(np.arange(M) / M).T, Xs, ca.repmat(p, 1, M), ca.repmat(lam, 1, M))
+        (dom_v,) = dom.call([p, lam])
+        dR = dom_v * ca.mtimes(Cm, ca.sparsify(ca.DM(self.Dm.T))) - ca.mtimes(G, ca.sparsify(ca.DM(self.P.T)))
+        return ca.vec(dR)
 
     def _build_extra(self) -> None:
         if self.options.linear_solver in ("auto", "levels"):

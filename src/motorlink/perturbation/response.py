@@ -324,8 +324,17 @@ class FrequencyResponseRelation:
         raise DerivationError(f"cannot express the detuning {self.detuning} through an excitation value")
 
     def peak(self, parameters: dict | None = None) -> dict[str, float]:
-        """The peak: largest amplitude at which the two branches sigma(a) meet."""
+        """The peak: largest amplitude at which the two branches sigma(a) meet.
+
+        Kept per parameter values (the relation is immutable): a later stage asking for the peak
+        an earlier one found gets it without the root search again."""
         vals = _values(self.solvability, parameters)
+        key = ("peak", frozenset(vals.items()))
+        if key not in self._fn:
+            self._fn[key] = self._peak(vals)
+        return dict(self._fn[key])
+
+    def _peak(self, vals: dict) -> dict[str, float]:
         if len(self.branches) != 2:
             raise DerivationError("the peak needs a relation quadratic in the detuning (two branches)")
         poly = sp.Poly(self.relation, self.detuning)
@@ -380,6 +389,12 @@ class FrequencyResponseRelation:
         zero): the peak of a primary or super-harmonic response, the minimum amplitude of a
         sub-harmonic one. ``None`` when ``R`` is not quadratic in the detuning.
         """
+        key = ("discriminant", frozenset(vals.items()))
+        if key not in self._fn:
+            self._fn[key] = self._discriminant_of(vals)
+        return self._fn[key]
+
+    def _discriminant_of(self, vals: dict):
         poly = sp.Poly(self.relation, self.detuning)
         if poly.degree() != 2:
             return None
