@@ -81,6 +81,8 @@ class Discretization:
         self.nx = problem.nx
         self.aux_size = 0
         self._built = False
+        #: Functions built when first used, shared by the copies of :func:`make_discretization`.
+        self._lazy: dict[str, Any] = {}
         #: :class:`~motorlink.numeric.levels.LevelSolver` of the Newton steps (sparse systems), or None
         self.levels = None
 
@@ -111,7 +113,7 @@ class Discretization:
         R = self._residual(w[:n], w[n], self._params_sym(w[n], p), aux)
         J = self._jacobian(R, w, p, aux)  # periodic Jacobian first (sparsity detection on R)
         self.jac_res = ca.Function("jac_res", [w, p, aux], [J, R], ["w", "p", "aux"], ["J", "R"])
-        self.residual = ca.Function("residual", [w, p, aux], [R], ["w", "p", "aux"], ["R"])
+        self._residual_parts = (w, p, aux, R)  # residual and residual_norm: built when first used
         # bordered Newton step + tangent in one MX call
         wm = ca.MX.sym("w", n + 1)
         wp = ca.MX.sym("w_pred", n + 1)
@@ -134,8 +136,6 @@ class Discretization:
         sp = self.jac_res.sparsity_out(0)
         self._jrow, self._jcol = (np.asarray(v) for v in sp.get_triplet())
         self.fast_newton = FastFunction(self.newton_step)
-        self.fast_residual_norm = FastFunction(
-            ca.Function("residual_norm", [wm, pm, am], [ca.norm_inf(self.residual(wm, pm, am))]))
         self._build_extra()
         self._built = True
         return self
@@ -247,9 +247,22 @@ class Discretization:
                                f"{str(exc).strip().splitlines()[-1]}", reason="singular Jacobian",
                                parameter=float(w[-1])) from exc
 
+    @property
+    def residual(self) -> ca.Function:
+        """``R(w, p, aux)``, the residual alone (built on first use: a refined discretisation that only
+        runs Newton at fixed parameter never needs it, and at H = 28 it costs 0.1 s to build)."""
+        self.build()
+        if "residual" not in self._lazy:
+            w, p, aux, R = self._residual_parts
+            self._lazy["residual"] = ca.Function("residual", [w, p, aux], [R], ["w", "p", "aux"], ["R"])
+        return self._lazy["residual"]
+
     def residual_norm(self, w, aux) -> float:
         """``max |R(w)|`` (one cheap CasADi call: verification of a one-iteration corrector)."""
-        return float(self.fast_residual_norm(w, self.p_base, aux)[0][0])
+        if "residual_norm" not in self._lazy:
+            wv, p, a, R = self._residual_parts
+            self._lazy["residual_norm"] = FastFunction(ca.Function("residual_norm", [wv, p, a], [ca.norm_inf(R)]))
+        return float(self._lazy["residual_norm"](w, self.p_base, aux)[0][0])
 
     def point_multipliers(self, w):
         """Multipliers at an accepted continuation point (may reuse the last Newton factorisation)."""

@@ -50,6 +50,9 @@ class SymbolicResults(Mapping):
             self._parsed[name] = read_srepr(self._text[name], key=f"derivation cache entry {name!r}")
         return self._parsed[name]
 
+    def __contains__(self, name: object) -> bool:
+        return name in self._text  # without parsing the text (Mapping's default reads the item)
+
     def __iter__(self) -> Iterator[str]:
         return iter(self._text)
 
