@@ -44,8 +44,12 @@ def plot_design_spectrum(spec: Any, path: Any = None, *, ax: Any = None, max_hz:
     ax.set_ylabel("amplitude [m]")
     ax.text(0.99, 0.97, "dotted: ω_r   dashed: ω_r,eff (Eq. 36 linear part)", transform=ax.transAxes,
             ha="right", va="top", fontsize=6.5)
-    lo = max(a[m][1:].max() * 1e-5, 1e-300) if np.any(a[m][1:] > 0) else 1e-12
-    ax.set_ylim(lo, None)
+    if np.any(a[m][1:] > 0):
+        top = a[m][1:].max()
+        # headroom above the highest peak (about 0.8 decade): its label and the line key stay inside
+        ax.set_ylim(max(top * 1e-5, 1e-300), top * 6.0)
+    else:
+        ax.set_ylim(1e-12, None)
     if path is not None:
         save_figure(fig, path)
     return fig
