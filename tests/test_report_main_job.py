@@ -40,7 +40,7 @@ def test_settings_defaults_and_quick():
     assert (full.angle_step_deg, full.extra_cases, full.time_periods, full.time_samples_per_period) == (5.0, 4, 10.0, 1000)
     assert (quick.angle_step_deg, quick.extra_cases, quick.time_periods, quick.time_samples_per_period) == (30.0, 1, 2.0, 250)
     assert quick.to_dict() == {"crank_angle_step_deg": 30.0, "modes_checked": 3, "frc_points": 80,
-                               "time_response_crank_periods": 2.0}
+                               "time_response_crank_periods": 2.0, "harmonic_refinements": 0}
     with pytest.raises(dataclasses.FrozenInstanceError):
         full.angle_step_deg = 10.0  # type: ignore[misc]
 

@@ -11,6 +11,7 @@ amplitude is zero everywhere (no term excites it) keeps no curve. Hands new froz
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -18,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ...errors import ConvergenceError, MotorlinkError
+from ...numeric.continuation import AccuracyWarning
 from ..design_response import paper_frequency_response
 from .mms import _reason
 from .settings import STAGE_ERRORS
@@ -32,6 +34,9 @@ if TYPE_CHECKING:
     from .settings import AnalysisSettings
 
 __all__ = ["ResponseStage", "response_stage", "coupler_midpoint"]
+
+#: Most harmonics a refined harmonic-balance curve may use (its check runs at twice as many).
+_MAX_HARMONICS = 30
 
 _NOT_PERIODIC = ("numerical continuation not computed: periodic-orbit continuation is run for single-mode "
                  "super-harmonic cases k*Omega1 = omega_r; with Omega0 beside the self-excitation harmonics (or "
@@ -119,7 +124,8 @@ def response_stage(design: Design, settings: AnalysisSettings, modal: ModalStage
     if not any(c.solvability is not None for c in mms.cases):
         raise MotorlinkError("no solvability conditions to evaluate")
     coefficients = mms.analysis.coefficients if mms.analysis is not None else None  # Eq. (36), all modes
-    cases = tuple(_curves(design, c, ms, modes, coefficients) if c.solvability is not None else c
+    cases = tuple(_curves(design, c, ms, modes, coefficients, settings.harmonic_refinements)
+                  if c.solvability is not None else c
                   for c in mms.cases)
     stage = ResponseStage(cases, ms)
     if not stage.with_curves:
@@ -128,7 +134,7 @@ def response_stage(design: Design, settings: AnalysisSettings, modal: ModalStage
 
 
 def _curves(design: Design, c: ResonanceCaseResult, modal: ModalSystem, modes: ModesStage | None,
-            coefficients: ModalCoefficients | None = None) -> ResonanceCaseResult:
+            coefficients: ModalCoefficients | None = None, refinements: int = 0) -> ResonanceCaseResult:
     """``c`` with its multiple-scales curve, backbone and (periodic cases) numerical curve."""
     omega = float(modal.omega[min(c.modes) - 1])
     ch: dict[str, Any] = {"response_center": omega, "coupler_mm_per_modal_unit": _mm_per_modal_unit(
@@ -154,7 +160,7 @@ def _curves(design: Design, c: ResonanceCaseResult, modal: ModalSystem, modes: M
         except (MotorlinkError, ValueError, ArithmeticError) as exc:
             notes.append(f"MMS backbone (analysis.design_modal) not computed: {_reason(exc)}")
     if c.type == "super-harmonic" and len(c.modes) == 1 and c.coefficients and c.coefficients[0] == 0:
-        ch.update(_harmonic_balance(design, c, modal, notes, coefficients))
+        ch.update(_harmonic_balance(design, c, modal, notes, coefficients, refinements))
     else:
         notes.append(_NOT_PERIODIC)
     if response is not None:
@@ -166,19 +172,45 @@ def _curves(design: Design, c: ResonanceCaseResult, modal: ModalSystem, modes: M
 
 
 def _harmonic_balance(design: Design, c: ResonanceCaseResult, modal: ModalSystem, notes: list[str],
-                      coefficients: ModalCoefficients | None = None) -> dict[str, Any]:
+                      coefficients: ModalCoefficients | None = None, refinements: int = 0) -> dict[str, Any]:
     """The numerical curve of a periodic case by harmonic balance (notes say why not), on the
-    mms stage's Eq. (36) ``coefficients`` (of the modal stage's modes) when given."""
+    mms stage's Eq. (36) ``coefficients`` (of the modal stage's modes) when given.
+
+    A curve that fails its refined accuracy check (``status == "inaccurate"``: the branch against
+    twice the harmonics) is computed again with 1.5 times the harmonics, up to ``refinements``
+    times (``AnalysisSettings.harmonic_refinements``); the notes record every refused attempt, and
+    only the accuracy warning of the curve that is kept reaches the user."""
     pc = c.paper
     if pc is not None and pc.excited:
-        try:
-            pfr = paper_frequency_response(design, pc.case, modes=tuple(range(1, modal.count + 1)),
-                                           coefficients=coefficients)
-        except STAGE_ERRORS as exc:
-            notes.append(f"harmonic-balance continuation not computed: {_reason(exc)}")
-        else:
+        kept, harmonics = None, None
+        for attempt in range(refinements + 1):
+            try:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always", AccuracyWarning)
+                    pfr = paper_frequency_response(design, pc.case, modes=tuple(range(1, modal.count + 1)),
+                                                   coefficients=coefficients, harmonics=harmonics)
+            except STAGE_ERRORS as exc:
+                notes.append(f"harmonic-balance continuation {'with H = %d ' % harmonics if kept else ''}"
+                             f"not computed: {_reason(exc)}" + ("; the curve with fewer harmonics is kept" if kept else ""))
+                break
+            kept = (pfr, caught)
+            fr = pfr.numeric
+            used = int(fr.discretization.H)
+            if fr.status != "inaccurate" or attempt == refinements or math.ceil(1.5 * used) > _MAX_HARMONICS:
+                break
+            harmonics = math.ceil(1.5 * used)
+            accuracy = fr.accuracy or {}
+            notes.append(f"harmonic balance with H = {used}: refined error estimate "
+                         f"{accuracy.get('estimate', float('nan')):.1e} > tolerance "
+                         f"{accuracy.get('tolerance', float('nan')):.0e}; computed again with H = {harmonics}")
+        if kept is not None:
+            pfr, caught = kept
+            for w in caught:  # only the warnings of the curve that is kept reach the user
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
             return {"numeric": pfr.numeric, "numeric_pfr": pfr, "agreement": dict(pfr.agreement),
-                    "numeric_source": "harmonic balance (analysis.design_response.paper_frequency_response)"}
+                    "numeric_source": "harmonic balance (analysis.design_response.paper_frequency_response, "
+                                      f"H = {int(pfr.numeric.discretization.H)})"}
+        return {}
     notes.append("numerical continuation not computed: the case is not excited in the design's Eq. (36)"
                  if pc is not None and not pc.excited else
                  "numerical continuation not computed: no design analysis of this case")

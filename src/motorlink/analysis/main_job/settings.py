@@ -54,6 +54,9 @@ class AnalysisSettings:
     extra_cases : resonance cases taken from the check beside the paper's, 0-20.
     time_periods : crank periods of the time response, (0, 1000].
     time_samples_per_period : output samples per crank period, 10-100000.
+    harmonic_refinements : how many times a harmonic-balance curve that fails its refined accuracy
+        check (against twice the harmonics) is computed again with 1.5 times the harmonics, 0-5
+        (quick: 0, a first look reports the check's verdict; docs/assumptions.md).
     """
 
     angle_step_deg: float = 5.0
@@ -63,6 +66,7 @@ class AnalysisSettings:
     extra_cases: int = 4
     time_periods: float = 10.0
     time_samples_per_period: int = 1000
+    harmonic_refinements: int = 2
 
     def __post_init__(self) -> None:
         problems = self.problems()
@@ -75,7 +79,7 @@ class AnalysisSettings:
         """The short run (``--quick``): crank angles every 30 deg, one case from the check,
         two crank periods of time response at 250 samples each."""
         return cls(angle_step_deg=30.0, sweep_modes=5, check_modes=3, frc_points=80, extra_cases=1,
-                   time_periods=2.0, time_samples_per_period=250)
+                   time_periods=2.0, time_samples_per_period=250, harmonic_refinements=0)
 
     @classmethod
     def full(cls) -> AnalysisSettings:
@@ -101,6 +105,7 @@ class AnalysisSettings:
         number("extra_cases", 0, 20, integer=True)
         number("time_periods", 0.0, 1000.0, integer=False, lo_open=True)
         number("time_samples_per_period", 10, 100000, integer=True)
+        number("harmonic_refinements", 0, 5, integer=True)
         if not p and self.check_modes > self.sweep_modes:
             p.append(f"settings.check_modes = {self.check_modes}: must not exceed sweep_modes = {self.sweep_modes} "
                      "(the check reads the swept modes)")
@@ -109,7 +114,8 @@ class AnalysisSettings:
     def to_dict(self) -> dict[str, Any]:
         """The settings as ``summary.json`` records them."""
         return {"crank_angle_step_deg": self.angle_step_deg, "modes_checked": self.check_modes,
-                "frc_points": self.frc_points, "time_response_crank_periods": self.time_periods}
+                "frc_points": self.frc_points, "time_response_crank_periods": self.time_periods,
+                "harmonic_refinements": self.harmonic_refinements}
 
 
 class StageStatus(str, Enum):

@@ -3,6 +3,7 @@ frequency-response relation, backbone, coefficients and the frequency-response f
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -127,6 +128,13 @@ def _case_equations(c: Any) -> list[str]:
     return out
 
 
+def _breakable(text: str) -> str:
+    """``text`` escaped, with line breaks allowed inside dotted and underscored identifiers
+    (``analysis.design_response.paper_frequency_response`` is wider than a short line)."""
+    return re.sub(r"(?<=[A-Za-z])\.(?=[A-Za-z])", r".\\allowbreak{}",
+                  latex_escape(text).replace(r"\_", r"\_\allowbreak{}"))
+
+
 def _case_results(result: Any, n: int, c: Any) -> list[str]:
     """The coefficients of case ``n``, where its curves came from, its figure and its notes."""
     out = []
@@ -135,8 +143,8 @@ def _case_results(result: Any, n: int, c: Any) -> list[str]:
         out.append(_longtable("lrL{9cm}", ["symbol", "value (SI)", "meaning"], rows,
                               caption=f"Coefficients of case {n + 1} for this design.", size=r"\footnotesize"))
     if c.response_source or c.numeric_source:
-        out.append(r"\noindent\emph{Curves:} multiple scales from " + latex_escape(c.response_source or "--")
-                   + "; numerical continuation: " + latex_escape(c.numeric_source or "none") + r".\par")
+        out.append(r"\noindent\emph{Curves:} multiple scales from " + _breakable(c.response_source or "--")
+                   + "; numerical continuation: " + _breakable(c.numeric_source or "none") + r".\par")
     figure = f"frc_{c.slug}"
     if figure in result.figures:
         method = ("harmonic balance" if "harmonic" in c.numeric_source else
