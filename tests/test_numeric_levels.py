@@ -10,7 +10,7 @@ import scipy.sparse as sps
 
 import motorlink.numeric as mn
 from motorlink.cli import main
-from motorlink.numeric.levels import LevelSolver, batched_block_tridiagonal_solve, state_levels
+from motorlink.numeric.levels import LevelProjection, LevelSolver, batched_block_tridiagonal_solve, state_levels
 
 
 def _random_block_tridiagonal(rng, sizes):
@@ -231,3 +231,85 @@ def test_level_transfer_matrices_equal_the_dense_interval_solves(make):
     np.testing.assert_allclose(Y1, Y2, rtol=0, atol=1e-12 * np.max(np.abs(Y2)))
     np.testing.assert_allclose(P1, P2, rtol=0, atol=1e-12 * np.max(np.abs(P2)))
     np.testing.assert_allclose(np.sort_complex(lev.multipliers(w)), np.sort_complex(dense.multipliers(w)), atol=1e-11)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_level_projection_against_dense_lapack(seed):
+    """proj @ (A^{-1} diag(rhs, .., rhs)) per level, for a batch of block-tridiagonal A with sparse
+    coupling blocks (random nonzero columns, contiguous, strided or scattered), against numpy's
+    dense solve of the assembled systems (reference)."""
+    rng = np.random.default_rng(seed)
+    B, L, k, r, q = 3, 6, 6, 2, 2
+    D = rng.standard_normal((B, L, k, k)) + 4 * np.eye(k)
+    A = np.zeros((B, L * k, L * k))
+    for lv in range(L):
+        A[:, lv * k:(lv + 1) * k, lv * k:(lv + 1) * k] = D[:, lv]
+    lower_cols, upper_cols, lower, upper = [None], [], [None], []
+    for lv in range(L - 1):
+        uc = np.sort(rng.choice(k, rng.integers(1, 4), replace=False)) if lv % 2 else np.arange(0, k, 2)
+        lc = np.sort(rng.choice(k, rng.integers(1, 5), replace=False))
+        Uv, Lv = rng.standard_normal((B, k, uc.size)), rng.standard_normal((B, k, lc.size))
+        A[:, lv * k:(lv + 1) * k, (lv + 1) * k + uc] = Uv
+        A[:, (lv + 1) * k:(lv + 2) * k, lv * k + lc] = Lv
+        upper_cols.append(uc)
+        upper.append(Uv)
+        lower_cols.append(lc)
+        lower.append(Lv)
+    upper_cols.append(None)
+    upper.append(None)
+    rhs, proj = rng.standard_normal((k, r)), rng.standard_normal((q, k))
+    X = np.linalg.solve(A, np.broadcast_to(np.kron(np.eye(L), rhs), (B, L * k, L * r)))
+    ref = np.stack([proj @ X[:, lv * k:(lv + 1) * k] for lv in range(L)], axis=1)
+    out = LevelProjection(L, k, lower_cols, upper_cols, rhs, proj)(D, lower, upper)
+    np.testing.assert_allclose(out, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+
+
+def _variational_orbit(N: int, Omega: float):
+    """The HB orbit (H = 3) of the N-chain at Omega and its samples on the variational collocation."""
+    pr = mn.chain_example(N, Omega=0.3)
+    hb = mn.make_discretization(pr, "Omega", method="harmonic_balance", harmonic_balance=mn.HarmonicBalanceOptions(harmonics=3))
+    w, _ = hb.solve_fixed(hb.initial_guess(Omega))
+    co = hb.variational_collocation().build()
+    taus, _ = co.shift_samples(np.zeros(co.n + 1))
+    E = np.ones((taus.size, 7))
+    for h in range(1, 4):
+        E[:, 2 * h - 1], E[:, 2 * h] = np.cos(2 * np.pi * h * taus), np.sin(2 * np.pi * h * taus)
+    wc = np.zeros(co.n + 1)
+    wc[: co.n_states] = (E @ hb.coefficients(w)).ravel()
+    wc[-1] = w[-1]
+    return hb, w, co, wc
+
+
+@pytest.mark.parametrize("N, Omega", [(10, 0.9), (24, 0.3)])
+def test_level_monodromy_equals_the_dense_condensation(N, Omega):
+    """The transfer matrices of sparse systems computed alone (end values through the level
+    elimination, :meth:`_transfer_phi_levels`) and the monodromy and multipliers from them, against
+    straightforward dense solves of the d nx interval matrices (the previous dense path) on the HB
+    orbits of the chain (variational collocation, 24 x 4): equal to 1e-10."""
+    hb, w, co, wc = _variational_orbit(N, Omega)
+    assert co._interval_levels is not None and co._mono is None
+    _, P_dense = co._transfer_dense(*co._stage_jacobians(wc))
+    P_lev = co._transfer_phi_levels(wc)
+    np.testing.assert_allclose(P_lev, P_dense, rtol=0, atol=1e-10 * np.max(np.abs(P_dense)))
+    M = np.eye(co.nx)
+    for P in P_dense:
+        M = P @ M
+    np.testing.assert_allclose(co.monodromy(wc), M, rtol=0, atol=1e-10 * np.max(np.abs(M)))
+    ref = np.sort_complex(np.linalg.eigvals(M))
+    np.testing.assert_allclose(np.sort_complex(hb.variational_multipliers(w)), ref, rtol=0, atol=1e-10)
+    assert getattr(co, "transfer_fallbacks", 0) == 0
+
+
+@pytest.mark.parametrize("make", [lambda: mn.duffing_example(), lambda: mn.mathieu_example(damping=0.05, alpha=0.1)])
+def test_monodromy_without_levels_is_the_dense_condensation(make):
+    """Problems without state levels (a Duffing oscillator, a damped Mathieu equation) keep their
+    monodromy path: equal to the product of dense interval condensations to 1e-10."""
+    pr = make()
+    co = mn.make_discretization(pr, pr.frequency, collocation=mn.CollocationOptions(intervals=12, degree=4)).build()
+    assert co._interval_levels is None
+    w, _ = co.solve_fixed(co.initial_guess(float(pr.param_vector()[pr.index(pr.frequency)])))
+    _, Phi = co._transfer_dense(*co._stage_jacobians(w))
+    M = np.eye(co.nx)
+    for P in Phi:
+        M = P @ M
+    np.testing.assert_allclose(co.monodromy(w), M, rtol=0, atol=1e-10 * np.max(np.abs(M)))

@@ -20,7 +20,11 @@ import scipy.sparse as sps
 from motorlink.errors import DesignError
 from motorlink.numeric.base import Discretization, FastFunction, _peak_to_peak
 from motorlink.numeric.floquet import eigenvalues_sorted
-from motorlink.numeric.levels import batched_block_tridiagonal_solve, state_levels
+from motorlink.numeric.levels import (
+    LevelProjection,
+    batched_block_tridiagonal_solve,
+    state_levels,
+)
 from motorlink.numeric.options import CollocationOptions
 from motorlink.numeric.solvers import make_discretization
 
@@ -217,7 +221,7 @@ class CollocationDiscretization(Discretization):
             lev = state_levels(sps.coo_matrix((np.ones(len(r)), (r, c)), shape=(nx, nx)))
             if np.bincount(lev).max() * 4 <= nx:
                 self._interval_levels = [np.flatnonzero(lev == k) for k in range(lev.max() + 1)]
-                self._init_level_index()
+                self._init_level_index(ca.Function("jf_sparse", [t, x, p, mu], [ca.jacobian(f, x)]))
         solver = self.options.linear_solver
         if self.mode == "forced" and solver in ("auto", "levels"):
             self._init_levels(f, x, force=solver == "levels", cost_ratio=self._level_cost_ratio)
@@ -370,15 +374,24 @@ class CollocationDiscretization(Discretization):
         """
         self.build()
         nx, N, d = self.nx, self.N, self.d
-        T = self.period(w)
-        mu = float(w[self.n_states]) if self.mode == "backbone" else 0.0
-        p = self.full_params(w)
-        U = self._U(w)
-        Xs = U[:, self.stage_cols]
-        (J,) = self._stage_jac(self.t_stage * T, Xs.T.ravel(), p, mu)
-        # output is nx x (N d nx), column-major: entry (a, s*nx + b) at index (s*nx + b)*nx + a
+        J, T = self._stage_jacobians(w)
         if self._interval_levels is not None:
             return self._transfer_levels(J.reshape(N, d, nx, nx).transpose(0, 1, 3, 2), T)
+        return self._transfer_dense(J, T)
+
+    def _stage_jacobians(self, w) -> tuple[np.ndarray, float]:
+        """Dense ``df/dx`` at every stage (nx x (N d nx), column-major: entry (a, s nx + b) at index
+        (s nx + b) nx + a) and the period."""
+        T = self.period(w)
+        mu = float(w[self.n_states]) if self.mode == "backbone" else 0.0
+        Xs = self._U(w)[:, self.stage_cols]
+        (J,) = self._stage_jac(self.t_stage * T, Xs.T.ravel(), self.full_params(w), mu)
+        return J, T
+
+    def _transfer_dense(self, J: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`transfer_matrices` by batched dense solves of the d nx interval matrices; ``J`` is
+        the stage Jacobian output of ``_stage_jac`` (column-major blocks)."""
+        nx, N, d = self.nx, self.N, self.d
         Jb = J.reshape(N * d, nx, nx).transpose(0, 2, 1).reshape(N, d * nx * nx)
         A = np.broadcast_to(self._A0, (N, d * nx, d * nx)).copy()
         A[:, self._bd_r, self._bd_c] -= (T / N) * Jb
@@ -422,9 +435,12 @@ class CollocationDiscretization(Discretization):
         Phi = self.D[0] * np.eye(nx) + np.einsum("j,njab->nab", self.D[1:], Y)
         return Y.reshape(N, d * nx, nx), Phi
 
-    def _init_level_index(self) -> None:
+    def _init_level_index(self, jac_sparse: ca.Function) -> None:
         """Index arrays of :meth:`_transfer_levels`: the states of every level padded with the dummy
-        state nx, those of the previous and the next level, and the constant blocks."""
+        state nx, those of the previous and the next level, and the constant blocks; and those of
+        :meth:`_transfer_phi_levels` (:meth:`_init_phi_levels`) from ``jac_sparse``, ``df/dx`` with
+        its sparsity (inputs t, x, p, mu)."""
+        self._init_phi_levels(jac_sparse)
         nx, d = self.nx, self.d
         groups = self._interval_levels
         L, m = len(groups), max(g.size for g in groups)
@@ -442,18 +458,113 @@ class CollocationDiscretization(Discretization):
         self._level_rhs = rhs.reshape(L, d * m, nx)
         self._level_index = (idx, prev, nxt)
 
+    def _init_phi_levels(self, jac_sparse: ca.Function) -> None:
+        """Scatter maps of :meth:`_transfer_phi_levels`: where every structural nonzero of ``df/dx``
+        goes, at every stage, in the diagonal blocks of the level-ordered interval matrix (all levels
+        padded to m states, as in :meth:`_transfer_levels`) or in the nonzero rows and columns of its
+        coupling blocks (level l to l - 1 and l + 1; one flat buffer, a view per level)."""
+        nx, N, d = self.nx, self.N, self.d
+        groups = self._interval_levels
+        L, m = len(groups), max(g.size for g in groups)
+        k = d * m
+        self._stage_jac_sparse = FastFunction(jac_sparse.map("stage_jac_sparse", "serial", N * d, [2, 3], []))
+        r, c = (np.asarray(v) for v in jac_sparse.sparsity_out(0).get_triplet())
+        K = r.size
+        lev = np.zeros(nx, dtype=int)
+        pos = np.zeros(nx, dtype=int)
+        for i, g in enumerate(groups):
+            lev[g], pos[g] = i, np.arange(g.size)
+        lr, lc = lev[r], lev[c]
+        j = np.repeat(np.arange(d), K)  # stage of each (stage, nonzero) value, in the solver's order
+        src = np.arange(d * K)
+        row, col = j * m + pos[np.tile(r, d)], j * m + pos[np.tile(c, d)]
+        lr_, lc_ = np.tile(lr, d), np.tile(lc, d)
+        on = lr_ == lc_
+        self._phi_diag = (src[on], (lr_[on] * k + row[on]) * k + col[on])
+        off_src, off_flat, views, cols_of = [], [], {}, {}
+        size = 0
+        for side, shift in (("lower", -1), ("upper", 1)):
+            views[side], cols_of[side] = [], []
+            for lv in range(L):
+                sel = np.flatnonzero((lr_ == lv) & (lc_ == lv + shift))
+                cols = np.unique(col[sel])
+                cols_of[side].append(cols)
+                if not 0 <= lv + shift < L:
+                    views[side].append(None)
+                    continue
+                off_src.append(src[sel])  # block (k rows of the level) x (its nonzero columns)
+                off_flat.append(size + row[sel] * cols.size + np.searchsorted(cols, col[sel]))
+                views[side].append((size, cols.size))
+                size += k * cols.size
+        self._phi_off = (np.concatenate(off_src), np.concatenate(off_flat), size, views)
+        self._phi_pos = np.concatenate([lv * m + np.arange(g.size) for lv, g in enumerate(groups)])[
+            np.argsort(np.concatenate(groups))]  # padded position of every state
+        self._phi_A0 = np.kron(self.C[1:, 1:].T, np.eye(m))
+        rhs = -np.kron(self.C[0, 1:].reshape(-1, 1), np.eye(m))  # every level: (d m) x m
+        proj = np.kron(self.D[1:].reshape(1, -1), np.eye(m))  # end values of the level's states
+        self._phi_solver = LevelProjection(L, k, cols_of["lower"], cols_of["upper"], rhs, proj)
+
+    def _transfer_phi_levels(self, w, padded: bool = False) -> np.ndarray:
+        """The transfer matrices ``Phi_i = D_0 I + D_k Y_i`` alone (N, nx, nx), for sparse systems;
+        with ``padded`` in the level order of the padded states (N, L m, L m): the dummy states of
+        the padding are decoupled from the others, so the states' block of a product of these is
+        the product of the ``Phi_i``.
+
+        The same level-ordered elimination of the interval matrices ``A_i Y_i = B`` as
+        :meth:`_transfer_levels`, but (i) the stage Jacobians are evaluated on the nonzeros of
+        ``df/dx`` only and scattered into the blocks, (ii) the right-hand side ``B`` (block diagonal
+        over the levels) keeps its lower block-triangular fill in the forward sweep, and (iii) only the
+        end values ``D_k Y_i`` and the rows the couplings read are carried through the back
+        substitution (:class:`.levels.LevelProjection`): the stage values
+        ``Y_i`` are never formed.  Equal to :meth:`transfer_matrices` up to rounding (test).
+        """
+        N = self.N
+        T = self.period(w)
+        mu = float(w[self.n_states]) if self.mode == "backbone" else 0.0
+        U = self._U(w)
+        (Jnz,) = self._stage_jac_sparse(self.t_stage * T, U[:, self.stage_cols].T.ravel(), self.full_params(w), mu)
+        vals = (-T / N) * Jnz.reshape(N, -1)  # -h df/dx: (interval, stage x nonzero)
+        L, k = len(self._interval_levels), self._phi_A0.shape[0]
+        Dg = np.broadcast_to(self._phi_A0, (N, L, k, k)).copy()
+        src, flat = self._phi_diag
+        Dg.reshape(N, -1)[:, flat] += vals[:, src]
+        src, flat, size, views = self._phi_off
+        buf = np.zeros((N, size))
+        buf[:, flat] = vals[:, src]
+        lower, upper = ([None if v is None else buf[:, v[0]:v[0] + k * v[1]].reshape(N, k, v[1]) for v in views[side]]
+                        for side in ("lower", "upper"))
+        E = self._phi_solver(Dg, lower, upper)
+        Phi = E.reshape(N, E.shape[1] * E.shape[2], -1)
+        Phi[:, np.arange(Phi.shape[1]), np.arange(Phi.shape[1])] += self.D[0]
+        if padded:
+            return Phi
+        pos = self._phi_pos
+        return Phi[:, pos[:, None], pos[None, :]]
+
     def monodromy(self, w) -> np.ndarray:
-        """Monodromy matrix: product of the interval transfer matrices (condensation; the interval
-        matrices by level elimination for sparse systems)."""
+        """Monodromy matrix: product of the interval transfer matrices (condensation; for sparse
+        systems the transfer matrices alone by level elimination, :meth:`_transfer_phi_levels`, with
+        the dense condensation as the fallback when a pivot block is singular or the result is not
+        finite, counted in ``transfer_fallbacks``)."""
         self.build()
         if self._mono is not None:
             (Mo,) = self._mono(w, self.p_base)
             return Mo.reshape(self.nx, self.nx).T.copy()
-        _, Phi = self.transfer_matrices(w)
-        Mo = np.eye(self.nx)
-        for P in Phi:
+        Phi, pos = None, None
+        if self._interval_levels is not None:
+            try:
+                Phi, pos = self._transfer_phi_levels(w, padded=True), self._phi_pos
+            except np.linalg.LinAlgError:
+                pass
+            if Phi is None or not np.all(np.isfinite(Phi)):
+                self.transfer_fallbacks = getattr(self, "transfer_fallbacks", 0) + 1
+                Phi, pos = None, None
+        if Phi is None:
+            _, Phi = self._transfer_dense(*self._stage_jacobians(w))
+        Mo = Phi[0]
+        for P in Phi[1:]:
             Mo = P @ Mo
-        return Mo
+        return Mo if pos is None else Mo[pos[:, None], pos[None, :]]
 
     def multipliers(self, w) -> np.ndarray:
         return eigenvalues_sorted(self.monodromy(w))

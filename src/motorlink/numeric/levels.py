@@ -25,7 +25,7 @@ from scipy.linalg.lapack import dgetrf as _getrf
 from scipy.linalg.lapack import dgetrs as _getrs
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-__all__ = ["state_levels", "LevelSolver", "batched_block_tridiagonal_solve"]
+__all__ = ["state_levels", "LevelSolver", "batched_block_tridiagonal_solve", "LevelProjection"]
 
 
 def _bfs_levels(G: sps.csr_matrix, start: int) -> dict[int, int]:
@@ -332,3 +332,120 @@ def batched_block_tridiagonal_solve(D: list, Lo: list, Up: list, rhs: list) -> l
         m1 = Up[i].shape[2]
         xs[i] = Zs[i][:, :, m1:] - Zs[i][:, :, :m1] @ xs[i + 1]
     return xs
+
+
+
+def _as_index(a: np.ndarray):
+    """A sorted index array as a slice when it is an arithmetic progression (a view, not a copy)."""
+    a = np.asarray(a, dtype=int)
+    if a.size == 0:
+        return a
+    step = int(a[1] - a[0]) if a.size > 1 else 1
+    if step > 0 and np.array_equal(a, np.arange(a[0], a[0] + step * a.size, step)):
+        return slice(int(a[0]), int(a[0]) + step * (a.size - 1) + 1, step)
+    return a
+
+
+class LevelProjection:
+    """``proj @ X_l`` for every level l of ``X = A^{-1} diag(rhs, .., rhs)``, for a batch of
+    block-tridiagonal systems A of one sparsity, without forming X.
+
+    Parameters
+    ----------
+    L, k : int
+        Levels and unknowns per level (A is L k square).
+    lower_cols, upper_cols : list of ndarray
+        The structurally nonzero columns of the coupling blocks: ``lower_cols[l]`` of block
+        (l, l - 1) (columns of level l - 1), ``upper_cols[l]`` of block (l, l + 1) (columns of level
+        l + 1), sorted; ``lower_cols[0]`` and ``upper_cols[L - 1]`` are unused (may be None).  Their values come
+        with all k rows of level l (:meth:`__call__`).
+    rhs : ndarray (k, r)
+        The right-hand side block of every level: the right-hand side is block DIAGONAL,
+        ``diag(rhs, .., rhs)`` (L k x L r).
+    proj : ndarray (q, k)
+        The combination of each level's unknowns that is returned.
+
+    Notes
+    -----
+    Block Thomas elimination as :func:`batched_block_tridiagonal_solve` (the same pivots, explicit
+    inverses of the small Schur complements ``S_l``), arranged for the structure of the right-hand
+    side: after the forward sweep the right-hand side of level l is nonzero only in the columns of
+    the levels <= l (lower block-triangular fill), and it enters the next level only through the
+    columns the coupling block (l + 1, l) reads; the back substitution needs of each level only
+    ``proj`` and the rows the coupling (l - 1, l) reads.  So only ``P_l S_l^{-1}`` with ``P_l =
+    [proj; those rows]`` is formed, and every product is over nonzero columns and coupling rows:
+    O(L^2 k r p) flops for the forward sweep and O(L^2 r p u) for the back substitution (p rows of
+    ``P_l``, u coupling columns), where the full solve costs O(L^2 k^2 r).  (Golub & Van Loan 2013,
+    Sec. 4.5.4, block tridiagonal LU.)
+    """
+
+    def __init__(self, L: int, k: int, lower_cols: list, upper_cols: list, rhs: np.ndarray,
+                 proj: np.ndarray) -> None:
+        self.L, self.k = L, k
+        self.rhs = np.asarray(rhs, dtype=float)
+        self.r = self.rhs.shape[1]
+        self.q = q = proj.shape[0]
+        empty = np.zeros(0, dtype=int)
+        self.upper_cols = [empty if c is None else np.asarray(c, dtype=int) for c in upper_cols]
+        self.lower_cols = [empty if c is None else np.asarray(c, dtype=int) for c in lower_cols]
+        # rows of level l that a neighbour reads: first the columns of the coupling (l + 1, l) (the
+        # forward sweep), then those of (l - 1, l) not among them (the back substitution)
+        self.P, self.fwd, self.back = [], [], []
+        for l in range(L):
+            f = self.lower_cols[l + 1] if l + 1 < L else empty
+            b = self.upper_cols[l - 1] if l else empty
+            rows = np.concatenate([f, np.setdiff1d(b, f)])
+            self.P.append(np.vstack([proj, np.eye(k)[rows]]))
+            self.fwd.append(slice(q, q + f.size))
+            self.back.append(_as_index(q + np.array([int(np.flatnonzero(rows == v)[0]) for v in b], dtype=int)))
+        self._upper_idx = [_as_index(c) for c in self.upper_cols]
+
+    def __call__(self, D: np.ndarray, lower: list, upper: list) -> np.ndarray:
+        """The projections for the batch.
+
+        Parameters
+        ----------
+        D : ndarray (B, L, k, k)
+            Diagonal blocks.
+        lower, upper : list of ndarray
+            ``lower[l]`` (B, k, len(lower_cols[l])): block (l, l - 1) on its nonzero columns;
+            ``upper[l]`` (B, k, len(upper_cols[l])): block (l, l + 1); the unused ends may be None.
+
+        Returns
+        -------
+        ndarray (B, L, q, L r)
+            ``proj @ X_l``: rows of level l, columns of all levels.
+
+        Raises
+        ------
+        numpy.linalg.LinAlgError
+            When a Schur complement is singular.
+        """
+        L, q, r = self.L, self.q, self.r
+        B = D.shape[0]
+        Zg, nZU = [], []  # per level: P_l S_l^{-1} g_l (B, p_l, (l + 1) r) and -P_l S_l^{-1} U_l
+        S = D[:, 0]
+        for l in range(L):
+            Q = self.P[l] @ np.linalg.inv(S)  # P_l S_l^{-1}: (B, p_l, k)
+            G = np.empty((B, Q.shape[1], (l + 1) * r))
+            np.matmul(Q, self.rhs, out=G[:, :, l * r:])
+            if l:  # the level's right-hand side is -L_l (S^{-1} g)_{l-1} on the earlier columns
+                np.matmul(np.negative(Q @ lower[l]), Zg[l - 1][:, self.fwd[l - 1]], out=G[:, :, : l * r])
+            Zg.append(G)
+            if l + 1 == L:
+                break
+            Z = np.negative(Q @ upper[l])  # -P_l S_l^{-1} U_l on its nonzero columns
+            nZU.append(Z)
+            S = D[:, l + 1].copy()
+            S[:, :, self._upper_idx[l]] += lower[l + 1] @ Z[:, self.fwd[l]]
+        out = np.empty((B, L, q, L * r))
+        X = None
+        for l in range(L - 1, -1, -1):
+            if l + 1 < L:
+                Xl = nZU[l] @ X[:, self.back[l + 1]]
+                Xl[:, :, : (l + 1) * r] += Zg[l]
+            else:
+                Xl = Zg[l]
+            out[:, l] = Xl[:, :q]
+            X = Xl
+        return out
