@@ -154,6 +154,19 @@ def test_simulate_command_json(tmp_path):
         simulate_command("paper-2links", duration=0.05, model="modal")
 
 
+def test_simulate_command_full_model_uses_the_exponential_integrator():
+    """``simulate --model full`` integrates the split form by the exponential integrator where it
+    holds the design (analysis.design_response.time_method); the record equals CVODES's (the
+    library default, the reference here) to 1e-7 of its largest value."""
+    from motorlink.analysis.design_response import simulate_design
+
+    d = json.loads(simulate_command("paper-1links", duration=0.25, as_json=True, model="full"))
+    assert d["method"] == "exponential"
+    ref = simulate_design("paper-1links", duration=0.25, model="full", method="cvodes", rtol=1e-10, atol=1e-13)
+    got = np.interp(ref.t, d["t"], d["response_m"])
+    assert np.max(np.abs(got - ref.response)) <= 1e-7 * np.max(np.abs(ref.response))
+
+
 @pytest.mark.parametrize(
     "kw,match",
     [

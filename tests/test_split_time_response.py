@@ -213,3 +213,27 @@ def test_discretisation_for_other_parameters_shares_the_built_functions(system):
     r2 = d2.residual(w, d2.p_base, np.zeros(0))
     assert np.allclose(np.asarray(r2), 2 * np.asarray(r1), rtol=1e-12, atol=0)  # linear in the force at u = 0
     assert math.isfinite(float(np.abs(np.asarray(r1)).max()))
+
+
+def test_time_method_picks_the_exponential_integrator_only_where_the_split_form_holds():
+    """``time_method`` (main job, ``simulate --model full``): the exponential integrator for the full
+    model with the motor and frozen matrices, CVODES for the air-gap path (eccentricity or
+    unbalance: outside the split form, where method='exponential' is refused), without the motor,
+    for the modal model and for configuration-dependent matrices; the main job's source text names
+    the integrator that ran."""
+    from dataclasses import replace
+
+    from motorlink.analysis.design_response import time_method
+    from motorlink.analysis.main_job.time_response import SOURCES
+    from motorlink.design import EccentricitySpec, paper_design
+
+    d = paper_design("1-links")
+    eccentric = d.with_(motor=replace(d.motor, eccentricity=EccentricitySpec(static=25e-6, dynamic=10e-6)))
+    unbalanced = d.with_(motor=replace(d.motor, unbalance=1e-6))
+    assert time_method(d) == time_method("paper-1links") == "exponential"
+    assert time_method(eccentric) == time_method(unbalanced) == "cvodes"
+    assert time_method(d, include_motor=False) == time_method(d, model="modal") == "cvodes"
+    assert time_method(d, matrices="configuration") == "cvodes"
+    with pytest.raises(dr.DesignError, match="air-gap path"):
+        dr.simulate_design(eccentric, duration=0.01, method="exponential")
+    assert "exponential" in SOURCES["exponential"] and "CVODES" in SOURCES["cvodes"]

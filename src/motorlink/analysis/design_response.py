@@ -40,6 +40,7 @@ __all__ = [
     "amplitude_spectrum",
     "label_frequency",
     "simulate_design",
+    "time_method",
     "PaperFrequencyResponse",
     "paper_frequency_response",
 ]
@@ -274,6 +275,19 @@ def _split_form(system: Any, angle: float, include_mean_force: bool, tau: float 
                               c_e=system.kloss.damping,
                               tau=system.kloss.rotor_time_constant if tau is None else tau,
                               include_mean_force=include_mean_force)
+
+
+def time_method(design: Any, *, include_motor: bool = True, model: str = "full", matrices: str = "frozen") -> str:
+    """The ``method`` of :func:`simulate_design` to use for a run: ``"exponential"`` where the split
+    form holds it (the full model with the motor and frozen matrices, and no air-gap path:
+    neither eccentricity nor unbalance), ``"cvodes"`` elsewhere.  The main job's time response
+    and ``motorlink simulate --model full`` choose by it."""
+    from ..design import load_design
+
+    d = design if hasattr(design, "motor") else load_design(str(design))
+    air_gap = bool(d.motor.eccentricity.any or d.motor.unbalance != 0.0)
+    split = model == "full" and matrices == "frozen" and include_motor and not air_gap
+    return "exponential" if split else "cvodes"
 
 
 def simulate_design(

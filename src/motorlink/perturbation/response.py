@@ -344,7 +344,7 @@ class FrequencyResponseRelation:
         if real.size == 0:
             raise DerivationError("the frequency response has no peak (the branches never meet)")
         ap = float(real.max())
-        dfun = sp.lambdify(self.amplitude, disc, dummify=True)
+        dfun = sp.lambdify(self.amplitude, disc, "numpy", dummify=True)  # numpy only: no scipy import
         if float(dfun(ap * (1 + 1e-6))) > 0:
             raise DerivationError(
                 f"the frequency response has no peak: the branches meet at a = {ap:.6g} and open towards "

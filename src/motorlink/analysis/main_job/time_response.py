@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
-from ..design_response import simulate_design
+from ..design_response import simulate_design, time_method
 from .settings import STAGE_ERRORS
 
 if TYPE_CHECKING:
@@ -31,11 +31,15 @@ if TYPE_CHECKING:
 
 __all__ = ["TimeResponseStage", "time_response_stage"]
 
-#: Where the record comes from (stated in the report).
-SOURCE = ("analysis.design_response.simulate_design (exponential Runge-Kutta order 4, full Eq. 34 in the split "
-          "modal form, frozen matrices)")
-#: How the stage integrates (``simulate_design``'s ``method``; "cvodes" is the cross-check).
-METHOD = "exponential"
+#: Where the record comes from (stated in the report), by ``simulate_design``'s ``method``
+#: (:func:`~motorlink.analysis.design_response.time_method`: the exponential integrator of the split
+#: form, CVODES on the direct form where the design has the air-gap path).
+SOURCES = {
+    "exponential": ("analysis.design_response.simulate_design (exponential Runge-Kutta order 4, full Eq. 34 in "
+                    "the split modal form, frozen matrices)"),
+    "cvodes": ("analysis.design_response.simulate_design (CVODES BDF, full Eq. 34 as written: the air-gap path "
+               "is outside the split form, frozen matrices)"),
+}
 
 
 @dataclass(frozen=True)
@@ -88,21 +92,14 @@ class TimeResponseStage:
         return f"{self.t_end:.2f} s, peak at {self.largest_peak_hz:.1f} Hz"
 
 
-def _method(design: Design) -> str:
-    """:data:`METHOD` where the split form holds the design, CVODES (the direct form) where it
-    has the air-gap path (eccentricity or unbalance), which the split form does not hold."""
-    m = design.motor
-    return "cvodes" if (m.eccentricity.any or m.unbalance != 0.0) else METHOD
-
-
 def time_response_stage(design: Design, settings: AnalysisSettings, modes: ModesStage | None = None) -> TimeResponseStage:
     """Integrate Eq. (34) of ``design`` from rest over ``settings.time_periods`` crank periods
     (on the system with the motor that the modes stage built, when ``modes`` is given)."""
     t_end = settings.time_periods * 2 * math.pi / design.operating.crank_speed
     npts = int(settings.time_periods * settings.time_samples_per_period)
     system = modes.systems["with_motor"] if modes is not None else None
-    tr = simulate_design(design, duration=t_end, sample_rate=npts / t_end, angle=0.0, method=_method(design),
-                         system=system)
+    method = time_method(design)
+    tr = simulate_design(design, duration=t_end, sample_rate=npts / t_end, angle=0.0, method=method, system=system)
     tgrid = np.asarray(tr.t, float)
     w = np.asarray(tr.response, float)
     try:
@@ -114,4 +111,4 @@ def time_response_stage(design: Design, settings: AnalysisSettings, modes: Modes
     win = np.hanning(seg.size)
     spec = np.abs(np.fft.rfft(seg * win)) * 2 / win.sum()
     freq = np.fft.rfftfreq(seg.size, tgrid[1] - tgrid[0])
-    return TimeResponseStage(tr, tgrid, w, freq, spec, peaks, float(t_end), SOURCE, f"coupler midpoint ({tr.node})")
+    return TimeResponseStage(tr, tgrid, w, freq, spec, peaks, float(t_end), SOURCES[method], f"coupler midpoint ({tr.node})")

@@ -18,7 +18,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ...analysis.design_response import paper_frequency_response, simulate_design
+from ...analysis.design_response import paper_frequency_response, simulate_design, time_method
 from ...design import load_design
 from ...errors import ConvergenceError, DesignError
 from ...limits import check_simulation
@@ -232,9 +232,12 @@ def simulate_command(design: Any, *, duration: float | None = None, no_motor: bo
     """``motorlink simulate DESIGN [--duration S] [--no-motor] [--plot FILE] [--json]``.
 
     Integrates the design from rest (:func:`~motorlink.analysis.design_response.simulate_design`,
-    CVODES, frozen matrices): by default the modal equations Eq. (36) with the 10 lowest modes
-    (``model="full"``: the 24-DOF Eq. (34), about 20 s of CPU per simulated second because CVODES
-    follows the kHz modes the start from rest excites; the two agree to 1e-10 with all modes);
+    frozen matrices): by default the modal equations Eq. (36) with the 10 lowest modes (CVODES);
+    ``model="full"``: the 24-DOF Eq. (34), by the exponential integrator of its split form where
+    that holds the design (with the motor, no air-gap path; about 10x faster than CVODES, which
+    follows the kHz modes the start from rest excites) and by CVODES elsewhere
+    (:func:`~motorlink.analysis.design_response.time_method`); the two models agree to 1e-10 with
+    all modes;
     writes the time history and labelled spectrum to ``plot`` when given and returns the
     :class:`~motorlink.analysis.design_response.DesignTimeResponse` summary (or JSON with the peaks
     and the decimated coupler-midpoint response).
@@ -245,7 +248,9 @@ def simulate_command(design: Any, *, duration: float | None = None, no_motor: bo
     if model == "modal" and modes is None:
         n = build_system(design, include_motor=not no_motor).dofmap.n_independent
         modes = tuple(range(1, min(10, n) + 1))
-    resp = simulate_design(design, duration=duration, include_motor=not no_motor, model=model, modes=modes)
+    method = time_method(design, include_motor=not no_motor, model=model) if model == "full" else "cvodes"
+    resp = simulate_design(design, duration=duration, include_motor=not no_motor, model=model, modes=modes,
+                           method=method)
     if plot:
         resp.plot(plot)
     if as_json:
