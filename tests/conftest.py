@@ -147,3 +147,14 @@ def pytest_terminal_summary(terminalreporter):
         background = "none" if not job.tried() else "stopped unfinished"
     terminalreporter.write_line(f"symbolic derivations in this process (cache {os.environ['MOTORLINK_CACHE_DIR']}): "
                                 f"{len(_DERIVATIONS)} ({listed}); in the background: {background}")
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Close the figures a test left open (``.plot()`` without a path returns an open figure, as a
+    user wants it): without this, matplotlib warned of more than 20 open figures late in the run.
+    pyplot is not imported here (only closed when some test imported it)."""
+    yield
+    plt = sys.modules.get("matplotlib.pyplot")
+    if plt is not None:
+        plt.close("all")
