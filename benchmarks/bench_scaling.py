@@ -24,7 +24,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import motorlink.numeric as mn  # noqa: E402
-from _timing import median_time_and_result  # noqa: E402
+from _timing import median_time, median_time_and_result  # noqa: E402
 
 QUICK = "--quick" in sys.argv
 SIZES = (10, 24, 50) if QUICK else (10, 24, 50, 100)
@@ -100,6 +100,54 @@ def per_point(pr, method, kw, stability, points, repeats):
     return (t1 - t0) / n, share, frc, getattr(disc, "levels", None) is not None
 
 
+def monodromy_breakdown(N: int, repeats: int = 7) -> None:
+    """Where the multipliers of one point go (N-chain, Omega = 0.6): the HB variational collocation
+    (24 x 4) and the collocation 10 x 4 of the branch.  Transfer matrices alone by the projected
+    level elimination (the monodromy's path) against the previous level path (all stage values
+    Y_i, then Phi_i) and dense interval solves; the product of the Phi_i; eigvals.  The multipliers
+    of the new path against those of the dense solves."""
+    pr = mn.chain_example(N, Omega=0.3)
+    hb = mn.make_discretization(pr, "Omega", method="harmonic_balance", harmonic_balance=mn.HarmonicBalanceOptions(harmonics=3))
+    w, _ = hb.solve_fixed(hb.initial_guess(0.6))
+    orb = hb.variational_collocation().build()
+    taus, _ = orb.shift_samples(np.zeros(orb.n + 1))
+    E = np.ones((taus.size, 7))
+    for h in range(1, 4):
+        E[:, 2 * h - 1], E[:, 2 * h] = np.cos(2 * np.pi * h * taus), np.sin(2 * np.pi * h * taus)
+    wv = np.zeros(orb.n + 1)
+    wv[: orb.n_states] = (E @ hb.coefficients(w)).ravel()
+    wv[-1] = w[-1]
+    col = mn.make_discretization(pr, "Omega", collocation=mn.CollocationOptions(intervals=10, degree=4)).build()
+    wc = orb.transfer(wv, col)
+    print(f"\nmultipliers of one point at N = {N} (ms, medians of {repeats}):")
+    for label, co, x in (("HB variational 24x4", orb, wv), ("collocation 10x4", col, wc)):
+        if co._interval_levels is None:
+            print(f"  {label}: no state levels")
+            continue
+        t_new = median_time(lambda: co._transfer_phi_levels(x), repeats)
+        t_old = median_time(lambda: co.transfer_matrices(x), repeats)
+        J, T = co._stage_jacobians(x)
+        t_dense = median_time(lambda: co._transfer_dense(J, T), max(1, repeats // 3))
+        _, Phi = co._transfer_dense(J, T)
+        M = np.eye(co.nx)
+        for P in Phi:
+            M = P @ M
+
+        def product(Phi=Phi):
+            Mo = Phi[0]
+            for P in Phi[1:]:
+                Mo = P @ Mo
+            return Mo
+        t_prod = median_time(product, repeats)
+        t_eig = median_time(lambda: np.linalg.eigvals(M), repeats)
+        t_all = median_time(lambda: co.multipliers(x), repeats)
+        err = np.max(np.abs(np.sort_complex(co.multipliers(x)) - np.sort_complex(np.linalg.eigvals(M))))
+        print(f"  {label}: transfer matrices alone {t_new * 1e3:.2f} (previous, with the stage values "
+              f"{t_old * 1e3:.2f}: {t_old / t_new:.1f}x; dense interval solves {t_dense * 1e3:.1f}), product "
+              f"{t_prod * 1e3:.2f}, eigvals {t_eig * 1e3:.2f}; multipliers {t_all * 1e3:.2f}; "
+              f"max |multiplier difference| against the dense solves {err:.1e}")
+
+
 def main():
     print(f"motorlink scaling benchmark (OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}, "
           f"quick={QUICK}): chain of N Duffing oscillators, FRC from Omega = 0.3, first step {H_STEP}, "
@@ -154,6 +202,8 @@ def main():
         d = mn.make_discretization(pr, "Omega", method=method, **kw)
         print(f"  {label:20s} unknowns {d.n:6d}  {t * 1e3:8.2f} ms/point  (corrector {100 * sc:.0f} %, stability "
               f"{100 * ss:.0f} %, levels {lev})")
+    for N in [n for n in (50, 100) if n in SIZES] or SIZES[-1:]:
+        monodromy_breakdown(N, 3 if QUICK else 7)
     print("\nstability time / corrector time at N = 50: " + ", ".join(
         f"{name} {100 * shares[(name, 50)]:.0f} %" for name in names if (name, 50) in shares and "off" not in name)
         + " (goal <= 20 % of the corrector)")

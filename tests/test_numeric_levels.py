@@ -10,7 +10,12 @@ import scipy.sparse as sps
 
 import motorlink.numeric as mn
 from motorlink.cli import main
-from motorlink.numeric.levels import LevelProjection, LevelSolver, batched_block_tridiagonal_solve, state_levels
+from motorlink.numeric.levels import (
+    LevelProjection,
+    LevelSolver,
+    batched_block_tridiagonal_solve,
+    state_levels,
+)
 
 
 def _random_block_tridiagonal(rng, sizes):
@@ -260,7 +265,14 @@ def test_level_projection_against_dense_lapack(seed):
     rhs, proj = rng.standard_normal((k, r)), rng.standard_normal((q, k))
     X = np.linalg.solve(A, np.broadcast_to(np.kron(np.eye(L), rhs), (B, L * k, L * r)))
     ref = np.stack([proj @ X[:, lv * k:(lv + 1) * k] for lv in range(L)], axis=1)
-    out = LevelProjection(L, k, lower_cols, upper_cols, rhs, proj)(D, lower, upper)
+    lp = LevelProjection(L, k, lower_cols, upper_cols, rhs, proj)
+    W = [np.concatenate([np.broadcast_to(rhs, (B, k, r))] + [-b for b in (lower[lv], upper[lv]) if b is not None], axis=2)
+         for lv in range(L)]
+    assert [w.shape[2] for w in W] == lp.widths
+    template, st = lp.operand_template(), np.concatenate([[0], np.cumsum(k * np.array(lp.widths))])
+    for lv in range(L):
+        np.testing.assert_array_equal(template[st[lv]:st[lv + 1]].reshape(k, -1)[:, :r], rhs)
+    out = lp(D, W)
     np.testing.assert_allclose(out, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
 
 

@@ -481,28 +481,30 @@ class CollocationDiscretization(Discretization):
         lr_, lc_ = np.tile(lr, d), np.tile(lc, d)
         on = lr_ == lc_
         self._phi_diag = (src[on], (lr_[on] * k + row[on]) * k + col[on])
-        off_src, off_flat, views, cols_of = [], [], {}, {}
-        size = 0
+        cols_of = {}
         for side, shift in (("lower", -1), ("upper", 1)):
-            views[side], cols_of[side] = [], []
-            for lv in range(L):
-                sel = np.flatnonzero((lr_ == lv) & (lc_ == lv + shift))
-                cols = np.unique(col[sel])
-                cols_of[side].append(cols)
-                if not 0 <= lv + shift < L:
-                    views[side].append(None)
-                    continue
-                off_src.append(src[sel])  # block (k rows of the level) x (its nonzero columns)
-                off_flat.append(size + row[sel] * cols.size + np.searchsorted(cols, col[sel]))
-                views[side].append((size, cols.size))
-                size += k * cols.size
-        self._phi_off = (np.concatenate(off_src), np.concatenate(off_flat), size, views)
+            cols_of[side] = [np.unique(col[(lr_ == lv) & (lc_ == lv + shift)]) for lv in range(L)]
         self._phi_pos = np.concatenate([lv * m + np.arange(g.size) for lv, g in enumerate(groups)])[
             np.argsort(np.concatenate(groups))]  # padded position of every state
         self._phi_A0 = np.kron(self.C[1:, 1:].T, np.eye(m))
         rhs = -np.kron(self.C[0, 1:].reshape(-1, 1), np.eye(m))  # every level: (d m) x m
         proj = np.kron(self.D[1:].reshape(1, -1), np.eye(m))  # end values of the level's states
-        self._phi_solver = LevelProjection(L, k, cols_of["lower"], cols_of["upper"], rhs, proj)
+        solver = LevelProjection(L, k, cols_of["lower"], cols_of["upper"], rhs, proj)
+        # operands W_l = [rhs | -lower block | -upper block] (k x width, row-major) in one flat buffer
+        widths = np.array(solver.widths)
+        offsets = np.concatenate([[0], np.cumsum(k * widths)])
+        off_src, off_flat = [], []
+        for side, shift in (("lower", -1), ("upper", 1)):
+            for lv in range(L):
+                if not 0 <= lv + shift < L:
+                    continue
+                sel = np.flatnonzero((lr_ == lv) & (lc_ == lv + shift))
+                first = (solver._lo if side == "lower" else solver._up)[lv].start
+                off_src.append(src[sel])
+                off_flat.append(offsets[lv] + row[sel] * widths[lv] + first
+                                + np.searchsorted(cols_of[side][lv], col[sel]))
+        self._phi_off = (np.concatenate(off_src), np.concatenate(off_flat), solver.operand_template(), offsets, widths)
+        self._phi_solver = solver
 
     def _transfer_phi_levels(self, w, padded: bool = False) -> np.ndarray:
         """The transfer matrices ``Phi_i = D_0 I + D_k Y_i`` alone (N, nx, nx), for sparse systems;
@@ -528,12 +530,10 @@ class CollocationDiscretization(Discretization):
         Dg = np.broadcast_to(self._phi_A0, (N, L, k, k)).copy()
         src, flat = self._phi_diag
         Dg.reshape(N, -1)[:, flat] += vals[:, src]
-        src, flat, size, views = self._phi_off
-        buf = np.zeros((N, size))
-        buf[:, flat] = vals[:, src]
-        lower, upper = ([None if v is None else buf[:, v[0]:v[0] + k * v[1]].reshape(N, k, v[1]) for v in views[side]]
-                        for side in ("lower", "upper"))
-        E = self._phi_solver(Dg, lower, upper)
+        src, flat, template, offsets, widths = self._phi_off
+        buf = np.broadcast_to(template, (N, template.size)).copy()
+        buf[:, flat] = -vals[:, src]  # the solver takes the coupling blocks negated
+        E = self._phi_solver(Dg, [buf[:, offsets[lv]:offsets[lv + 1]].reshape(N, k, widths[lv]) for lv in range(L)])
         Phi = E.reshape(N, E.shape[1] * E.shape[2], -1)
         Phi[:, np.arange(Phi.shape[1]), np.arange(Phi.shape[1])] += self.D[0]
         if padded:

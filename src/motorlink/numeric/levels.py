@@ -357,13 +357,18 @@ class LevelProjection:
     lower_cols, upper_cols : list of ndarray
         The structurally nonzero columns of the coupling blocks: ``lower_cols[l]`` of block
         (l, l - 1) (columns of level l - 1), ``upper_cols[l]`` of block (l, l + 1) (columns of level
-        l + 1), sorted; ``lower_cols[0]`` and ``upper_cols[L - 1]`` are unused (may be None).  Their values come
-        with all k rows of level l (:meth:`__call__`).
+        l + 1), sorted; ``lower_cols[0]`` and ``upper_cols[L - 1]`` are unused (may be None).  Their
+        values come with all k rows of level l, beside the right-hand side (:meth:`__call__`).
     rhs : ndarray (k, r)
         The right-hand side block of every level: the right-hand side is block DIAGONAL,
         ``diag(rhs, .., rhs)`` (L k x L r).
     proj : ndarray (q, k)
         The combination of each level's unknowns that is returned.
+
+    Attributes
+    ----------
+    widths : list of int
+        Columns of the operand ``W_l = [rhs | -lower block | -upper block]`` of every level.
 
     Notes
     -----
@@ -373,21 +378,28 @@ class LevelProjection:
     the levels <= l (lower block-triangular fill), and it enters the next level only through the
     columns the coupling block (l + 1, l) reads; the back substitution needs of each level only
     ``proj`` and the rows the coupling (l - 1, l) reads.  So only ``P_l S_l^{-1}`` with ``P_l =
-    [proj; those rows]`` is formed, and every product is over nonzero columns and coupling rows:
-    O(L^2 k r p) flops for the forward sweep and O(L^2 r p u) for the back substitution (p rows of
-    ``P_l``, u coupling columns), where the full solve costs O(L^2 k^2 r).  (Golub & Van Loan 2013,
-    Sec. 4.5.4, block tridiagonal LU.)
+    [proj; those rows]`` is formed (one product with ``W_l`` gives its right-hand side and both
+    couplings), and every product is over nonzero columns and coupling rows: O(L^2 k r p) flops for
+    the forward sweep and O(L^2 r p u) for the back substitution (p rows of ``P_l``, u coupling
+    columns), where the full solve costs O(L^2 k^2 r).  (Golub & Van Loan 2013, Sec. 4.5.4, block
+    tridiagonal LU.)
     """
 
     def __init__(self, L: int, k: int, lower_cols: list, upper_cols: list, rhs: np.ndarray,
                  proj: np.ndarray) -> None:
         self.L, self.k = L, k
         self.rhs = np.asarray(rhs, dtype=float)
-        self.r = self.rhs.shape[1]
+        self.r = r = self.rhs.shape[1]
         self.q = q = proj.shape[0]
         empty = np.zeros(0, dtype=int)
-        self.upper_cols = [empty if c is None else np.asarray(c, dtype=int) for c in upper_cols]
-        self.lower_cols = [empty if c is None else np.asarray(c, dtype=int) for c in lower_cols]
+        self.upper_cols = [empty if c is None or l + 1 == L else np.asarray(c, dtype=int)
+                           for l, c in enumerate(upper_cols)]
+        self.lower_cols = [empty if c is None or l == 0 else np.asarray(c, dtype=int)
+                           for l, c in enumerate(lower_cols)]
+        nlo = [c.size for c in self.lower_cols]
+        self.widths = [r + nlo[l] + self.upper_cols[l].size for l in range(L)]
+        self._lo = [slice(r, r + nlo[l]) for l in range(L)]
+        self._up = [slice(r + nlo[l], self.widths[l]) for l in range(L)]
         # rows of level l that a neighbour reads: first the columns of the coupling (l + 1, l) (the
         # forward sweep), then those of (l - 1, l) not among them (the back substitution)
         self.P, self.fwd, self.back = [], [], []
@@ -400,16 +412,21 @@ class LevelProjection:
             self.back.append(_as_index(q + np.array([int(np.flatnonzero(rows == v)[0]) for v in b], dtype=int)))
         self._upper_idx = [_as_index(c) for c in self.upper_cols]
 
-    def __call__(self, D: np.ndarray, lower: list, upper: list) -> np.ndarray:
+    def operand_template(self) -> np.ndarray:
+        """The operands ``W_l`` of all levels, flattened one after the other (row-major, k x
+        ``widths[l]`` each), with the right-hand side filled in and zero couplings."""
+        return np.concatenate([np.hstack([self.rhs, np.zeros((self.k, w - self.r))]).ravel() for w in self.widths])
+
+    def __call__(self, D: np.ndarray, W: list) -> np.ndarray:
         """The projections for the batch.
 
         Parameters
         ----------
         D : ndarray (B, L, k, k)
             Diagonal blocks.
-        lower, upper : list of ndarray
-            ``lower[l]`` (B, k, len(lower_cols[l])): block (l, l - 1) on its nonzero columns;
-            ``upper[l]`` (B, k, len(upper_cols[l])): block (l, l + 1); the unused ends may be None.
+        W : list of ndarray
+            ``W[l]`` (B, k, widths[l]): ``[rhs | -block (l, l - 1) on lower_cols[l] | -block (l, l + 1)
+            on upper_cols[l]]``, the coupling blocks NEGATED (:meth:`operand_template`).
 
         Returns
         -------
@@ -426,26 +443,23 @@ class LevelProjection:
         Zg, nZU = [], []  # per level: P_l S_l^{-1} g_l (B, p_l, (l + 1) r) and -P_l S_l^{-1} U_l
         S = D[:, 0]
         for l in range(L):
-            Q = self.P[l] @ np.linalg.inv(S)  # P_l S_l^{-1}: (B, p_l, k)
-            G = np.empty((B, Q.shape[1], (l + 1) * r))
-            np.matmul(Q, self.rhs, out=G[:, :, l * r:])
+            QW = self.P[l] @ np.linalg.inv(S) @ W[l]  # P_l S_l^{-1} [rhs | -L_l | -U_l]
+            G = np.empty((B, QW.shape[1], (l + 1) * r))
+            G[:, :, l * r:] = QW[:, :, :r]
             if l:  # the level's right-hand side is -L_l (S^{-1} g)_{l-1} on the earlier columns
-                np.matmul(np.negative(Q @ lower[l]), Zg[l - 1][:, self.fwd[l - 1]], out=G[:, :, : l * r])
+                np.matmul(QW[:, :, self._lo[l]], Zg[l - 1][:, self.fwd[l - 1]], out=G[:, :, : l * r])
             Zg.append(G)
             if l + 1 == L:
                 break
-            Z = np.negative(Q @ upper[l])  # -P_l S_l^{-1} U_l on its nonzero columns
-            nZU.append(Z)
+            nZ = QW[:, :, self._up[l]]  # -P_l S_l^{-1} U_l on its nonzero columns
+            nZU.append(nZ)
             S = D[:, l + 1].copy()
-            S[:, :, self._upper_idx[l]] += lower[l + 1] @ Z[:, self.fwd[l]]
+            S[:, :, self._upper_idx[l]] -= W[l + 1][:, :, self._lo[l + 1]] @ nZ[:, self.fwd[l]]
         out = np.empty((B, L, q, L * r))
-        X = None
-        for l in range(L - 1, -1, -1):
-            if l + 1 < L:
-                Xl = nZU[l] @ X[:, self.back[l + 1]]
-                Xl[:, :, : (l + 1) * r] += Zg[l]
-            else:
-                Xl = Zg[l]
-            out[:, l] = Xl[:, :q]
-            X = Xl
+        X = Zg[L - 1]
+        out[:, L - 1] = X[:, :q]
+        for l in range(L - 2, -1, -1):
+            X = nZU[l] @ X[:, self.back[l + 1]]
+            X[:, :, : (l + 1) * r] += Zg[l]
+            out[:, l] = X[:, :q]
         return out
