@@ -109,14 +109,8 @@ def monodromy_breakdown(N: int, repeats: int = 7) -> None:
     pr = mn.chain_example(N, Omega=0.3)
     hb = mn.make_discretization(pr, "Omega", method="harmonic_balance", harmonic_balance=mn.HarmonicBalanceOptions(harmonics=3))
     w, _ = hb.solve_fixed(hb.initial_guess(0.6))
-    orb = hb.variational_collocation().build()
-    taus, _ = orb.shift_samples(np.zeros(orb.n + 1))
-    E = np.ones((taus.size, 7))
-    for h in range(1, 4):
-        E[:, 2 * h - 1], E[:, 2 * h] = np.cos(2 * np.pi * h * taus), np.sin(2 * np.pi * h * taus)
-    wv = np.zeros(orb.n + 1)
-    wv[: orb.n_states] = (E @ hb.coefficients(w)).ravel()
-    wv[-1] = w[-1]
+    orb, wv = hb._variational_point(w)
+    orb.build()
     col = mn.make_discretization(pr, "Omega", collocation=mn.CollocationOptions(intervals=10, degree=4)).build()
     wc = orb.transfer(wv, col)
     print(f"\nmultipliers of one point at N = {N} (ms, medians of {repeats}):")

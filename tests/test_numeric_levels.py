@@ -281,15 +281,8 @@ def _variational_orbit(N: int, Omega: float):
     pr = mn.chain_example(N, Omega=0.3)
     hb = mn.make_discretization(pr, "Omega", method="harmonic_balance", harmonic_balance=mn.HarmonicBalanceOptions(harmonics=3))
     w, _ = hb.solve_fixed(hb.initial_guess(Omega))
-    co = hb.variational_collocation().build()
-    taus, _ = co.shift_samples(np.zeros(co.n + 1))
-    E = np.ones((taus.size, 7))
-    for h in range(1, 4):
-        E[:, 2 * h - 1], E[:, 2 * h] = np.cos(2 * np.pi * h * taus), np.sin(2 * np.pi * h * taus)
-    wc = np.zeros(co.n + 1)
-    wc[: co.n_states] = (E @ hb.coefficients(w)).ravel()
-    wc[-1] = w[-1]
-    return hb, w, co, wc
+    co, wc = hb._variational_point(w)
+    return hb, w, co.build(), wc
 
 
 @pytest.mark.parametrize("N, Omega", [(10, 0.9), (24, 0.3)])

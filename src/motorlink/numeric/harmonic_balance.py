@@ -216,6 +216,12 @@ class HarmonicBalanceDiscretization(Discretization):
         """Floquet multipliers from the monodromy of the variational equations ``dx' = J(t) dx``
         along the HB orbit (its Fourier series evaluated at the collocation nodes), not from the
         Hill matrix: an nx x nx eigenproblem instead of nx (2H+1)."""
+        co, wc = self._variational_point(w)
+        return co.multipliers(wc)
+
+    def _variational_point(self, w):
+        """The variational collocation and the HB orbit w on its unknowns (the Fourier series
+        evaluated at its mesh and stage points, the same period)."""
         co = self.variational_collocation()
         taus, _ = co.shift_samples(np.zeros(co.n + 1))  # fractions of the same period T
         th = 2 * np.pi * taus
@@ -226,7 +232,7 @@ class HarmonicBalanceDiscretization(Discretization):
         wc = np.zeros(co.n + 1)
         wc[: co.n_states] = (Ek @ self.coefficients(w)).ravel()
         wc[-1] = w[-1]
-        return co.multipliers(wc)
+        return co, wc
 
     @property
     def weights(self) -> np.ndarray:
