@@ -7,7 +7,9 @@ same points: checked).  For each N and method: time per point (median of repeats
 the corrector and of the stability, and the ratio against motorlink's previous dense method in
 this same run (collocation: the condensation, ``linear_solver="condensed"``; harmonic balance:
 CasADi's sparse LU and Hill's method, ``linear_solver="sparse", stability="hill"``).  Then the fitted
-exponents ``t ~ N^p`` and a table against harmonics and intervals.
+exponents ``t ~ N^p``, a table against harmonics and intervals, and where the multipliers of one point
+go at N = 50 and 100 (transfer matrices alone against the previous level path and dense interval
+solves, their product, ``eigvals``; the multipliers against those of the dense solves).
 
 Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_scaling.py [--quick] [--sizes 10,24]``.
 """
