@@ -461,8 +461,9 @@ class CollocationDiscretization(Discretization):
     def _init_phi_levels(self, jac_sparse: ca.Function) -> None:
         """Scatter maps of :meth:`_transfer_phi_levels`: where every structural nonzero of ``df/dx``
         goes, at every stage, in the diagonal blocks of the level-ordered interval matrix (all levels
-        padded to m states, as in :meth:`_transfer_levels`) or in the nonzero rows and columns of its
-        coupling blocks (level l to l - 1 and l + 1; one flat buffer, a view per level)."""
+        padded to m states, as in :meth:`_transfer_levels`) or in the nonzero columns of its
+        coupling blocks (level l to l - 1 and l + 1, all rows of level l), which sit beside the
+        right-hand side in the operands of :class:`.levels.LevelProjection` (one flat buffer)."""
         nx, N, d = self.nx, self.N, self.d
         groups = self._interval_levels
         L, m = len(groups), max(g.size for g in groups)
@@ -499,7 +500,7 @@ class CollocationDiscretization(Discretization):
                 if not 0 <= lv + shift < L:
                     continue
                 sel = np.flatnonzero((lr_ == lv) & (lc_ == lv + shift))
-                first = (solver._lo if side == "lower" else solver._up)[lv].start
+                first = (solver.lower_slots if side == "lower" else solver.upper_slots)[lv].start
                 off_src.append(src[sel])
                 off_flat.append(offsets[lv] + row[sel] * widths[lv] + first
                                 + np.searchsorted(cols_of[side][lv], col[sel]))

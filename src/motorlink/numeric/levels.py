@@ -369,6 +369,8 @@ class LevelProjection:
     ----------
     widths : list of int
         Columns of the operand ``W_l = [rhs | -lower block | -upper block]`` of every level.
+    lower_slots, upper_slots : list of slice
+        Where the two coupling blocks sit among those columns.
 
     Notes
     -----
@@ -398,8 +400,8 @@ class LevelProjection:
                            for l, c in enumerate(lower_cols)]
         nlo = [c.size for c in self.lower_cols]
         self.widths = [r + nlo[l] + self.upper_cols[l].size for l in range(L)]
-        self._lo = [slice(r, r + nlo[l]) for l in range(L)]
-        self._up = [slice(r + nlo[l], self.widths[l]) for l in range(L)]
+        self.lower_slots = [slice(r, r + nlo[l]) for l in range(L)]
+        self.upper_slots = [slice(r + nlo[l], self.widths[l]) for l in range(L)]
         # rows of level l that a neighbour reads: first the columns of the coupling (l + 1, l) (the
         # forward sweep), then those of (l - 1, l) not among them (the back substitution)
         self.P, self.fwd, self.back = [], [], []
@@ -447,14 +449,14 @@ class LevelProjection:
             G = np.empty((B, QW.shape[1], (l + 1) * r))
             G[:, :, l * r:] = QW[:, :, :r]
             if l:  # the level's right-hand side is -L_l (S^{-1} g)_{l-1} on the earlier columns
-                np.matmul(QW[:, :, self._lo[l]], Zg[l - 1][:, self.fwd[l - 1]], out=G[:, :, : l * r])
+                np.matmul(QW[:, :, self.lower_slots[l]], Zg[l - 1][:, self.fwd[l - 1]], out=G[:, :, : l * r])
             Zg.append(G)
             if l + 1 == L:
                 break
-            nZ = QW[:, :, self._up[l]]  # -P_l S_l^{-1} U_l on its nonzero columns
+            nZ = QW[:, :, self.upper_slots[l]]  # -P_l S_l^{-1} U_l on its nonzero columns
             nZU.append(nZ)
             S = D[:, l + 1].copy()
-            S[:, :, self._upper_idx[l]] -= W[l + 1][:, :, self._lo[l + 1]] @ nZ[:, self.fwd[l]]
+            S[:, :, self._upper_idx[l]] -= W[l + 1][:, :, self.lower_slots[l + 1]] @ nZ[:, self.fwd[l]]
         out = np.empty((B, L, q, L * r))
         X = Zg[L - 1]
         out[:, L - 1] = X[:, :q]
