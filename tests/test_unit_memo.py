@@ -14,6 +14,7 @@ import warnings
 
 import pytest
 
+from motorlink import json_memo
 from motorlink.design import unit_memo, units
 from motorlink.errors import UnitError
 
@@ -81,7 +82,7 @@ def test_a_corrupt_or_forged_memo_is_refused_and_pint_converts(memo, monkeypatch
         memo.write_text(json.dumps(doc))
     elif damage == "value":  # a value that is not a float (with a matching checksum)
         doc["entries"]["length|210 mm"] = "__import__('os')"
-        doc["checksum"] = unit_memo._checksum(doc["entries"])
+        doc["checksum"] = json_memo.checksum(doc["entries"])
         memo.write_text(json.dumps(doc))
     else:
         memo.write_text(json.dumps([1, 2, 3]))
@@ -99,7 +100,7 @@ def test_a_memo_of_another_pint_or_units_source_starts_again(memo, monkeypatch):
     doc = json.loads(memo.read_text())
     doc["key"] = "0" * 64
     doc["entries"]["length|210 mm"] = 5.0
-    doc["checksum"] = unit_memo._checksum(doc["entries"])
+    doc["checksum"] = json_memo.checksum(doc["entries"])
     memo.write_text(json.dumps(doc))
     _fresh(monkeypatch)
     with warnings.catch_warnings():

@@ -17,22 +17,18 @@ never imports pint.
 * **Refusals are not kept**: a string pint cannot read, or of the wrong dimension, is converted
   (and refused) again each time, so its message always comes from pint itself.
 * **Bounded**: at most :data:`MAX_ENTRIES` entries; a full memo starts again empty.
-* Writes are atomic (:func:`motorlink.files.write_new_file`: temporary file + rename). ``MOTORLINK_UNIT_MEMO=0`` turns the memo off.
+* Read, checked and written by :mod:`motorlink.json_memo` (atomic writes: temporary file + rename). ``MOTORLINK_UNIT_MEMO=0`` turns the memo off.
 
 Hands floats to :func:`motorlink.design.units.to_si`.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import os
-import warnings
 from functools import lru_cache
-from importlib import metadata
 from pathlib import Path
 
-from ..files import cache_directory, write_new_file
+from ..files import cache_directory
+from ..json_memo import enabled, memo_key, read_memo, write_memo
 
 __all__ = ["MAX_ENTRIES", "lookup", "memo_path", "remember"]
 
@@ -48,61 +44,28 @@ def memo_path() -> Path:
 
 
 def _enabled() -> bool:
-    return os.environ.get("MOTORLINK_UNIT_MEMO", "1") != "0"
+    return enabled("MOTORLINK_UNIT_MEMO")
 
 
 @lru_cache(maxsize=1)
 def _key() -> str:
     """SHA-256 of the memo format, pint's version and the source of :mod:`.units`."""
-    try:
-        pint_version = metadata.version("pint")
-    except metadata.PackageNotFoundError:
-        pint_version = "absent"
-    digest = hashlib.sha256(f"{_FORMAT}|{pint_version}|".encode())
-    digest.update((Path(__file__).parent / "units.py").read_bytes())
-    return digest.hexdigest()
-
-
-def _checksum(entries: dict[str, float]) -> str:
-    return hashlib.sha256(json.dumps(entries, sort_keys=True).encode()).hexdigest()
+    return memo_key(_FORMAT, "pint", Path(__file__).parent / "units.py")
 
 
 def _entry_name(text: str, dimension: str) -> str:
     return f"{dimension}|{text}"
 
 
+def _valid(name: str, value: object) -> bool:
+    return isinstance(value, float) and math.isfinite(value)
+
+
 def _load() -> dict[str, float]:
     """The memo's entries ({} when there is none, or it is refused: see the module docstring)."""
     global _ENTRIES
-    if _ENTRIES is not None:
-        return _ENTRIES
-    _ENTRIES = {}
-    path = memo_path()
-    try:
-        raw = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        return _ENTRIES
-    except OSError as exc:
-        warnings.warn(f"unit memo {path} not read ({exc}); converting with pint", RuntimeWarning, stacklevel=3)
-        return _ENTRIES
-    try:
-        doc = json.loads(raw)
-    except ValueError:
-        doc = None
-    if not isinstance(doc, dict) or doc.get("key") != _key():
-        if isinstance(doc, dict) and isinstance(doc.get("key"), str):
-            return _ENTRIES  # another pint version or units.py: a new memo, silently
-        warnings.warn(f"unit memo {path} is not a memo file; ignored (it is replaced on the next write)",
-                      RuntimeWarning, stacklevel=3)
-        return _ENTRIES
-    entries = doc.get("entries")
-    ok = isinstance(entries, dict) and all(
-        isinstance(k, str) and isinstance(v, float) and math.isfinite(v) for k, v in entries.items())
-    if not ok or doc.get("checksum") != _checksum(entries):
-        warnings.warn(f"unit memo {path} is corrupt (entries or checksum); ignored (it is replaced on the next "
-                      "write)", RuntimeWarning, stacklevel=3)
-        return _ENTRIES
-    _ENTRIES = dict(entries)
+    if _ENTRIES is None:
+        _ENTRIES = read_memo(memo_path(), _key(), _valid, "unit memo", "converting with pint")
     return _ENTRIES
 
 
@@ -124,10 +87,4 @@ def remember(text: str, dimension: str, value: float) -> None:
     if len(entries) >= MAX_ENTRIES:
         entries.clear()
     entries[name] = value
-    path = memo_path()
-    doc = {"key": _key(), "checksum": _checksum(entries), "entries": entries}
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        write_new_file(path, json.dumps(doc, sort_keys=True), force=True, what="unit memo")
-    except OSError as exc:  # OutputError is one
-        warnings.warn(f"unit memo {path} not written ({exc}); conversions still work", RuntimeWarning, stacklevel=3)
+    write_memo(memo_path(), _key(), entries, "unit memo", "conversions still work")

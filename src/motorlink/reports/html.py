@@ -19,6 +19,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import mathml_memo as _mathml_memo
+
 __all__ = ["HtmlReport", "latex_to_html", "write_html", "math_to_mathml"]
 
 _CSS = """
@@ -86,13 +88,18 @@ def math_to_mathml(tex: str, display: bool = False) -> str:
     Memoised: the conversion is a pure function of its arguments, and the report repeats the
     same symbols many times (and :func:`latex_to_html` reads the body twice, for the labels).
     """
+    hit = _mathml_memo.lookup(tex, display)  # converted by an earlier process (checked MathML)
+    if hit is not None:
+        return hit
     from latex2mathml.converter import convert
 
     body, _ = _clean_math(tex)
     try:
-        return convert(body, display="block" if display else "inline")
+        out = convert(body, display="block" if display else "inline")
     except Exception as exc:  # noqa: BLE001 - the converter raises many kinds
         raise ValueError(f"latex2mathml cannot convert {body[:80]!r}: {exc}") from exc
+    _mathml_memo.remember(tex, display, out)
+    return out
 
 
 # ------------------------------------------------------------------------------ text
@@ -548,5 +555,6 @@ def write_html(tex: str, path: str | Path, out_dir: str | Path | None = None) ->
     rep = latex_to_html(tex, path.parent if out_dir is None else out_dir)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(rep.text, encoding="utf-8")
+    _mathml_memo.flush()  # the new conversions, for the next report
     return rep
 
