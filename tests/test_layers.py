@@ -2,7 +2,7 @@
 
 ::
 
-    base (errors, limits, files, progress, expression_parser, equations)
+    base (errors, limits, files, json_memo, progress, expression_parser, equations)
       → design → materials → symbolic → model ─┬→ perturbation (generic MMS engine)
                                                └→ numeric      (generic periodic / QP engine)
       → analysis (a design meets both engines) → reports (formats) / study → cli
@@ -24,7 +24,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "motorlink"
 
 #: layer rank of each top-level module or subpackage of motorlink
 RANK = {
-    "<root>": 0, "__version__": 0, "errors": 0, "limits": 0, "files": 0, "progress": 0,
+    "<root>": 0, "__version__": 0, "errors": 0, "limits": 0, "files": 0, "json_memo": 0, "progress": 0,
     "expression_parser": 0, "equations": 0,
     "design": 1, "materials": 2, "symbolic": 3, "model": 4,
     "perturbation": 5, "numeric": 5,
