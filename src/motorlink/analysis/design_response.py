@@ -285,8 +285,7 @@ def time_method(design: Any, *, include_motor: bool = True, model: str = "full",
     from ..design import load_design
 
     d = design if hasattr(design, "motor") else load_design(str(design))
-    air_gap = bool(d.motor.eccentricity.any or d.motor.unbalance != 0.0)
-    split = model == "full" and matrices == "frozen" and include_motor and not air_gap
+    split = model == "full" and matrices == "frozen" and include_motor and not d.motor.air_gap_path
     return "exponential" if split else "cvodes"
 
 

@@ -206,7 +206,7 @@ def design_torus_problem(design: Any, *, modes: Sequence[int] | None = None, ang
     ms = system.modal(n_all, angle=angle)
     co = modal_coefficients(ms, mods)
     ix = np.array(mods) - 1
-    has_mag = d.motor.eccentricity.any or d.motor.unbalance != 0.0
+    has_mag = d.motor.air_gap_path
     if has_mag:
         lines, monos, G, Gu, check = _magnetic_polynomial(system, ms, ix, angle)
     else:

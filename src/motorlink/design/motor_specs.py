@@ -172,6 +172,12 @@ class MotorSpec:
                     object.__setattr__(self, name, value)
 
     @property
+    def air_gap_path(self) -> bool:
+        """Whether the rotor loads the air gap off-centre: eccentricity or unbalance (the exact
+        air-gap force and the imposed magnetic forcing of :mod:`motorlink.model.magnetic_path`)."""
+        return self.eccentricity.any or self.unbalance != 0.0
+
+    @property
     def mmf_given(self) -> bool:
         """Whether F1m, F2m and φ are all set (given or estimated on construction)."""
         return None not in (self.stator_mmf, self.rotor_mmf, self.current_phase)

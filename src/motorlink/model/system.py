@@ -381,7 +381,7 @@ class MotorLinkageSystem:
     def _air_gap(self) -> dict | None:
         """The exact air-gap force and torque for the coupled equations (eccentricity/unbalance)."""
         m = self.design.motor
-        if not m.eccentricity.any and m.unbalance == 0.0:
+        if not m.air_gap_path:
             return None
         em = self.element_models.motor
         args = _motor_args(m)
@@ -393,7 +393,7 @@ class MotorLinkageSystem:
         """The imposed eccentricity / unbalance forcing (:mod:`motorlink.model.magnetic_path`),
         None without the motor or when the design has neither."""
         m = self.design.motor
-        if not self.include_motor or (not m.eccentricity.any and m.unbalance == 0.0):
+        if not self.include_motor or not m.air_gap_path:
             return None
         return magnetic_forcing(self.design, self.element_models, theta0=theta0)
 

@@ -158,8 +158,9 @@ class HarmonicBalanceDiscretization(Discretization):
         ``R = (2 pi/T) C Dm^T - F P^T`` only through the parameter vector (the frequency, hence T
         and the sample times, among them), so ``dR/dlam = d(2 pi/T)/dlam C Dm^T - G P^T`` with
         ``G[:, m] = d/dlam f(tau_m T(lam), x_m, p(lam))`` at fixed samples ``x_m``: one small
-        derivative of f, mapped over the M samples.  Equal to AD of the whole residual (test) and
-        about 100x cheaper to build at H = 28 (AD traced every AFT product)."""
+        derivative of f, mapped over the M samples.  Equal to AD of the whole residual (test), and
+        cheaper to build: the main job's H = 28 discretisation 0.96 -> 0.65 s (AD traced every AFT
+        product)."""
         nx, H, M = self.nx, self.H, self.M
         lam = w[self.n]
         Cm = ca.reshape(w[: self.n], nx, 2 * H + 1)
