@@ -84,14 +84,23 @@ def per_point(pr, method, kw, stability, points, repeats):
     """(seconds per point, corrector share, stability share, branch, levels used) of an FRC from
     Omega = 0.3: the time of ``3 + points`` points minus that of 3 points, over ``points`` (the start,
     solved at fixed Omega from zero, and the end-of-branch work are not counted)."""
-    def run(P, meter=None):
+    def run(P):
         o = mn.ContinuationOptions(step=H_STEP, max_step=0.1, max_points=P, stability=stability, accuracy_check=False)
         return mn.frequency_response(pr, "Omega", (0.3, 2.0), method=method, options=o, **kw)
 
+    disc = mn.make_discretization(pr, "Omega", method=method, **kw)
+    t, share, frc = branch_cost(run, disc, points, repeats)
+    return t, share, frc, getattr(disc, "levels", None) is not None
+
+
+def branch_cost(run, disc, points: int, repeats: int):
+    """(seconds per point, (corrector share, stability share), branch) of ``run(P)``, a
+    continuation of at most P points whose discretisation is ``disc`` (the cached one): the time
+    of ``3 + points`` points minus that of 3, over the extra points computed, medians of
+    ``repeats`` after one untimed run (the build)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         run(3)  # build, warm
-        disc = mn.make_discretization(pr, "Omega", method=method, **kw)
         t0, short = median_time_and_result(lambda: run(3), repeats)
         meter = Meter(disc)
         t1, frc = median_time_and_result(lambda: run(3 + points), repeats)
@@ -99,7 +108,7 @@ def per_point(pr, method, kw, stability, points, repeats):
     n = len(frc) - len(short)
     total = meter.corrector + meter.stability
     share = (meter.corrector / total, meter.stability / total) if total > 0 else (np.nan, np.nan)
-    return (t1 - t0) / n, share, frc, getattr(disc, "levels", None) is not None
+    return (t1 - t0) / n, share, frc
 
 
 def monodromy_breakdown(N: int, repeats: int = 7) -> None:

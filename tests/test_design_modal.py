@@ -263,3 +263,24 @@ def test_self_excitation_force_scales_with_crank_speed_squared():
         fast = np.array(sq(tau, zero, zero, ca.DM([1.5 * w1, w0]))).ravel()
         np.testing.assert_allclose(fast, 2.25 * at_nominal, rtol=1e-12)
         np.testing.assert_allclose(np.array(fx(tau, zero, zero, ca.DM([1.5 * w1, w0]))).ravel(), at_nominal, rtol=1e-12)
+
+
+def test_paper_case_setup_is_what_the_frequency_response_runs():
+    """``paper_case_setup`` (the case's Eq. 36 problem, Ω1 range and harmonics, also timed by
+    benchmarks/bench_linkage_scaling.py) is the branch ``paper_frequency_response`` computes:
+    6Ω1 ≈ ω1 of paper-1links, H = 8.  The range is σ in ±span ω1 around the MMS peak (its
+    definition), the problem has 2 r states, the case's k and mode are read from the text."""
+    from motorlink.analysis.design_response import paper_case_setup, paper_frequency_response
+
+    su = paper_case_setup("paper-1links", "6*Omega1 - omega1", harmonics=8, span=0.06)
+    assert (su.harmonic, su.mode, su.index, su.harmonics) == (6, 1, 0, 8)
+    assert su.problem.nx == 2 * len(su.coefficients.modes) == 6
+    lo, hi = su.omega_range
+    sigma = su.analysis.relation.peak()["sigma"]
+    assert 6 * lo == pytest.approx(su.omega + sigma - 0.06 * su.omega, rel=1e-12)
+    assert 6 * hi == pytest.approx(su.omega + sigma + 0.06 * su.omega, rel=1e-12)
+    a = paper_frequency_response("paper-1links", "6*Omega1 - omega1", harmonics=8, span=0.06)
+    assert a.excitation.min() >= lo * (1 - 1e-9) and a.excitation.max() <= hi * (1 + 1e-9)
+    assert a.numeric.discretization.H == su.harmonics
+    with pytest.raises(DesignError, match="need one relation"):
+        paper_case_setup("paper-1links", "Omega0 - omega1")

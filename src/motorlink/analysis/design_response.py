@@ -36,6 +36,8 @@ from .design_spectrum import DesignSpectrum, SpectrumPeak, amplitude_spectrum, l
 __all__ = [
     "DesignTimeResponse",
     "DesignSpectrum",
+    "PaperCaseSetup",
+    "paper_case_setup",
     "SpectrumPeak",
     "amplitude_spectrum",
     "label_frequency",
@@ -618,6 +620,85 @@ def _scaled_force_problem(co: Any, terms: tuple, force_scale: float) -> tuple[An
     return pr, {"force_scale": float(force_scale)}
 
 
+@dataclass(frozen=True)
+class PaperCaseSetup:
+    """Everything the harmonic-balance branch of one super-harmonic case kΩ1 ≈ ω_j needs
+    (:func:`paper_case_setup`): the multiple-scales analysis, the Eq. (36) problem with the force
+    scaled for the case, the Ω1 range and the harmonics.
+
+    Attributes
+    ----------
+    analysis : the :class:`~motorlink.analysis.design_modal.CaseAnalysis` (MMS relation).
+    coefficients : the modal coefficients of the retained modes, force scaled for the case.
+    problem : the :class:`~motorlink.numeric.problem.PeriodicProblem` in Ω1 (Eq. 36).
+    params : parameter values of ``problem`` for the case (the force scale), or None.
+    omega_range : (lo, hi) of Ω1 [rad/s]: σ in ±span·ω_j around the MMS peak.
+    harmonics : HB harmonics of Ω1 (at least k + 1).
+    harmonic : k; mode : 1-based resonant mode j; index : its position in ``coefficients.modes``.
+    omega : ω_j [rad/s]; terms : the ε-groups kept.
+    """
+
+    analysis: Any
+    coefficients: Any
+    problem: Any
+    params: dict | None
+    omega_range: tuple[float, float]
+    harmonics: int
+    harmonic: int
+    mode: int
+    index: int
+    omega: float
+    terms: tuple
+
+
+def paper_case_setup(
+    design: Any,
+    case: Any,
+    *,
+    include_motor: bool | None = None,
+    modes: Sequence[int] = (1, 2, 3),
+    angle: float = 0.0,
+    span: float = 0.08,
+    epsilon_terms: Sequence[str] | None = None,
+    harmonics: int | None = None,
+    coefficients: Any = None,
+) -> PaperCaseSetup:
+    """The continuation problem of a super-harmonic case kΩ1 ≈ ω_j of the design's Eq. (36)
+    (arguments as :func:`paper_frequency_response`, which runs it); also what
+    ``benchmarks/bench_linkage_scaling.py`` times on refined meshes."""
+    from .design_modal import EPSILON_TERMS, PaperCase, design_case, analyze_case
+    from ..perturbation.resonance import parse_combination
+
+    terms = tuple(EPSILON_TERMS if epsilon_terms is None else epsilon_terms)
+    if coefficients is None:
+        co = _all_mode_coefficients(design, include_motor, angle, tuple(modes))
+    elif tuple(coefficients.modes) != tuple(modes):
+        raise DesignError(f"coefficients.modes = {tuple(coefficients.modes)!r} but modes = {tuple(modes)!r}: "
+                          "pass the coefficients of the modes asked for, or none")
+    else:
+        co = coefficients
+    if isinstance(case, str):
+        v = parse_combination(case.replace("≈ 0", "").strip(), max(co.modes))
+        case = design_case(case, [v], "user", "super-harmonic")
+    if not isinstance(case, PaperCase) or len(case.vectors) != 1 or case.vectors[0][0] != 0 or case.vectors[0][1] == 0:
+        raise DesignError(f"case = {getattr(case, 'name', case)!r}: need one relation k*Omega1 - omega_j (no Omega0)")
+    an = analyze_case(co, case, epsilon_terms=terms, span=span)
+    if an.relation is None:
+        raise DesignError(f"case {case.name!r}: no multiple-scales frequency response ({'; '.join(an.notes)})")
+    v = case.vectors[0]
+    k = abs(int(v[1]))
+    mode = next(m for m in range(1, len(v) - 1) if v[1 + m] * np.sign(v[1]) < 0)
+    j = co.modes.index(mode)
+    cs = co.scaled(an.force_scale)
+    # the forcing held at its value at the case's resonant speed on both sides (first order)
+    pr, params = _scaled_force_problem(co, terms, an.force_scale)
+    wj = float(co.omega[j])
+    pk = an.relation.peak()
+    lo, hi = (wj + pk["sigma"] - span * wj) / k, (wj + pk["sigma"] + span * wj) / k
+    H = harmonics if harmonics is not None else co.F0D.shape[0] + 2
+    return PaperCaseSetup(an, cs, pr, params, (lo, hi), max(H, k + 1), k, mode, j, wj, terms)
+
+
 def paper_frequency_response(
     design: Any,
     case: Any,
@@ -648,39 +729,15 @@ def paper_frequency_response(
         :attr:`~motorlink.analysis.design_modal.PaperResonanceAnalysis.coefficients`); computed
         here otherwise. Their modes must be ``modes``.
     """
-    from .design_modal import EPSILON_TERMS, PaperCase, design_case, analyze_case
-    from ..perturbation.resonance import parse_combination
     from ..numeric.continuation import frequency_response
     from ..numeric.options import ContinuationOptions, HarmonicBalanceOptions
 
-    terms = tuple(EPSILON_TERMS if epsilon_terms is None else epsilon_terms)
-    if coefficients is None:
-        co = _all_mode_coefficients(design, include_motor, angle, tuple(modes))
-    elif tuple(coefficients.modes) != tuple(modes):
-        raise DesignError(f"coefficients.modes = {tuple(coefficients.modes)!r} but modes = {tuple(modes)!r}: "
-                          "pass the coefficients of the modes asked for, or none")
-    else:
-        co = coefficients
-    if isinstance(case, str):
-        v = parse_combination(case.replace("≈ 0", "").strip(), max(co.modes))
-        case = design_case(case, [v], "user", "super-harmonic")
-    if not isinstance(case, PaperCase) or len(case.vectors) != 1 or case.vectors[0][0] != 0 or case.vectors[0][1] == 0:
-        raise DesignError(f"case = {getattr(case, 'name', case)!r}: need one relation k*Omega1 - omega_j (no Omega0)")
-    an = analyze_case(co, case, epsilon_terms=terms, span=span)
-    if an.relation is None:
-        raise DesignError(f"case {case.name!r}: no multiple-scales frequency response ({'; '.join(an.notes)})")
-    v = case.vectors[0]
-    k = abs(int(v[1]))
-    mode = next(m for m in range(1, len(v) - 1) if v[1 + m] * np.sign(v[1]) < 0)
-    j = co.modes.index(mode)
-    cs = co.scaled(an.force_scale)
-    # the forcing held at its value at the case's resonant speed on both sides (first order)
-    pr, params = _scaled_force_problem(co, terms, an.force_scale)
-    wj = float(co.omega[j])
+    su = paper_case_setup(design, case, include_motor=include_motor, modes=modes, angle=angle, span=span,
+                          epsilon_terms=epsilon_terms, harmonics=harmonics, coefficients=coefficients)
+    an, cs, pr, params, (lo, hi) = su.analysis, su.coefficients, su.problem, su.params, su.omega_range
+    k, mode, j, wj, terms = su.harmonic, su.mode, su.index, su.omega, su.terms
     pk = an.relation.peak()
-    lo, hi = (wj + pk["sigma"] - span * wj) / k, (wj + pk["sigma"] + span * wj) / k
-    H = harmonics if harmonics is not None else co.F0D.shape[0] + 2
-    hb = HarmonicBalanceOptions(harmonics=max(H, k + 1))
+    hb = HarmonicBalanceOptions(harmonics=su.harmonics)
     opts = ContinuationOptions(step=0.02, max_step=0.05, max_points=600, stability=True, progress=False)
     frc = frequency_response(pr, "Omega1", (lo, hi), method="harmonic_balance", harmonic_balance=hb, options=opts,
                              params=params)

@@ -176,6 +176,15 @@ class LevelSolver:
                        for i in range(L)]
         self.l_rc = [nz_rows_cols(self.Lo, offL, i, (s_[i], s_[i - 1])) if i else (np.zeros(0, int),) * 2
                      for i in range(L)]
+        # the same index sets as slices where they are ranges, and the 2-D selections of the
+        # elimination built once (np.ix_ per level and solve cost ~30 us each, a third of a
+        # Newton step of a 24-mass chain: measured)
+        self._lr = [_as_index(lr) for lr, _ in self.l_rc]
+        self._lcc = [_as_index(lc) for _, lc in self.l_rc]
+        self._uc = [_as_index(c) for c in self.u_cols]
+        self._lo_sel = [None] + [_cross(self.l_rc[i][0], self.l_rc[i][1]) for i in range(1, L)]
+        self._su_sel = [_cross(self.l_rc[i + 1][0], self.u_cols[i]) for i in range(L - 1)]
+        self._Lo_nz = [None] + [self.Lv[i][self._lo_sel[i]] for i in range(1, L)]  # views where slices
         # [J, c] as CSR for residual checks: CSR stores the (distinct) entries sorted by (row, col)
         self._csr = sps.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n + 1))
         self._csr.sort_indices()
@@ -202,6 +211,12 @@ class LevelSolver:
             q = np.where(den > 0, res / np.where(den > 0, den, 1.0), np.where(res > 0, np.inf, 0.0))
         return float(np.max(q))
 
+    def _lower(self, i: int) -> np.ndarray:
+        """The nonzero rows and columns of the coupling block (i, i - 1) at the current values (a
+        view of the block when both are ranges, else a copy)."""
+        sel = self._lo_sel[i]
+        return self._Lo_nz[i] if isinstance(sel[0], slice) else self.Lv[i][sel]
+
     # ------------------------------------------------------------------ solve
     def factor(self) -> None:
         """Block LU of J (current values) kept for :meth:`solve` with many right-hand sides."""
@@ -216,12 +231,10 @@ class LevelSolver:
             self._lu.append((lu, piv))
             if i + 1 == L:
                 break
-            uc = self.u_cols[i]
-            ZU, _ = _getrs(lu, piv, np.ascontiguousarray(self.Uv[i][:, uc]))
+            ZU, _ = _getrs(lu, piv, np.ascontiguousarray(self.Uv[i][:, self._uc[i]]))
             self._ZU.append(ZU)
-            lr, lcc = self.l_rc[i + 1]
             S = self.Dv[i + 1].copy()
-            S[np.ix_(lr, uc)] -= self.Lv[i + 1][np.ix_(lr, lcc)] @ ZU[lcc]
+            S[self._su_sel[i]] -= self._lower(i + 1) @ ZU[self._lcc[i + 1]]
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """``J^{-1} b`` with the factors of :meth:`factor` (b: (n, k)); returns (n, k)."""
@@ -234,13 +247,12 @@ class LevelSolver:
             ys.append(y)
             if i + 1 == L:
                 break
-            lr, lcc = self.l_rc[i + 1]
             g = b[st[i + 1]:st[i + 2]].copy()
-            g[lr] -= self.Lv[i + 1][np.ix_(lr, lcc)] @ y[lcc]
+            g[self._lr[i + 1]] -= self._lower(i + 1) @ y[self._lcc[i + 1]]
         xs = [None] * L
         xs[L - 1] = ys[L - 1]
         for i in range(L - 2, -1, -1):
-            xs[i] = ys[i] - self._ZU[i] @ xs[i + 1][self.u_cols[i]]
+            xs[i] = ys[i] - self._ZU[i] @ xs[i + 1][self._uc[i]]
         xp = np.vstack(xs)
         x = np.empty_like(xp)
         x[self.c_order] = xp
@@ -266,18 +278,18 @@ class LevelSolver:
         ct = c[st[0]:st[1]]
         rt = rr[st[0]:st[1]]
         for i in range(L - 1):
-            uc = self.u_cols[i]
-            nu = uc.size
+            uc = self._uc[i]
+            nu = self.u_cols[i].size
             lu, piv, info = _getrf(S)
             if info != 0:
                 raise np.linalg.LinAlgError(f"LevelSolver: singular diagonal block at level {i}")
             Z, info = _getrs(lu, piv, np.column_stack([self.Uv[i][:, uc], g, ct]))
             Zs.append(Z)
             ZU, Zg, Zc = Z[:, :nu], Z[:, nu:nu + k], Z[:, -1]
-            lr, lcc = self.l_rc[i + 1]
-            Lo = self.Lv[i + 1][np.ix_(lr, lcc)]
+            lr, lcc = self._lr[i + 1], self._lcc[i + 1]
+            Lo = self._lower(i + 1)
             S = self.Dv[i + 1].copy()
-            S[np.ix_(lr, uc)] -= Lo @ ZU[lcc]
+            S[self._su_sel[i]] -= Lo @ ZU[lcc]
             g = b[st[i + 1]:st[i + 2]].copy()
             g[lr] -= Lo @ Zg[lcc]
             ct = c[st[i + 1]:st[i + 2]].copy()
@@ -302,9 +314,8 @@ class LevelSolver:
         xs[L - 1] = xl
         for i in range(L - 2, -1, -1):
             Z = Zs[i]
-            uc = self.u_cols[i]
-            nu = uc.size
-            xs[i] = Z[:, nu:nu + k] - Z[:, :nu] @ xs[i + 1][uc] - np.outer(Z[:, -1], y)
+            nu = self.u_cols[i].size
+            xs[i] = Z[:, nu:nu + k] - Z[:, :nu] @ xs[i + 1][self._uc[i]] - np.outer(Z[:, -1], y)
         xp = np.vstack(xs)
         x = np.empty_like(xp)
         x[self.c_order] = xp
@@ -333,6 +344,15 @@ def batched_block_tridiagonal_solve(D: list, Lo: list, Up: list, rhs: list) -> l
         xs[i] = Zs[i][:, :, m1:] - Zs[i][:, :, :m1] @ xs[i + 1]
     return xs
 
+
+
+def _cross(rows: np.ndarray, cols: np.ndarray):
+    """The 2-D selection ``rows x cols``: a pair of slices where both are ranges (a view, and
+    in-place updates through it), else ``np.ix_``."""
+    r, c = _as_index(rows), _as_index(cols)
+    if isinstance(r, slice) and isinstance(c, slice):
+        return r, c
+    return np.ix_(np.asarray(rows, dtype=int), np.asarray(cols, dtype=int))
 
 
 def _as_index(a: np.ndarray):
