@@ -223,13 +223,18 @@ class HarmonicBalanceDiscretization(Discretization):
     def _variational_point(self, w):
         """The variational collocation and the HB orbit w on its unknowns (the Fourier series
         evaluated at its mesh and stage points, the same period)."""
-        co = self.variational_collocation()
-        taus, _ = co.shift_samples(np.zeros(co.n + 1))  # fractions of the same period T
-        th = 2 * np.pi * taus
-        Ek = np.ones((taus.size, 2 * self.H + 1))
-        for h in range(1, self.H + 1):
-            Ek[:, 2 * h - 1] = np.cos(h * th)
-            Ek[:, 2 * h] = np.sin(h * th)
+        key = (self.p_base.tobytes(), self.options.stability_intervals)
+        memo = self.__dict__.get("_variational_memo")
+        if memo is None or memo[0] != key:  # the collocation and its Fourier matrix, once per parameters
+            co = self.variational_collocation()
+            taus, _ = co.shift_samples(np.zeros(co.n + 1))  # fractions of the same period T
+            th = 2 * np.pi * taus
+            Ek = np.ones((taus.size, 2 * self.H + 1))
+            for h in range(1, self.H + 1):
+                Ek[:, 2 * h - 1] = np.cos(h * th)
+                Ek[:, 2 * h] = np.sin(h * th)
+            memo = self.__dict__["_variational_memo"] = (key, co, Ek)
+        _, co, Ek = memo
         wc = np.zeros(co.n + 1)
         wc[: co.n_states] = (Ek @ self.coefficients(w)).ravel()
         wc[-1] = w[-1]
