@@ -318,3 +318,49 @@ def test_monodromy_without_levels_is_the_dense_condensation(make):
     for P in Phi:
         M = P @ M
     np.testing.assert_allclose(co.monodromy(w), M, rtol=0, atol=1e-10 * np.max(np.abs(M)))
+
+
+def _hb_case(case: str):
+    """(problem, parameter, params, HB options, Omega) of the three monodromy paths."""
+    if case == "chain":  # state levels: the level transfer matrices
+        return mn.chain_example(24, Omega=0.3), "Omega", None, mn.HarmonicBalanceOptions(harmonics=3), 0.6
+    if case == "duffing":  # d nx <= 64: the one-call CasADi monodromy
+        pr = mn.duffing_example()
+        om = float(pr.param_vector()[pr.index(pr.frequency)])
+        return pr, pr.frequency, None, mn.HarmonicBalanceOptions(harmonics=5, stability="variational"), om
+    # 9 coupled modes of paper-1links (18 dense states, no levels): dense interval solves
+    from motorlink.analysis.design_equations import EPSILON_TERMS
+    from motorlink.analysis.design_response import paper_case_setup
+
+    terms = tuple(t for t in EPSILON_TERMS if t not in ("magnetic_parametric", "rotor_parametric"))
+    su = paper_case_setup("paper-1links", "6*Omega1 - omega1", modes=tuple(range(1, 10)), epsilon_terms=terms,
+                          harmonics=6)
+    hb = mn.HarmonicBalanceOptions(harmonics=su.harmonics, stability_intervals=24)
+    return su.problem, "Omega1", su.params, hb, 0.5 * sum(su.omega_range)
+
+
+@pytest.mark.parametrize("case", ["chain", "duffing", "linkage"])
+def test_variational_collocation_builds_its_monodromy_only(case):
+    """The HB variational collocation is built for its monodromy alone (no Newton Functions: on the
+    12-mode Eq. 36 of paper-1links the full build of its 112-interval collocation spent 14 s on a
+    residual Jacobian that is never used); its monodromy equals, bit for bit, that of the same
+    collocation fully built, on each path: level transfer matrices (24-mass chain), the one-call
+    CasADi monodromy (Duffing, d nx = 8) and dense interval solves (9 modes, 18 dense states)."""
+    from dataclasses import replace
+
+    from motorlink.numeric.collocation import CollocationDiscretization
+
+    pr, par, params, opts, om = _hb_case(case)
+    hb = mn.make_discretization(pr, par, method="harmonic_balance", harmonic_balance=opts, params=params)
+    w, _ = hb.solve_fixed(hb.initial_guess(om))
+    mu = hb.multipliers(w)
+    co, wc = hb._variational_point(w)
+    assert not co._built and not hasattr(co, "jac_res")
+    full = CollocationDiscretization(pr, par, params=dict(zip(pr.param_names, hb.p_base)),
+                                     options=replace(co.options)).build()
+    path = {"chain": co._interval_levels is not None, "duffing": co._mono is not None,
+            "linkage": co._interval_levels is None and co._mono is None}
+    assert path[case]
+    assert np.array_equal(co.monodromy(wc), full.monodromy(wc))
+    assert np.array_equal(mu, full.multipliers(wc))
+    assert hb.variational_collocation() is co  # kept, shared by the copies

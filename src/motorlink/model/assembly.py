@@ -155,22 +155,20 @@ class Assembly:
 
 
 class _MappedEvaluator:
-    """A dense ``Function.map(count)`` with numpy buffers (no DM conversion)."""
+    """``Function.map(count)`` of the sparse assembly with numpy buffers (no DM conversion): the
+    nonzeros of every angle are scattered into dense numpy stacks.  (Mapping the densified Function
+    instead took 5.5 s to build on the 8-16-16 mesh, against 0.1 s: its n^2 outputs are mostly
+    structural zeros.)"""
 
     def __init__(self, f: ca.Function, count: int) -> None:
-        import casadi as ca
-
-        x = ca.SX.sym("theta")
-        p = ca.SX.sym("p", f.size1_in(1))
-        A, B = f(x, p)
-        dense = ca.Function(f.name() + "_dense", [x, p], [ca.densify(A), ca.densify(B)])
-        self.n = A.shape[0]
+        self.n = f.size1_out(0)
         self.count = count
-        self.fm = dense.map(count, [False, True], [False, False])
+        self.fm = f.map(count, [False, True], [False, False])
         self.buf, self.trigger = self.fm.buffer()
         self.th = np.zeros(count)
         self.p = np.zeros(f.size1_in(1))
-        self.out = [np.zeros(self.n * self.n * count), np.zeros(self.n * self.n * count)]
+        self.pattern = [tuple(np.asarray(v) for v in f.sparsity_out(k).get_triplet()) for k in range(2)]
+        self.out = [np.zeros(f.nnz_out(k) * count) for k in range(2)]
         self.buf.set_arg(0, memoryview(self.th))
         self.buf.set_arg(1, memoryview(self.p))
         self.buf.set_res(0, memoryview(self.out[0]))
@@ -182,8 +180,14 @@ class _MappedEvaluator:
         self.p[:] = p
         self.trigger()
         n, c = self.n, self.count
-        # column-major n x (n*count): entry (i, j + n k) at i + n j + n^2 k
-        return tuple(o.reshape(c, n, n).transpose(0, 2, 1).copy() for o in self.out)  # type: ignore[return-value]
+        res = []
+        for o, (rows, cols) in zip(self.out, self.pattern):
+            # the mapped output is n x (n count), horizontally stacked: per angle, the nonzeros in
+            # the Function's own (column-major) order
+            A = np.zeros((c, n, n))
+            A[:, rows, cols] = o.reshape(c, rows.size)
+            res.append(A)
+        return res[0], res[1]
 
 
 def batch(dm: ca.DM, count: int) -> np.ndarray:
@@ -221,8 +225,11 @@ def build_assembly(
     theta = ca.SX.sym("theta")
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     pidx = {nm: i for i, nm in enumerate(PARAMETER_NAMES)}
-    M = ca.SX.zeros(n, n)
-    K = ca.SX.zeros(n, n)
+    # structurally sparse (ca.SX(n, n), not SX.zeros): the entries the elements touch become the
+    # pattern, so that T^T M T and the mapped sweeps work on the band, not on n^2 symbolic zeros
+    # (the 8-16-16 mesh: build 4.6 s -> see docs/validation.md)
+    M = ca.SX(n, n)
+    K = ca.SX(n, n)
     links = {e.link for e in dofmap.elements}
     rot = {lk: element_rotation(orientation(lk, theta)) for lk in links}
     for e in dofmap.elements:
@@ -260,7 +267,7 @@ def build_assembly(
                 if ga >= 0 and gb >= 0 and (Mm[a_, b_] != 0 or Km[a_, b_] != 0):
                     M[ga, gb] += Mm[a_, b_]
                     K[ga, gb] += Km[a_, b_]
-    T = ca.DM(dofmap.T)
+    T = ca.sparsify(ca.DM(dofmap.T))
     MK = ca.Function(name, [theta, p], [M, K], ["theta", "p"], ["M", "K"])
     MKq = ca.Function(name + "_q", [theta, p], [T.T @ M @ T, T.T @ K @ T], ["theta", "p"], ["Mq", "Kq"])
     return Assembly(MK, MKq, dofmap)

@@ -167,6 +167,39 @@ class CollocationDiscretization(Discretization):
         return ca.vertcat(*parts)
 
     def _build_extra(self) -> None:
+        self._build_monodromy()
+        nx = self.nx
+        solver = self.options.linear_solver
+        if self.mode == "forced" and solver in ("auto", "levels"):
+            self._init_levels(self._f_sym[0], self._f_sym[1], force=solver == "levels",
+                              cost_ratio=self._level_cost_ratio)
+        self.condensed = self.mode == "forced" and self.levels is None and (
+            solver == "condensed" or (solver == "auto" and nx >= 8))
+        if self.condensed:
+            jf, d = self._jf, self.d
+            w = ca.SX.sym("w", self.n + 1)
+            pp = ca.SX.sym("p", self.p_base.size)
+            lam = w[self.n]
+            psub = self._params_sym(lam, pp)
+            R = self._residual(w[: self.n], lam, psub, ca.SX.sym("aux", 0))
+            U = ca.reshape(w[: self.n_states], nx, self.N * (d + 1))
+            Tt, _ = self._period_sym(w[: self.n], lam, psub)
+            Xs = U[:, list(self.stage_cols)]
+            Jst = jf.map(self.N * d)(ca.DM(self.t_stage).T * Tt, Xs, ca.repmat(psub, 1, self.N * d), 0)
+            dRdl = ca.densify(ca.jacobian(R, lam))
+            self._blocks = FastFunction(ca.Function("blocks", [w, pp], [R, ca.densify(Jst), dRdl]))
+            self._Cn = np.kron(self.C[1:, 1:].T, np.eye(nx)) * self.N  # dRc/dX without the f part
+            self._Bn = np.kron(self.C[0, 1:].reshape(-1, 1), np.eye(nx)) * self.N  # dRc/dx_i
+            self._last = None
+
+    def _build_monodromy(self) -> None:
+        """What :meth:`monodromy` needs (stage Jacobians, the interval matrices' constant parts, the
+        state levels and their transfer maps), built once; also alone, without the Newton
+        Functions of :meth:`build`, for a collocation used only for its monodromy (the variational
+        equations over a harmonic-balance orbit: the full build of a 112-interval collocation of 24
+        states spent 14 s on the Jacobian of a residual that is never solved)."""
+        if getattr(self, "_monodromy_built", False):
+            return
         S = ca.SX
         x = S.sym("x", self.nx)
         t = S.sym("t")
@@ -176,6 +209,7 @@ class CollocationDiscretization(Discretization):
         if self.problem.unfolding is not None:
             f = f + mu * self.problem.unfolding(x)
         jf = ca.Function("jf", [t, x, p, mu], [ca.densify(ca.jacobian(f, x))])
+        self._jf, self._f_sym = jf, (f, x)
         self._stage_jac = FastFunction(jf.map("stage_jac", "serial", self.N * self.d, [2, 3], []))
         nx, d = self.nx, self.d
         self._A0 = np.kron(self.C[1:, 1:].T, np.eye(nx))
@@ -222,26 +256,7 @@ class CollocationDiscretization(Discretization):
             if np.bincount(lev).max() * 4 <= nx:
                 self._interval_levels = [np.flatnonzero(lev == k) for k in range(lev.max() + 1)]
                 self._init_level_index(ca.Function("jf_sparse", [t, x, p, mu], [ca.jacobian(f, x)]))
-        solver = self.options.linear_solver
-        if self.mode == "forced" and solver in ("auto", "levels"):
-            self._init_levels(f, x, force=solver == "levels", cost_ratio=self._level_cost_ratio)
-        self.condensed = self.mode == "forced" and self.levels is None and (
-            solver == "condensed" or (solver == "auto" and nx >= 8))
-        if self.condensed:
-            w = ca.SX.sym("w", self.n + 1)
-            pp = ca.SX.sym("p", self.p_base.size)
-            lam = w[self.n]
-            psub = self._params_sym(lam, pp)
-            R = self._residual(w[: self.n], lam, psub, ca.SX.sym("aux", 0))
-            U = ca.reshape(w[: self.n_states], nx, self.N * (d + 1))
-            Tt, _ = self._period_sym(w[: self.n], lam, psub)
-            Xs = U[:, list(self.stage_cols)]
-            Jst = jf.map(self.N * d)(ca.DM(self.t_stage).T * Tt, Xs, ca.repmat(psub, 1, self.N * d), 0)
-            dRdl = ca.densify(ca.jacobian(R, lam))
-            self._blocks = FastFunction(ca.Function("blocks", [w, pp], [R, ca.densify(Jst), dRdl]))
-            self._Cn = np.kron(self.C[1:, 1:].T, np.eye(nx)) * self.N  # dRc/dX without the f part
-            self._Bn = np.kron(self.C[0, 1:].reshape(-1, 1), np.eye(nx)) * self.N  # dRc/dx_i
-            self._last = None
+        self._monodromy_built = True
 
     def _level_cost_ratio(self, sizes: np.ndarray) -> float:
         """Flops of the level elimination over those of the condensation (per Newton step)."""
@@ -547,7 +562,7 @@ class CollocationDiscretization(Discretization):
         systems the transfer matrices alone by level elimination, :meth:`_transfer_phi_levels`, with
         the dense condensation as the fallback when a pivot block is singular or the result is not
         finite, counted in ``transfer_fallbacks``)."""
-        self.build()
+        self._build_monodromy()
         if self._mono is not None:
             (Mo,) = self._mono(w, self.p_base)
             return Mo.reshape(self.nx, self.nx).T.copy()

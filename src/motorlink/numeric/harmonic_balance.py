@@ -205,13 +205,26 @@ class HarmonicBalanceDiscretization(Discretization):
 
     def variational_collocation(self):
         """The collocation (degree 4, ``stability_intervals`` intervals, default ``max(20, 8 H)``) whose monodromy at the HB
-        orbit gives the multipliers of ``stability = "variational"`` (built once, cached)."""
+        orbit gives the multipliers of ``stability = "variational"`` (built once per parameter values, only
+        its monodromy part: :meth:`CollocationDiscretization._build_monodromy`)."""
 
         # the variational equations carry the orbit's harmonics (cubic terms: up to 3H): degree-4
         # collocation needs ~8 intervals per harmonic for multipliers to ~1e-6 (measured)
         N = self.options.stability_intervals or max(20, 8 * self.H)
-        return make_discretization(self.problem, self.parameter, params=dict(zip(self.problem.param_names, self.p_base)),
-                                   collocation=replace(CollocationOptions(), intervals=N, degree=4))
+        kept = self._lazy.setdefault("variational", {})  # shared by the copies; the last 8 parameter sets
+        key = (self.p_base.tobytes(), N)
+        co = kept.pop(key, None)
+        if co is None:  # only its monodromy is used: the Newton Functions of build() are not made
+            from motorlink.numeric.collocation import CollocationDiscretization
+
+            co = CollocationDiscretization(self.problem, self.parameter,
+                                           params=dict(zip(self.problem.param_names, self.p_base)),
+                                           options=replace(CollocationOptions(), intervals=N, degree=4))
+            co._build_monodromy()
+            while len(kept) >= 8:
+                kept.pop(next(iter(kept)))
+        kept[key] = co  # most recently used last
+        return co
 
     def variational_multipliers(self, w) -> np.ndarray:
         """Floquet multipliers from the monodromy of the variational equations ``dx' = J(t) dx``
