@@ -207,24 +207,35 @@ class HarmonicBalanceDiscretization(Discretization):
         """The collocation (degree 4, ``stability_intervals`` intervals, default ``max(20, 8 H)``) whose monodromy at the HB
         orbit gives the multipliers of ``stability = "variational"`` (built once per parameter values, only
         its monodromy part: :meth:`CollocationDiscretization._build_monodromy`)."""
+        return self._variational_parts()[0]
 
+    def _variational_parts(self):
+        """(variational collocation, Fourier matrix (its unknown points x 2H+1)), kept per parameter
+        values (the last 8, shared by the copies)."""
         # the variational equations carry the orbit's harmonics (cubic terms: up to 3H): degree-4
         # collocation needs ~8 intervals per harmonic for multipliers to ~1e-6 (measured)
         N = self.options.stability_intervals or max(20, 8 * self.H)
-        kept = self._lazy.setdefault("variational", {})  # shared by the copies; the last 8 parameter sets
+        kept = self._lazy.setdefault("variational", {})
         key = (self.p_base.tobytes(), N)
-        co = kept.pop(key, None)
-        if co is None:  # only its monodromy is used: the Newton Functions of build() are not made
+        parts = kept.pop(key, None)
+        if parts is None:  # only its monodromy is used: the Newton Functions of build() are not made
             from motorlink.numeric.collocation import CollocationDiscretization
 
             co = CollocationDiscretization(self.problem, self.parameter,
                                            params=dict(zip(self.problem.param_names, self.p_base)),
                                            options=replace(CollocationOptions(), intervals=N, degree=4))
             co._build_monodromy()
+            taus, _ = co.shift_samples(np.zeros(co.n + 1))  # fractions of the same period T
+            th = 2 * np.pi * taus
+            Ek = np.ones((taus.size, 2 * self.H + 1))
+            for h in range(1, self.H + 1):
+                Ek[:, 2 * h - 1] = np.cos(h * th)
+                Ek[:, 2 * h] = np.sin(h * th)
+            parts = (co, Ek)
             while len(kept) >= 8:
                 kept.pop(next(iter(kept)))
-        kept[key] = co  # most recently used last
-        return co
+        kept[key] = parts  # most recently used last
+        return parts
 
     def variational_multipliers(self, w) -> np.ndarray:
         """Floquet multipliers from the monodromy of the variational equations ``dx' = J(t) dx``
@@ -236,18 +247,7 @@ class HarmonicBalanceDiscretization(Discretization):
     def _variational_point(self, w):
         """The variational collocation and the HB orbit w on its unknowns (the Fourier series
         evaluated at its mesh and stage points, the same period)."""
-        key = (self.p_base.tobytes(), self.options.stability_intervals)
-        memo = self.__dict__.get("_variational_memo")
-        if memo is None or memo[0] != key:  # the collocation and its Fourier matrix, once per parameters
-            co = self.variational_collocation()
-            taus, _ = co.shift_samples(np.zeros(co.n + 1))  # fractions of the same period T
-            th = 2 * np.pi * taus
-            Ek = np.ones((taus.size, 2 * self.H + 1))
-            for h in range(1, self.H + 1):
-                Ek[:, 2 * h - 1] = np.cos(h * th)
-                Ek[:, 2 * h] = np.sin(h * th)
-            memo = self.__dict__["_variational_memo"] = (key, co, Ek)
-        _, co, Ek = memo
+        co, Ek = self._variational_parts()
         wc = np.zeros(co.n + 1)
         wc[: co.n_states] = (Ek @ self.coefficients(w)).ravel()
         wc[-1] = w[-1]

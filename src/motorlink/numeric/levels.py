@@ -184,7 +184,9 @@ class LevelSolver:
         self._uc = [_as_index(c) for c in self.u_cols]
         self._lo_sel = [None] + [_cross(self.l_rc[i][0], self.l_rc[i][1]) for i in range(1, L)]
         self._su_sel = [_cross(self.l_rc[i + 1][0], self.u_cols[i]) for i in range(L - 1)]
-        self._Lo_nz = [None] + [self.Lv[i][self._lo_sel[i]] for i in range(1, L)]  # views where slices
+        # views of the coupling blocks' nonzero parts where both index sets are ranges (else None)
+        self._Lo_nz = [None] + [self.Lv[i][sel] if isinstance(sel[0], slice) else None
+                                for i, sel in enumerate(self._lo_sel[1:], start=1)]
         # [J, c] as CSR for residual checks: CSR stores the (distinct) entries sorted by (row, col)
         self._csr = sps.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n + 1))
         self._csr.sort_indices()
@@ -214,8 +216,8 @@ class LevelSolver:
     def _lower(self, i: int) -> np.ndarray:
         """The nonzero rows and columns of the coupling block (i, i - 1) at the current values (a
         view of the block when both are ranges, else a copy)."""
-        sel = self._lo_sel[i]
-        return self._Lo_nz[i] if isinstance(sel[0], slice) else self.Lv[i][sel]
+        v = self._Lo_nz[i]
+        return v if v is not None else self.Lv[i][self._lo_sel[i]]
 
     # ------------------------------------------------------------------ solve
     def factor(self) -> None:
