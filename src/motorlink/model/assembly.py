@@ -227,7 +227,7 @@ def build_assembly(
     pidx = {nm: i for i, nm in enumerate(PARAMETER_NAMES)}
     # structurally sparse (ca.SX(n, n), not SX.zeros): the entries the elements touch become the
     # pattern, so that T^T M T and the mapped sweeps work on the band, not on n^2 symbolic zeros
-    # (the 8-16-16 mesh: build 4.6 s -> see docs/validation.md)
+    # (8-16-16 mesh: build_system 4.6 -> 0.4 s, a 256-angle sweep 5.3 -> 0.14 s; docs/validation.md)
     M = ca.SX(n, n)
     K = ca.SX(n, n)
     links = {e.link for e in dofmap.elements}
